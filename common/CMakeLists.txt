@@ -1,0 +1,11 @@
+# Shared double-precision kinematics of the stage: the reference every other layer trusts.
+add_library(rrr_common
+  src/stage_model.cpp
+  src/kinematics.cpp
+  src/workspace.cpp
+)
+add_library(rrr::common ALIAS rrr_common)
+target_include_directories(rrr_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rrr_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
+target_compile_definitions(rrr_common PRIVATE RRR_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
+rrr_strict(rrr_common)

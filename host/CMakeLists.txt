@@ -1,0 +1,7 @@
+# Host side: libraries and programs that run on the PC next to the stage.
+# Each subfolder is one layer; see the README's architecture section.
+foreach(sub vision cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,9 @@
+# `rrr`: the host command line. Each layer registers its own subcommands (commands.hpp).
+add_library(rrr_cli_common STATIC cli_common.cpp)
+target_include_directories(rrr_cli_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(rrr_cli_common PRIVATE RRR_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
+rrr_strict(rrr_cli_common)
+
+add_executable(rrr main.cpp cmd_kinematics.cpp)
+target_link_libraries(rrr PRIVATE rrr_cli_common rrr::common CLI11::CLI11)
+rrr_strict(rrr)

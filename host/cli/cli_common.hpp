@@ -1,0 +1,48 @@
+// Helpers shared by the `rrr` subcommands: one-line errors, CSV in and out, running the
+// plotting scripts. The subcommands themselves stay thin shells over the libraries.
+#pragma once
+
+#include <istream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rrr::cli {
+
+// An error the user can fix: printed as one line, exit status 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Splits a CSV line on commas (no quoted fields on input: the stage's CSV is numbers).
+std::vector<std::string> split_csv(const std::string& line);
+// Quotes a field if it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& s);
+// Strict number parse: the whole field must be a finite double.
+bool parse_double(const std::string& field, double& out);
+// "x,y,phi" -> three doubles, or UsageError naming `what`.
+std::vector<double> parse_triplet(const std::string& text, const std::string& what);
+// A header line is one whose first field is not a number.
+bool looks_like_header(const std::string& line);
+
+// stdin when path is empty or "-", otherwise the file (UsageError if it cannot be opened).
+class Input {
+ public:
+  explicit Input(const std::string& path);
+  std::istream& stream() { return *in_; }
+
+ private:
+  std::unique_ptr<std::istream> owned_;
+  std::istream* in_;
+};
+
+// Runs scripts/NAME with Debian's python3 (RRR_PYTHON overrides), arguments passed as an argv
+// array (no shell). Throws std::runtime_error if it cannot start or exits non-zero.
+void run_plot_script(const std::string& script, const std::vector<std::string>& args);
+
+// Writes `text` to `path` atomically: a temporary file beside it, then rename.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace rrr::cli

@@ -1,0 +1,30 @@
+// `rrr`: the host command line of the 3-RRR positioning stage.
+#include <iostream>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "rrr/stage_model.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rrr: host tools of the vision-guided 3-RRR positioning stage"};
+  app.require_subcommand(1);
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("rrr: error: ") + e.what() + " (see --help)\n";
+  });
+  rrr::cli::register_kinematics_commands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const rrr::cli::UsageError& e) {
+    std::cerr << "rrr: error: " << e.what() << "\n";
+    return 2;
+  } catch (const rrr::ModelError& e) {
+    std::cerr << "rrr: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "rrr: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package the stage software needs to build, test, plot and
+# cross-compile. Idempotent and non-interactive: packages already present are skipped, and
+# apt is not touched at all when nothing is missing.
+set -euo pipefail
+
+packages=(
+  # build
+  build-essential cmake ninja-build pkg-config git
+  # host and shared libraries
+  libeigen3-dev libopencv-dev libyaml-cpp-dev libcli11-dev
+  # messages: library, lcm-gen, the Java jar for lcm-spy, and a JDK to build the types' jar
+  liblcm-dev liblcm-bin liblcm-java default-jdk-headless
+  # tests and benchmarks
+  googletest libgtest-dev libgmock-dev libbenchmark-dev
+  # pictures (matplotlib from Debian, driven by scripts/plot_*.py)
+  python3 python3-matplotlib python3-numpy
+  # the controller image: Cortex-M4 cross toolchain with newlib, and QEMU to run it
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  # loopback tests in a private network namespace
+  iproute2 util-linux
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${#missing[@]} missing packages: ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "install-deps: done"
