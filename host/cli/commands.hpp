@@ -8,4 +8,10 @@ namespace rrr::cli {
 // ik, fk, workspace, points: the reference kinematics of common/.
 void register_kinematics_commands(CLI::App& app);
 
+// fuzzy (and the core's fixed-point tools): target/'s control core. cmd_core.cpp.
+void register_core_commands(CLI::App& app);
+
+// render, measure, calibrate: host/vision. cmd_vision.cpp.
+void register_vision_commands(CLI::App& app);
+
 }  // namespace rrr::cli

@@ -12,6 +12,12 @@ int main(int argc, char** argv) {
     return std::string("rrr: error: ") + e.what() + " (see --help)\n";
   });
   rrr::cli::register_kinematics_commands(app);
+#ifdef RRR_HAVE_CORE_CLI
+  rrr::cli::register_core_commands(app);
+#endif
+#ifdef RRR_HAVE_VISION_CLI
+  rrr::cli::register_vision_commands(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
