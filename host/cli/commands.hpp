@@ -3,6 +3,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "rrr/kinematics.hpp"
+
 namespace rrr::cli {
 
 // ik, fk, workspace, points: the reference kinematics of common/.
@@ -10,6 +12,9 @@ void register_kinematics_commands(CLI::App& app);
 
 // fuzzy (and the core's fixed-point tools): target/'s control core. cmd_core.cpp.
 void register_core_commands(CLI::App& app);
+// The core's fixed-point IK behind `rrr ik --fixed`: same result type as the double reference,
+// angles converted back to rad for output. cmd_core.cpp.
+IkResult fixed_point_ik(const StageModel& model, const Pose& pose);
 
 // render, measure, calibrate: host/vision. cmd_vision.cpp.
 void register_vision_commands(CLI::App& app);
