@@ -27,7 +27,7 @@ enum class IkStatus { ok, unreachable, singular };
 const char* to_string(IkStatus s);
 
 // A pose whose homogeneous Jacobian has a condition number above this is `singular`. The
-// theoretical stage stays below 3.2 over the test square at |phi| <= 10 deg; the bound leaves
+// theoretical and modified stages stay below 2.7 over the test square at |phi| <= 10 deg; the bound leaves
 // room for the workspace away from the square while refusing poses where a micrometre at the
 // platform needs a large or unbounded joint motion.
 inline constexpr double kSingularConditionBound = 100.0;
