@@ -35,6 +35,19 @@ void BM_IK_Reference(benchmark::State& st) {
 }
 BENCHMARK(BM_IK_Reference);
 
+// The three chain solutions alone, without the SVD conditioning that inverse_kinematics adds.
+void BM_IK_ChainsOnly(benchmark::State& st) {
+  const auto ps = poses();
+  std::size_t i = 0;
+  for (auto _ : st) {
+    const Pose& p = ps[i++ & 1023];
+    Joints th{};
+    for (int c = 0; c < 3; ++c) chain_ik(model().chains[c], p, th[c]);
+    benchmark::DoNotOptimize(th);
+  }
+}
+BENCHMARK(BM_IK_ChainsOnly);
+
 // Baseline: eq. (6) as printed, theta = 2 atan((-A +- sqrt(A^2 + B^2 - C^2)) / (C - B)), per chain,
 // without status or conditioning.
 void BM_IK_Baseline_HalfAngle(benchmark::State& st) {
