@@ -15,6 +15,8 @@ include(${CMAKE_CURRENT_LIST_DIR}/../cmake/RrrWarnings.cmake)
 
 add_library(rrr_core STATIC
   src/kinematics.cpp
+  src/fuzzy.cpp
+  src/pi.cpp
 )
 add_library(rrr::core ALIAS rrr_core)
 target_include_directories(rrr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

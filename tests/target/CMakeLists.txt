@@ -3,6 +3,9 @@
 # benchmark rrr_bench_core.
 add_executable(rrr_test_core
   test_ik.cpp
+  test_fuzzy.cpp
+  test_pi.cpp
+  test_trig.cpp
 )
 target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::common GTest::gtest_main)
 rrr_strict(rrr_test_core)

@@ -77,7 +77,8 @@ constexpr int64_t abs_sat_i64(int64_t v) noexcept { return v >= 0 ? v : (v == kI
 constexpr int32_t abs_sat_i32(int32_t v) noexcept { return v >= 0 ? v : (v == kI32Min ? kI32Max : -v); }
 
 // v / 2^n rounded to nearest, ties away from zero (symmetric: f(-v) = -f(v)), 1 <= n <= 62.
-// Exact for every int64 v (the half is added to |v| saturating, then shifted).
+// Exact for |v| < 2^63 - 2^(n-1); beyond that |v| + half saturates at INT64_MAX first, so
+// INT64_MIN maps to -(2^(63-n) - 1) rather than -2^(63-n). Never UB.
 constexpr int64_t rshift_round(int64_t v, int n) noexcept {
   const int64_t half = int64_t{1} << (n - 1);
   if (v >= 0) return add_sat_i64(v, half) >> n;
@@ -147,7 +148,8 @@ class Q16 {
 // x * g: x an integer quantity in any unit (int64), g in Q16.16. Accumulator: the exact 96-bit
 // product is never formed; the int64 product x * g.raw (Q16, same unit as x) saturates, then is
 // rounded to the unit (ties away from zero). Result in x's unit, saturating to int64.
-// Exact (to the rounding) whenever |x * g.raw| < 2^63, i.e. |x| < 2^47 for |g| < 1.
+// Exact (to the rounding) whenever |x * g.raw| < 2^63, i.e. |x| < 2^47 for |g| < 1; past that
+// the result saturates at +-(2^47 - 1), far beyond any axis limit.
 constexpr int64_t mul_q16_sat(int64_t x, Q16 g) noexcept {
   return rshift_round(mul_sat_i64(x, g.raw()), Q16::kFrac);
 }
