@@ -1,6 +1,57 @@
-# LCM message types, one .lcm file per type in package `rrr_msgs`. Generated C++ headers form the
-# interface library rrr::lcmtypes; a Java jar of the same types lets lcm-spy decode every channel.
+# LCM message types, one .lcm file per type, package `rrr_msgs`. The build generates C++ headers
+# (interface library rrr::lcmtypes) and a Java jar of the same types (rrr_msgs.jar) so that
+# lcm-spy and the log-decoding test see every channel.
 file(GLOB RRR_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.lcm)
-if(NOT RRR_LCM_FILES)
-  return()
+list(SORT RRR_LCM_FILES)
+
+find_program(LCM_GEN lcm-gen REQUIRED)
+# Debian's lcm.pc requires glib's .pc files; the library and header are all we link against.
+find_library(LCM_LIBRARY lcm REQUIRED)
+find_path(LCM_INCLUDE_DIR lcm/lcm-cpp.hpp REQUIRED)
+
+set(gen_cpp ${CMAKE_CURRENT_BINARY_DIR}/include)
+set(gen_java ${CMAKE_CURRENT_BINARY_DIR}/java)
+set(cpp_headers)
+set(java_sources)
+foreach(f ${RRR_LCM_FILES})
+  get_filename_component(type ${f} NAME_WE)
+  list(APPEND cpp_headers ${gen_cpp}/rrr_msgs/${type}.hpp)
+  list(APPEND java_sources ${gen_java}/rrr_msgs/${type}.java)
+endforeach()
+
+add_custom_command(
+  OUTPUT ${cpp_headers}
+  COMMAND ${LCM_GEN} --cpp --cpp-std c++11 --cpp-hpath ${gen_cpp} ${RRR_LCM_FILES}
+  DEPENDS ${RRR_LCM_FILES}
+  COMMENT "lcm-gen: C++ message headers"
+  VERBATIM)
+add_custom_target(rrr_lcmtypes_cpp DEPENDS ${cpp_headers})
+
+add_library(rrr_lcmtypes INTERFACE)
+add_library(rrr::lcmtypes ALIAS rrr_lcmtypes)
+add_dependencies(rrr_lcmtypes rrr_lcmtypes_cpp)
+target_include_directories(rrr_lcmtypes SYSTEM INTERFACE ${gen_cpp})
+target_include_directories(rrr_lcmtypes SYSTEM INTERFACE ${LCM_INCLUDE_DIR})
+target_link_libraries(rrr_lcmtypes INTERFACE ${LCM_LIBRARY})
+
+# Java jar for lcm-spy and the log-decoding test.
+find_package(Java COMPONENTS Development)
+find_file(LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java)
+if(Java_FOUND AND LCM_JAR)
+  set(RRR_LCM_JAR ${CMAKE_CURRENT_BINARY_DIR}/rrr_msgs.jar CACHE INTERNAL "")
+  add_custom_command(
+    OUTPUT ${RRR_LCM_JAR}
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${gen_java} ${CMAKE_CURRENT_BINARY_DIR}/classes
+    COMMAND ${LCM_GEN} --java --jpath ${gen_java} ${RRR_LCM_FILES}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/classes
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d ${CMAKE_CURRENT_BINARY_DIR}/classes
+            ${java_sources}
+    COMMAND ${Java_JAR_EXECUTABLE} cf ${RRR_LCM_JAR} -C ${CMAKE_CURRENT_BINARY_DIR}/classes .
+    DEPENDS ${RRR_LCM_FILES}
+    COMMENT "lcm-gen + javac: rrr_msgs.jar for lcm-spy"
+    VERBATIM)
+  add_custom_target(rrr_lcmtypes_java ALL DEPENDS ${RRR_LCM_JAR})
+  set(RRR_LCM_JAR_FILE ${LCM_JAR} CACHE INTERNAL "")
+else()
+  message(WARNING "No JDK or lcm.jar: the Java message jar (for lcm-spy) is not built")
 endif()

@@ -1,0 +1,47 @@
+// The simulated stage as a node of the running system: takes servo setpoints, publishes encoder
+// feedback at the servo rate, the camera scene at the camera rate (for the synthetic camera of
+// the vision service) and the ground truth (for the experiment only).
+#pragma once
+
+#include <cstdint>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "rrr/runtime/inbox.hpp"
+#include "rrr/runtime/node.hpp"
+#include "rrr/sim/stage_plant.hpp"
+#include "rrr_msgs/servo_setpoint_t.hpp"
+
+namespace rrr::sim {
+
+struct StageNodeParams {
+  PlantParams plant{};
+  int64_t camera_period_us = 33333;    // 30 fps
+  int64_t setpoint_timeout_us = 20000; // drives hold when the controller falls silent
+  int64_t boot_id = 1;
+  bool publish_truth = true;
+};
+
+class StageNode : public runtime::Node {
+ public:
+  StageNode(lcm::LCM& lcm, const StageNodeParams& p);
+  const char* name() const override { return "stage"; }
+  int8_t id() const override;
+  void tick(int64_t t_us) override;
+
+  const PlantState& plant() const { return state_; }
+
+ private:
+  lcm::LCM& lcm_;
+  StageNodeParams p_;
+  PlantState state_;
+  runtime::Inbox<rrr_msgs::servo_setpoint_t> setpoints_;
+  std::array<int32_t, 3> setpoint_{};
+  bool enabled_ = false;
+  int64_t last_setpoint_us_ = INT64_MIN / 2;
+  int64_t last_setpoint_seq_ = -1;
+  int64_t next_frame_us_ = 0;
+  int64_t seq_ = 0, frame_seq_ = 0;
+};
+
+}  // namespace rrr::sim
