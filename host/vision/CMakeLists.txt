@@ -1,0 +1,20 @@
+# Vision layer: LED marker measurement, planar pose, camera and stage calibration, and the
+# synthetic camera that stands in for the real one in the simulator and the tests.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+
+add_library(rrr_vision
+  src/camera_model.cpp
+  src/renderer.cpp
+  src/detector.cpp
+  src/pose.cpp
+  src/calibration.cpp
+  src/frame_source.cpp
+)
+add_library(rrr::vision ALIAS rrr_vision)
+target_include_directories(rrr_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(rrr_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(rrr_vision PUBLIC rrr::common Eigen3::Eigen ${OpenCV_LIBS})
+# The coarse scan and the centroid loops are the hot path of every frame; -O3 lets GCC
+# vectorise them without changing the project's build type.
+set_source_files_properties(src/detector.cpp src/renderer.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+rrr_strict(rrr_vision)

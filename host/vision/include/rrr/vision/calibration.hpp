@@ -1,0 +1,72 @@
+// Calibration procedures: camera intrinsics by Zhang's method (OpenCV) from board views, and
+// the stage calibration (pixel_to_stage and the marker layout) from a reference dot plate and
+// frames of the platform at home. Images in, calibration out: never takes commanded poses, so
+// an error in the stage's control model cannot enter the vision calibration.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "rrr/vision/camera_model.hpp"
+#include "rrr/vision/detector.hpp"
+#include "rrr/vision/stage_calibration.hpp"
+
+namespace rrr::vision {
+
+struct BoardSpec {
+  enum class Kind { chessboard, circles } kind = Kind::chessboard;
+  int cols = 9, rows = 6;             // inner corners (chessboard) or circles per row / column
+  double square_mm = 25;              // square side or circle pitch
+};
+
+struct CameraCalibrationResult {
+  CameraCalibration camera;
+  double rms_px = 0;                  // RMS reprojection error (OpenCV's return value)
+  std::vector<int> used;              // indices of the images whose board was found
+  std::vector<int> not_found;         // indices of the images where it was not
+  std::vector<double> per_view_rms_px;
+};
+
+// Progress callback: (images done, images total).
+using Progress = std::function<void(int, int)>;
+
+// Zhang's method through cv::calibrateCamera (k1, k2, p1, p2, k3). Board corners found with
+// findChessboardCornersSB (or findCirclesGrid). Throws std::runtime_error with fewer than 3
+// usable views or images of differing size.
+CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const BoardSpec& board,
+                                         const Progress& progress = {});
+
+struct PlateSpec {
+  int cols = 17, rows = 17;
+  double pitch_mm = 10;
+};
+
+struct StageCalibrationResult {
+  StageCalibration stage;
+  std::vector<double> plate_residual_mm;   // per dot, |fit - nominal|
+  double plate_residual_max_mm = 0;
+  Eigen::Vector2d home_mm{0, 0};           // LED centroid at home, stage frame
+  std::vector<double> check_residual_rms_mm;  // rigid-fit residual per check frame
+};
+
+// Stage calibration (the paper's hand-eye step, solved as the planar problem it is):
+//  1. the reference dot plate, lying in the marker plane on the base's datum, defines the stage
+//     frame: its centre dot is the origin, +x its row direction nearest image +u, +y its column
+//     direction nearest image -v. pixel_to_stage is the least-squares affine map from the
+//     undistorted dot centroids to their nominal positions (a similarity, eq. 11, plus any
+//     residual aspect ratio of the intrinsics);
+//  2. frames of the platform at its home position (joints at their home switches) give the
+//     layout: LED positions relative to their centroid, axes of the platform frame = stage axes
+//     at home, markers in canonical order (canonical_marker_order);
+//  3. optional check frames at other poses give the rigid-fit residual (layout consistency).
+// Throws std::runtime_error naming the image and the problem.
+StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
+                                       const cv::Mat& plate_image,
+                                       const std::vector<cv::Mat>& home_frames,
+                                       const std::vector<cv::Mat>& check_frames,
+                                       const DetectorConfig& detector = {});
+
+}  // namespace rrr::vision

@@ -1,0 +1,82 @@
+// Where frames come from: image files (PNG, TIFF, BMP, 8/16-bit mono), video files and V4L2
+// devices through cv::VideoCapture, and the synthetic camera. The measurement sees only
+// cv::Mat, so a real camera replaces the synthetic one without touching it. Sources never
+// convert colour or depth silently: a frame the measurement cannot use comes with a reason.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "rrr/kinematics.hpp"
+#include "rrr/vision/renderer.hpp"
+
+namespace rrr::vision {
+
+struct Frame {
+  cv::Mat image;                      // CV_8UC1 or CV_16UC1 when `reason` is empty
+  std::string name;                   // file name, "video:N", "synthetic:N"
+  std::int64_t index = 0;
+  std::string reason;                 // why the frame is unusable; empty if usable
+};
+
+// "" if `image` is a usable frame of width x height (0: any size), otherwise the reason.
+std::string check_frame(const cv::Mat& image, int width, int height);
+
+// Reads one image file unchanged (no colour or depth conversion), then check_frame.
+Frame load_frame_file(const std::string& path, int width = 0, int height = 0);
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // Next frame; false at the end of the source. A frame with a reason is still returned.
+  virtual bool next(Frame& out) = 0;
+};
+
+class ImageFileSource : public FrameSource {
+ public:
+  ImageFileSource(std::vector<std::string> paths, int width = 0, int height = 0);
+  bool next(Frame& out) override;
+
+ private:
+  std::vector<std::string> paths_;
+  int width_, height_;
+  size_t i_ = 0;
+};
+
+// A video file, or a V4L2 device given as "/dev/videoN" or "N". Colour devices are read as
+// their luminance (CAP_PROP_CONVERT_RGB off where the driver allows, grey conversion
+// otherwise, and the frame's name says so).
+class VideoSource : public FrameSource {
+ public:
+  explicit VideoSource(const std::string& path_or_device, int width = 0, int height = 0);
+  bool is_open() const { return cap_.isOpened(); }
+  bool next(Frame& out) override;
+
+ private:
+  cv::VideoCapture cap_;
+  std::string name_;
+  int width_, height_;
+  std::int64_t n_ = 0;
+};
+
+// The synthetic camera: frame k shows the platform at pose_at(k) with noise seed seed0 + k.
+class SyntheticSource : public FrameSource {
+ public:
+  SyntheticSource(RenderConfig cfg, std::function<Pose(std::int64_t)> pose_at, std::uint64_t seed0,
+                  std::int64_t count = -1);
+  bool next(Frame& out) override;
+
+ private:
+  RenderConfig cfg_;
+  std::function<Pose(std::int64_t)> pose_at_;
+  std::uint64_t seed0_;
+  std::int64_t count_, n_ = 0;
+};
+
+}  // namespace rrr::vision

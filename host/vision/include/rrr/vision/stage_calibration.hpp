@@ -1,0 +1,38 @@
+// The stage calibration: how undistorted pixels map to the stage frame (eq. 11 of the paper,
+// a planar map: see ERRATA.md) and where the LEDs sit on the platform. Data and file I/O only;
+// how it is measured lives in calibration.hpp. Never depends on the stage's control model.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace rrr::vision {
+
+// The stage frame is the frame of the reference dot plate (see docs/vision.md): origin at its
+// centre dot, +x along its rows, +y 90 deg counter-clockwise of +x seen from the camera side.
+// The platform frame is the marker plate's: origin at the centroid of the three LEDs, axes
+// parallel to the stage's when the platform is at its home position.
+struct StageCalibration {
+  // [x_mm y_mm]^T = pixel_to_stage * [u_px v_px 1]^T for an undistorted pixel, marker plane.
+  Eigen::Matrix<double, 2, 3> pixel_to_stage = Eigen::Matrix<double, 2, 3>::Zero();
+  // LED positions in the platform frame, mm, in the order the measurement reports them.
+  std::vector<Eigen::Vector2d> marker_layout_mm;
+  // Provenance and quality, written by the calibration and carried along.
+  std::string reference = "";          // what physical reference defined the stage frame
+  double plate_residual_rms_mm = 0;    // RMS residual of the dot-plate fit
+  double layout_residual_rms_mm = 0;   // RMS residual of the layout over the check frames
+  int plate_dots = 0;                  // dots used in the plate fit
+  int layout_frames = 0;               // home frames averaged for the layout
+};
+
+// Scale of pixel_to_stage: sqrt(|det|) of its 2x2 part, mm per undistorted pixel.
+double mm_per_px(const StageCalibration& stage);
+
+// OpenCV FileStorage YAML: pixel_to_stage (2x3), marker_layout (Nx2, mm) and the provenance
+// fields above. Throws std::runtime_error naming the file and the key on a malformed file.
+StageCalibration load_stage_calibration(const std::string& path);
+void save_stage_calibration(const StageCalibration& stage, const std::string& path);
+
+}  // namespace rrr::vision

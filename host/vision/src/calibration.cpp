@@ -1,0 +1,228 @@
+#include "rrr/vision/calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "rrr/vision/pose.hpp"
+
+namespace rrr::vision {
+
+CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const BoardSpec& board,
+                                         const Progress& progress) {
+  CameraCalibrationResult res;
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  std::vector<cv::Point3f> grid;
+  for (int j = 0; j < board.rows; ++j)
+    for (int i = 0; i < board.cols; ++i)
+      grid.emplace_back(float(i * board.square_mm), float(j * board.square_mm), 0.f);
+  cv::Size size;
+  const cv::Size pattern(board.cols, board.rows);
+  for (size_t k = 0; k < images.size(); ++k) {
+    if (progress) progress(int(k), int(images.size()));
+    cv::Mat g = images[k];
+    if (g.empty()) {
+      res.not_found.push_back(int(k));
+      continue;
+    }
+    if (size.area() == 0) size = g.size();
+    if (g.size() != size) throw std::runtime_error("calibration images differ in size");
+    if (g.channels() == 3) cv::cvtColor(g, g, cv::COLOR_BGR2GRAY);
+    if (g.depth() == CV_16U) g.convertTo(g, CV_8U, 1.0 / 257);
+    std::vector<cv::Point2f> corners;
+    bool found = false;
+    if (board.kind == BoardSpec::Kind::chessboard) {
+      found = cv::findChessboardCornersSB(g, pattern, corners,
+                                          cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
+    } else {
+      found = cv::findCirclesGrid(g, pattern, corners, cv::CALIB_CB_SYMMETRIC_GRID);
+    }
+    if (!found) {
+      res.not_found.push_back(int(k));
+      continue;
+    }
+    res.used.push_back(int(k));
+    object.push_back(grid);
+    image.push_back(corners);
+  }
+  if (progress) progress(int(images.size()), int(images.size()));
+  if (object.size() < 3)
+    throw std::runtime_error("board found in " + std::to_string(object.size()) +
+                             " images; Zhang's method needs at least 3");
+  cv::Mat K, D, std_in, std_ex, per_view;
+  std::vector<cv::Mat> rv, tv;
+  res.rms_px = cv::calibrateCamera(object, image, size, K, D, rv, tv, std_in, std_ex, per_view, 0,
+                                   cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+  res.camera.image_width = size.width;
+  res.camera.image_height = size.height;
+  res.camera.fx_px = K.at<double>(0, 0);
+  res.camera.fy_px = K.at<double>(1, 1);
+  res.camera.cx_px = K.at<double>(0, 2);
+  res.camera.cy_px = K.at<double>(1, 2);
+  for (int i = 0; i < 5 && i < int(D.total()); ++i) res.camera.dist[size_t(i)] = D.at<double>(i);
+  res.camera.avg_reprojection_error_px = res.rms_px;
+  for (int i = 0; i < per_view.rows; ++i) res.per_view_rms_px.push_back(per_view.at<double>(i));
+  return res;
+}
+
+namespace {
+
+std::vector<Blob> detect_all(const cv::Mat& img, DetectorConfig cfg, int max_blobs) {
+  cfg.max_candidates = max_blobs;
+  DetectScratch s;
+  Detection d;
+  detect_blobs(img, cfg, s, d);
+  if (d.check == FrameCheck::empty) throw std::runtime_error("empty image");
+  if (d.check == FrameCheck::bad_type) throw std::runtime_error("not a mono 8- or 16-bit image");
+  if (d.check == FrameCheck::saturated) throw std::runtime_error("saturated image");
+  if (d.too_many) throw std::runtime_error("more than " + std::to_string(max_blobs) + " blobs");
+  return d.blobs;
+}
+
+}  // namespace
+
+StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
+                                       const cv::Mat& plate_image,
+                                       const std::vector<cv::Mat>& home_frames,
+                                       const std::vector<cv::Mat>& check_frames,
+                                       const DetectorConfig& detector) {
+  StageCalibrationResult res;
+  const int n_dots = plate.cols * plate.rows;
+  // 1. Plate: undistorted dot centroids, indexed on the grid.
+  std::vector<Blob> dots;
+  try {
+    dots = detect_all(plate_image, detector, n_dots + 8);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("plate image: ") + e.what());
+  }
+  if (int(dots.size()) != n_dots)
+    throw std::runtime_error("plate image: found " + std::to_string(dots.size()) + " dots, the plate has " +
+                             std::to_string(n_dots) + " (the whole plate must be in view)");
+  std::vector<Eigen::Vector2d> pu;
+  Eigen::Vector2d mean(0, 0);
+  for (const auto& b : dots) {
+    pu.push_back(undistort_pixel(camera, b.p_image_px));
+    mean += pu.back();
+  }
+  mean /= double(pu.size());
+  auto nearest = [&](const Eigen::Vector2d& q, size_t skip) {
+    size_t best = 0;
+    double bd = 1e300;
+    for (size_t i = 0; i < pu.size(); ++i)
+      if (i != skip && (pu[i] - q).norm() < bd) {
+        bd = (pu[i] - q).norm();
+        best = i;
+      }
+    return best;
+  };
+  const size_t c0 = nearest(mean, size_t(-1));
+  // The four neighbours of the centre dot; +x nearest image +u, +y nearest image -v.
+  std::vector<std::pair<double, size_t>> nb;
+  for (size_t i = 0; i < pu.size(); ++i)
+    if (i != c0) nb.emplace_back((pu[i] - pu[c0]).norm(), i);
+  std::sort(nb.begin(), nb.end());
+  Eigen::Vector2d ax(0, 0), ay(0, 0);
+  double best_x = -2, best_y = -2;
+  for (size_t k = 0; k < 4 && k < nb.size(); ++k) {
+    const Eigen::Vector2d d = pu[nb[k].second] - pu[c0];
+    const double cx = d.normalized().x(), cy = -d.normalized().y();
+    if (cx > best_x) {
+      best_x = cx;
+      ax = d;
+    }
+    if (cy > best_y) {
+      best_y = cy;
+      ay = d;
+    }
+  }
+  Eigen::Matrix2d A;
+  A.col(0) = ax;
+  A.col(1) = ay;
+  if (std::abs(A.determinant()) < 1e-6 * ax.squaredNorm())
+    throw std::runtime_error("plate image: cannot find the grid directions");
+  const Eigen::Matrix2d Ainv = A.inverse();
+  const int hc = (plate.cols - 1) / 2, hr = (plate.rows - 1) / 2;
+  std::vector<char> taken(size_t(n_dots), 0);
+  Eigen::MatrixXd X(n_dots, 3);
+  Eigen::MatrixXd Y(n_dots, 2);
+  for (size_t i = 0; i < pu.size(); ++i) {
+    // Grid steps are not uniform in pixels far from the centre only through distortion, which
+    // is removed; the remaining map is affine, so rounding the affine index is exact.
+    const Eigen::Vector2d k = Ainv * (pu[i] - pu[c0]);
+    const long ki = std::lround(k.x()), kj = std::lround(k.y());
+    if (std::abs(k.x() - double(ki)) > 0.25 || std::abs(k.y() - double(kj)) > 0.25 || std::abs(ki) > hc ||
+        std::abs(kj) > hr)
+      throw std::runtime_error("plate image: a dot is off the grid");
+    const size_t slot = size_t((kj + hr) * plate.cols + (ki + hc));
+    if (taken[slot]) throw std::runtime_error("plate image: two dots on one grid node");
+    taken[slot] = 1;
+    X.row(long(i)) << pu[i].x(), pu[i].y(), 1;
+    Y.row(long(i)) << double(ki) * plate.pitch_mm, double(kj) * plate.pitch_mm;
+  }
+  // Least-squares affine map, solved in a centred, scaled basis for conditioning.
+  const Eigen::MatrixXd Mt = X.colPivHouseholderQr().solve(Y);  // 3x2
+  StageCalibration& st = res.stage;
+  st.pixel_to_stage = Mt.transpose();
+  const Eigen::MatrixXd R = X * Mt - Y;
+  double ss = 0;
+  for (long i = 0; i < R.rows(); ++i) {
+    const double r = R.row(i).norm();
+    res.plate_residual_mm.push_back(r);
+    res.plate_residual_max_mm = std::max(res.plate_residual_max_mm, r);
+    ss += r * r;
+  }
+  st.plate_residual_rms_mm = std::sqrt(ss / double(R.rows()));
+  st.plate_dots = n_dots;
+  st.reference = "dot plate " + std::to_string(plate.cols) + "x" + std::to_string(plate.rows) + " pitch " +
+                 std::to_string(plate.pitch_mm) + " mm: origin its centre dot, +x its rows";
+
+  // 2. Layout from the home frames.
+  if (home_frames.empty()) throw std::runtime_error("no home frames: the layout needs at least one");
+  std::vector<Eigen::Vector2d> acc(3, Eigen::Vector2d::Zero());
+  for (size_t f = 0; f < home_frames.size(); ++f) {
+    std::vector<Blob> b;
+    try {
+      b = detect_all(home_frames[f], detector, 8);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("home frame " + std::to_string(f) + ": " + e.what());
+    }
+    if (b.size() != 3)
+      throw std::runtime_error("home frame " + std::to_string(f) + ": found " + std::to_string(b.size()) +
+                               " marker-like blobs, need exactly 3");
+    std::vector<Eigen::Vector2d> p;
+    for (const auto& x : b) p.push_back(pixel_to_stage(st, undistort_pixel(camera, x.p_image_px)));
+    const auto order = canonical_marker_order(p);
+    for (size_t k = 0; k < 3; ++k) acc[k] += p[size_t(order[k])];
+  }
+  Eigen::Vector2d centre(0, 0);
+  for (auto& a : acc) {
+    a /= double(home_frames.size());
+    centre += a / 3.0;
+  }
+  st.marker_layout_mm.clear();
+  for (const auto& a : acc) st.marker_layout_mm.push_back(a - centre);
+  st.layout_frames = int(home_frames.size());
+  res.home_mm = centre;
+
+  // 3. Check frames: the layout must fit rigidly everywhere.
+  VisionModel model{camera, st, MeasureConfig{}};
+  model.config.detector = detector;
+  MeasureState state;
+  double ss2 = 0;
+  for (size_t f = 0; f < check_frames.size(); ++f) {
+    const Measurement m = measure_frame(check_frames[f], model, state);
+    if (m.status != MeasureStatus::ok)
+      throw std::runtime_error("check frame " + std::to_string(f) + ": " + m.status_text());
+    res.check_residual_rms_mm.push_back(m.residual_rms_mm);
+    ss2 += m.residual_rms_mm * m.residual_rms_mm;
+  }
+  st.layout_residual_rms_mm = check_frames.empty() ? 0 : std::sqrt(ss2 / double(check_frames.size()));
+  return res;
+}
+
+}  // namespace rrr::vision

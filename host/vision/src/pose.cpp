@@ -1,0 +1,352 @@
+#include "rrr/vision/pose.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include <opencv2/core/persistence.hpp>
+
+namespace rrr::vision {
+
+const char* to_string(MeasureStatus s) {
+  switch (s) {
+    case MeasureStatus::ok: return "ok";
+    case MeasureStatus::two_markers: return "two_markers";
+    case MeasureStatus::no_pose: return "no_pose";
+  }
+  return "no_pose";
+}
+
+double Measurement::sigma_x_mm() const { return std::sqrt(covariance(0, 0)); }
+double Measurement::sigma_y_mm() const { return std::sqrt(covariance(1, 1)); }
+double Measurement::sigma_phi_rad() const { return std::sqrt(covariance(2, 2)); }
+std::string Measurement::status_text() const {
+  if (status == MeasureStatus::no_pose) return "no_pose: " + reason;
+  return to_string(status);
+}
+
+double mm_per_px(const StageCalibration& stage) {
+  return std::sqrt(std::abs(stage.pixel_to_stage.leftCols<2>().determinant()));
+}
+
+Eigen::Vector2d pixel_to_stage(const StageCalibration& stage, const Eigen::Vector2d& p) {
+  return stage.pixel_to_stage * Eigen::Vector3d(p.x(), p.y(), 1);
+}
+
+Pose fit_rigid(const std::vector<Eigen::Vector2d>& l, const std::vector<Eigen::Vector2d>& p,
+               double* residual_rms_mm) {
+  const size_t n = l.size();
+  Eigen::Vector2d lc(0, 0), pc(0, 0);
+  for (size_t k = 0; k < n; ++k) {
+    lc += l[k];
+    pc += p[k];
+  }
+  lc /= double(n);
+  pc /= double(n);
+  double sdot = 0, scross = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector2d a = l[k] - lc, b = p[k] - pc;
+    sdot += a.dot(b);
+    scross += a.x() * b.y() - a.y() * b.x();
+  }
+  const double phi = std::atan2(scross, sdot);
+  Eigen::Matrix2d R;
+  R << std::cos(phi), -std::sin(phi), std::sin(phi), std::cos(phi);
+  const Eigen::Vector2d t = pc - R * lc;
+  if (residual_rms_mm) {
+    double ss = 0;
+    for (size_t k = 0; k < n; ++k) ss += (R * l[k] + t - p[k]).squaredNorm();
+    *residual_rms_mm = std::sqrt(ss / double(n));
+  }
+  return {t.x(), t.y(), phi};
+}
+
+std::vector<int> canonical_marker_order(const std::vector<Eigen::Vector2d>& p) {
+  if (p.size() != 3) throw std::invalid_argument("canonical_marker_order needs three points");
+  // Side opposite vertex k joins the other two.
+  std::vector<double> opp(3);
+  for (int k = 0; k < 3; ++k) opp[size_t(k)] = (p[size_t((k + 1) % 3)] - p[size_t((k + 2) % 3)]).norm();
+  std::vector<int> idx{0, 1, 2};
+  std::sort(idx.begin(), idx.end(), [&](int a, int b) { return opp[size_t(a)] > opp[size_t(b)]; });
+  return idx;
+}
+
+namespace {
+
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+void fail(Measurement& m, const std::string& why) {
+  m.status = MeasureStatus::no_pose;
+  m.reason = why;
+}
+
+// Pose, residual and covariance from the identified markers.
+void solve_pose(const VisionModel& model, Measurement& m) {
+  std::vector<Eigen::Vector2d> l, p;
+  std::vector<double> s;
+  const double scale = mm_per_px(model.stage);
+  for (size_t k = 0; k < m.marker.size(); ++k)
+    if (m.marker[k].found) {
+      l.push_back(model.stage.marker_layout_mm[k]);
+      p.push_back(m.marker[k].p_stage_mm);
+      s.push_back(std::max(m.marker[k].sigma_px, 1e-6) * scale);
+    }
+  m.markers = static_cast<int>(l.size());
+  m.X_stage_platform = fit_rigid(l, p, &m.residual_rms_mm);
+  // Linearised covariance (J^T W J)^-1 for independent isotropic marker errors.
+  const double c = std::cos(m.X_stage_platform.phi_rad), sn = std::sin(m.X_stage_platform.phi_rad);
+  Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
+  for (size_t k = 0; k < l.size(); ++k) {
+    Eigen::Matrix<double, 2, 3> J;
+    J << 1, 0, -(sn * l[k].x() + c * l[k].y()), 0, 1, c * l[k].x() - sn * l[k].y();
+    N += J.transpose() * J / (s[k] * s[k]);
+  }
+  m.covariance = N.inverse();
+  m.status = l.size() >= 3 ? MeasureStatus::ok : MeasureStatus::two_markers;
+  m.reason.clear();
+}
+
+// Identification: which blobs are which markers. Returns false (and sets the reason) when no
+// unique assignment exists.
+bool identify(const VisionModel& model, const std::vector<Blob>& blobs, double phi_prior,
+              Measurement& m) {
+  const auto& L = model.stage.marker_layout_mm;
+  const size_t nl = L.size(), nb = blobs.size();
+  const double tol = model.config.layout_tolerance_mm;
+  std::vector<Eigen::Vector2d> ps(nb), pu(nb);
+  for (size_t i = 0; i < nb; ++i) {
+    pu[i] = undistort_pixel(model.camera, blobs[i].p_image_px);
+    ps[i] = pixel_to_stage(model.stage, pu[i]);
+  }
+  auto set_marker = [&](size_t k, size_t i) {
+    auto& mk = m.marker[k];
+    mk.found = true;
+    mk.p_image_px = blobs[i].p_image_px;
+    mk.p_undist_px = pu[i];
+    mk.p_stage_mm = ps[i];
+    mk.sigma_px = blobs[i].centroid_sigma_px;
+    mk.flux_dn = blobs[i].flux_dn;
+  };
+  auto dist_ok = [&](size_t i, size_t j, size_t a, size_t b) {
+    return std::abs((ps[i] - ps[j]).norm() - (L[a] - L[b]).norm()) < tol;
+  };
+  if (nl == 3 && nb >= 3) {
+    const double hand = cross(L[1] - L[0], L[2] - L[0]);
+    int matches = 0;
+    size_t best[3] = {0, 0, 0};
+    for (size_t i = 0; i < nb; ++i)
+      for (size_t j = 0; j < nb; ++j) {
+        if (j == i || !dist_ok(i, j, 0, 1)) continue;
+        for (size_t k = 0; k < nb; ++k) {
+          if (k == i || k == j || !dist_ok(i, k, 0, 2) || !dist_ok(j, k, 1, 2)) continue;
+          if (cross(ps[j] - ps[i], ps[k] - ps[i]) * hand <= 0) continue;
+          ++matches;
+          best[0] = i;
+          best[1] = j;
+          best[2] = k;
+        }
+      }
+    if (matches == 1) {
+      for (size_t k = 0; k < 3; ++k) set_marker(k, best[k]);
+      return true;
+    }
+    if (matches > 1) {
+      fail(m, "ambiguous (" + std::to_string(matches) + " layout matches)");
+      return false;
+    }
+  }
+  if (nb < 2) {
+    fail(m, "fewer than two markers");
+    return false;
+  }
+  // Two markers: a blob pair whose distance is one of the layout's sides; its direction fixes
+  // which end is which up to 180 deg, settled by the orientation prior.
+  int matches = 0;
+  size_t bi = 0, bj = 0, ba = 0, bb = 0;
+  for (size_t a = 0; a < nl; ++a)
+    for (size_t b = 0; b < nl; ++b) {
+      if (a == b) continue;
+      for (size_t i = 0; i < nb; ++i)
+        for (size_t j = 0; j < nb; ++j) {
+          if (i == j || !dist_ok(i, j, a, b)) continue;
+          const Eigen::Vector2d dl = L[b] - L[a], dp = ps[j] - ps[i];
+          const double phi = std::atan2(cross(dl, dp), dl.dot(dp));
+          const double off = std::abs(std::remainder(phi - phi_prior, 2 * 3.14159265358979));
+          if (off > model.config.max_phi_offset_rad) continue;
+          ++matches;
+          bi = i;
+          bj = j;
+          ba = a;
+          bb = b;
+        }
+    }
+  if (matches == 1) {
+    set_marker(ba, bi);
+    set_marker(bb, bj);
+    return true;
+  }
+  if (matches > 1) {
+    fail(m, "ambiguous (" + std::to_string(matches) + " marker pairs match)");
+    return false;
+  }
+  fail(m, "no layout match (" + std::to_string(nb) + " blobs)");
+  return false;
+}
+
+std::string rejected_text(const Detection& d) {
+  std::ostringstream o;
+  o << d.rejected() << " rejected: " << d.rejected_small << " small, " << d.rejected_large
+    << " large, " << d.rejected_shape << " elongated, " << d.rejected_edge << " at edge";
+  return o.str();
+}
+
+bool frame_ok(const cv::Mat& frame, const VisionModel& model, Measurement& m) {
+  if (frame.empty()) {
+    fail(m, "empty frame");
+    return false;
+  }
+  if (frame.channels() != 1 || (frame.depth() != CV_8U && frame.depth() != CV_16U)) {
+    fail(m, "not a mono 8- or 16-bit image");
+    return false;
+  }
+  if (frame.cols != model.camera.image_width || frame.rows != model.camera.image_height) {
+    fail(m, "image is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+                ", camera calibration is " + std::to_string(model.camera.image_width) + "x" +
+                std::to_string(model.camera.image_height));
+    return false;
+  }
+  return true;
+}
+
+void remember(const Measurement& m, MeasureState& st) {
+  if (m.status == MeasureStatus::no_pose || m.markers < 3) {
+    st.have_track = false;  // a partial view re-searches the whole frame next time
+    return;
+  }
+  st.have_track = true;
+  st.last_px.resize(m.marker.size());
+  for (size_t k = 0; k < m.marker.size(); ++k) st.last_px[k] = m.marker[k].p_image_px;
+  st.last_phi_rad = m.X_stage_platform.phi_rad;
+}
+
+bool try_track(const cv::Mat& frame, const VisionModel& model, MeasureState& st, Measurement& m) {
+  const int h = model.config.track_half_window_px;
+  st.windows.clear();
+  for (const auto& p : st.last_px)
+    st.windows.emplace_back(static_cast<int>(std::lround(p.x())) - h,
+                            static_cast<int>(std::lround(p.y())) - h, 2 * h + 1, 2 * h + 1);
+  detect_in_windows(frame, model.config.detector, st.windows, st.background_dn, st.noise_dn,
+                    st.threshold_dn, st.scratch, st.detection, st.found);
+  for (bool f : st.found)
+    if (!f) return false;
+  // The windows hold one blob each; they must still form the plate, in the same order.
+  Measurement t = m;
+  if (!identify(model, st.detection.blobs, st.last_phi_rad, t)) return false;
+  for (size_t k = 0; k < t.marker.size(); ++k)
+    if ((t.marker[k].p_image_px - st.detection.blobs[k].p_image_px).norm() > 1e-9) return false;
+  m = t;
+  m.blobs = static_cast<int>(st.detection.blobs.size());
+  m.rejected = 0;
+  m.tracked = true;
+  return true;
+}
+
+}  // namespace
+
+Measurement measure_frame(const cv::Mat& frame, const VisionModel& model, MeasureState& st, bool track) {
+  Measurement m;
+  m.marker.assign(model.stage.marker_layout_mm.size(), MarkerMeasurement{});
+  if (!frame_ok(frame, model, m)) {
+    st.have_track = false;
+    return m;
+  }
+  if (track && st.have_track && st.last_px.size() == m.marker.size() && try_track(frame, model, st, m)) {
+    m.threshold_dn = st.threshold_dn;
+    m.background_dn = st.background_dn;
+    m.noise_dn = st.noise_dn;
+    solve_pose(model, m);
+    remember(m, st);
+    return m;
+  }
+  for (auto& mk : m.marker) mk = MarkerMeasurement{};
+  Detection& d = st.detection;
+  detect_blobs(frame, model.config.detector, st.scratch, d);
+  m.threshold_dn = st.threshold_dn = d.threshold_dn;
+  m.background_dn = st.background_dn = d.background_dn;
+  m.noise_dn = st.noise_dn = d.noise_dn;
+  m.blobs = static_cast<int>(d.blobs.size());
+  if (d.check == FrameCheck::saturated) {
+    fail(m, "saturated frame");
+  } else if (d.too_many) {
+    fail(m, "too many blobs (over " + std::to_string(model.config.detector.max_candidates) + ")");
+  } else if (d.bright_regions == 0) {
+    fail(m, "no blobs above threshold");
+  } else if (d.blobs.empty()) {
+    fail(m, "no marker-like blobs (" + rejected_text(d) + ")");
+  } else {
+    const double prior = track && st.have_track ? st.last_phi_rad : model.config.phi_prior_rad;
+    if (identify(model, d.blobs, prior, m)) solve_pose(model, m);
+  }
+  m.rejected = d.bright_regions - m.markers;
+  remember(m, st);
+  return m;
+}
+
+// ---- stage calibration file ----
+
+StageCalibration load_stage_calibration(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception&) {
+    throw std::runtime_error(path + ": not an OpenCV YAML stage calibration");
+  }
+  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot open stage calibration");
+  cv::Mat M, L;
+  if (fs["pixel_to_stage"].empty()) throw std::runtime_error(path + ": missing key 'pixel_to_stage'");
+  if (fs["marker_layout"].empty()) throw std::runtime_error(path + ": missing key 'marker_layout'");
+  fs["pixel_to_stage"] >> M;
+  fs["marker_layout"] >> L;
+  if (M.rows != 2 || M.cols != 3) throw std::runtime_error(path + ": pixel_to_stage is not 2x3");
+  if (L.cols != 2 || L.rows < 2) throw std::runtime_error(path + ": marker_layout is not Nx2, N >= 2");
+  M.convertTo(M, CV_64F);
+  L.convertTo(L, CV_64F);
+  StageCalibration st;
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 3; ++c) st.pixel_to_stage(r, c) = M.at<double>(r, c);
+  for (int r = 0; r < L.rows; ++r) st.marker_layout_mm.emplace_back(L.at<double>(r, 0), L.at<double>(r, 1));
+  if (!(std::abs(st.pixel_to_stage.leftCols<2>().determinant()) > 0))
+    throw std::runtime_error(path + ": pixel_to_stage is singular");
+  if (!fs["reference"].empty()) st.reference = static_cast<std::string>(fs["reference"]);
+  if (!fs["plate_residual_rms_mm"].empty()) st.plate_residual_rms_mm = static_cast<double>(fs["plate_residual_rms_mm"]);
+  if (!fs["layout_residual_rms_mm"].empty()) st.layout_residual_rms_mm = static_cast<double>(fs["layout_residual_rms_mm"]);
+  if (!fs["plate_dots"].empty()) st.plate_dots = static_cast<int>(fs["plate_dots"]);
+  if (!fs["layout_frames"].empty()) st.layout_frames = static_cast<int>(fs["layout_frames"]);
+  return st;
+}
+
+void save_stage_calibration(const StageCalibration& st, const std::string& path) {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot write stage calibration");
+  cv::Mat M(2, 3, CV_64F), L(static_cast<int>(st.marker_layout_mm.size()), 2, CV_64F);
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 3; ++c) M.at<double>(r, c) = st.pixel_to_stage(r, c);
+  for (int r = 0; r < L.rows; ++r) {
+    L.at<double>(r, 0) = st.marker_layout_mm[size_t(r)].x();
+    L.at<double>(r, 1) = st.marker_layout_mm[size_t(r)].y();
+  }
+  fs.writeComment("[x_mm y_mm]^T = pixel_to_stage [u v 1]^T, undistorted pixel, marker plane");
+  fs << "pixel_to_stage" << M;
+  fs.writeComment("LEDs in the platform frame, mm, in measurement order");
+  fs << "marker_layout" << L;
+  fs << "mm_per_px" << mm_per_px(st);
+  fs << "reference" << st.reference;
+  fs << "plate_residual_rms_mm" << st.plate_residual_rms_mm;
+  fs << "layout_residual_rms_mm" << st.layout_residual_rms_mm;
+  fs << "plate_dots" << st.plate_dots << "layout_frames" << st.layout_frames;
+}
+
+}  // namespace rrr::vision

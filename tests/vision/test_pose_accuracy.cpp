@@ -1,0 +1,177 @@
+// Accuracy of the measurement on the default synthetic scene (the "must show"):
+// repeatability over 1,000 static frames, centroid error beside the Cramer-Rao bound, and the
+// error against the true pose over the test square, lens distortion on and corrected.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "rrr/vision/pose.hpp"
+#include "rrr/vision/renderer.hpp"
+
+namespace rrr::vision {
+namespace {
+
+// Renders only windows around the markers into a full-size frame. test_renderer.cpp proves a
+// window's pixels equal the full frame's, so this is the full frame wherever the windows reach,
+// and tracking mode reads nothing outside them.
+struct WindowedFrames {
+  RenderConfig cfg;
+  cv::Mat frame;
+  std::vector<cv::Rect> rois;
+  // full_first: start from a whole rendered frame; otherwise from black outside the windows
+  // (the first, whole-frame detection then sees a darker background, which only its threshold
+  // uses: the centroid takes its background from a ring around each blob).
+  WindowedFrames(const RenderConfig& c, const Pose& pose, bool full_first) : cfg(c) {
+    frame = full_first ? render_frame(cfg, pose, 12345)
+                       : cv::Mat(cfg.camera.image_height, cfg.camera.image_width, CV_8U, cv::Scalar(0));
+    for (const auto& p : marker_image_truth(cfg, pose))
+      rois.emplace_back(int(p.x()) - 40, int(p.y()) - 40, 81, 81);
+  }
+  const cv::Mat& render(const Pose& pose, std::uint64_t seed) {
+    for (const auto& r : rois) render_frame(cfg, pose, seed, r).copyTo(frame(r));
+    return frame;
+  }
+};
+
+VisionModel true_model(const RenderConfig& cfg) {
+  VisionModel m{true_camera_calibration(cfg), true_stage_calibration(cfg), MeasureConfig{}};
+  m.config.detector.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
+  return m;
+}
+
+struct Stats {
+  double n = 0, s = 0, ss = 0;
+  void add(double x) { n += 1; s += x; ss += x * x; }
+  double mean() const { return s / n; }
+  double sd() const { return std::sqrt(std::max(0.0, ss / n - mean() * mean()) * n / (n - 1)); }
+};
+
+TEST(PoseAccuracy, ThousandStaticFramesRepeatabilityAndCentroidVsCramerRao) {
+  const RenderConfig cfg = default_render_config();
+  const Pose truth{31.4, -22.7, 0.0523};
+  const VisionModel model = true_model(cfg);
+  WindowedFrames wf(cfg, truth, true);
+  MeasureState st;
+  const auto uv_true = marker_image_truth(cfg, truth);
+  Stats x, y, phi, eu[3], ev[3], mom[3];
+  for (int k = 0; k < 1000; ++k) {
+    const Measurement m = measure_frame(wf.render(truth, 1000 + std::uint64_t(k)), model, st, true);
+    ASSERT_EQ(m.status, MeasureStatus::ok) << "frame " << k << ": " << m.status_text();
+    ASSERT_TRUE(k == 0 || m.tracked) << "frame " << k;
+    x.add(m.X_stage_platform.x_mm - truth.x_mm);
+    y.add(m.X_stage_platform.y_mm - truth.y_mm);
+    phi.add(m.X_stage_platform.phi_rad - truth.phi_rad);
+    for (int i = 0; i < 3; ++i) {
+      eu[i].add(m.marker[size_t(i)].p_image_px.x() - uv_true[size_t(i)].x());
+      ev[i].add(m.marker[size_t(i)].p_image_px.y() - uv_true[size_t(i)].y());
+      // Tracking keeps window k = marker k: the plain moment centroid of the same blob.
+      if (m.tracked) mom[i].add(st.detection.blobs[size_t(i)].p_moment_px.x() - uv_true[size_t(i)].x());
+    }
+  }
+  std::printf("pose repeatability 1-sigma: x %.3f um, y %.3f um, phi %.3f urad\n", x.sd() * 1e3,
+              y.sd() * 1e3, phi.sd() * 1e6);
+  std::printf("pose mean error: x %.3f um, y %.3f um, phi %.3f urad\n", x.mean() * 1e3,
+              y.mean() * 1e3, phi.mean() * 1e6);
+  EXPECT_LE(x.sd() * 1e3, 0.5);
+  EXPECT_LE(y.sd() * 1e3, 0.5);
+  EXPECT_LE(std::abs(x.mean()) * 1e3, 1.0);
+  EXPECT_LE(std::abs(y.mean()) * 1e3, 1.0);
+  for (int i = 0; i < 3; ++i) {
+    const double crb = centroid_crb_px(cfg, truth, i);
+    std::printf("marker %d: centroid sd u %.5f px, v %.5f px, bias u %+.5f v %+.5f; CRB %.5f px; "
+                "ratio u %.3f v %.3f; plain moment centroid sd u %.5f px = %.2f x CRB\n",
+                i + 1, eu[i].sd(), ev[i].sd(), eu[i].mean(), ev[i].mean(), crb, eu[i].sd() / crb,
+                ev[i].sd() / crb, mom[i].sd(), mom[i].sd() / crb);
+    EXPECT_LE(eu[i].sd(), 1.2 * crb);
+    EXPECT_LE(ev[i].sd(), 1.2 * crb);
+    EXPECT_LE(std::abs(eu[i].mean()), 0.002);
+    EXPECT_LE(std::abs(ev[i].mean()), 0.002);
+  }
+}
+
+// Without the sensor gain the weights assume background-limited noise, which is not this
+// scene's (the spot's own shot noise dominates): the centroid then loses up to 1.4 x the bound.
+// The 1.2 x figure needs gain_e_per_dn, which `rrr render` writes into the camera file.
+TEST(PoseAccuracy, CentroidNearCramerRaoWithoutKnownGain) {
+  const RenderConfig cfg = default_render_config();
+  const Pose truth{-50.0, 60.0, -0.1};
+  VisionModel model = true_model(cfg);
+  model.config.detector.gain_e_per_dn = 0;
+  WindowedFrames wf(cfg, truth, false);
+  MeasureState st;
+  const auto uv_true = marker_image_truth(cfg, truth);
+  Stats eu, ev;
+  for (int k = 0; k < 300; ++k) {
+    const Measurement m = measure_frame(wf.render(truth, 7000 + std::uint64_t(k)), model, st, true);
+    ASSERT_EQ(m.status, MeasureStatus::ok) << m.status_text();
+    eu.add(m.marker[0].p_image_px.x() - uv_true[0].x());
+    ev.add(m.marker[0].p_image_px.y() - uv_true[0].y());
+  }
+  const double crb = centroid_crb_px(cfg, truth, 0);
+  std::printf("gain unknown: centroid sd u %.5f v %.5f px, CRB %.5f px, ratio %.3f %.3f\n", eu.sd(),
+              ev.sd(), crb, eu.sd() / crb, ev.sd() / crb);
+  EXPECT_LE(eu.sd(), 1.4 * crb);
+  EXPECT_LE(ev.sd(), 1.4 * crb);
+}
+
+// The error against the true pose anywhere on the 150 mm test square, lens distortion on and
+// corrected: a 7 x 7 grid over [-75, 75]^2 at three orientations, 12 frames averaged per point
+// (noise of the mean ~0.1 um) so the figure is the systematic error; the worst single frame is
+// reported too.
+TEST(PoseAccuracy, ErrorAgainstTruthOverTheTestSquare) {
+  const RenderConfig cfg = default_render_config();
+  const VisionModel model = true_model(cfg);
+  double worst_mean_um = 0, worst_single_um = 0, worst_phi_urad = 0;
+  int points = 0;
+  for (double phi : {-0.08, 0.0, 0.11})
+    for (int i = 0; i < 7; ++i)
+      for (int j = 0; j < 7; ++j) {
+        const Pose truth{-75.0 + 25.0 * i, -75.0 + 25.0 * j, phi};
+        WindowedFrames wf(cfg, truth, false);
+        MeasureState st;
+        Stats ex, ey, ep;
+        for (int k = 0; k < 12; ++k) {
+          const Measurement m = measure_frame(wf.render(truth, 50 + std::uint64_t(k)), model, st, true);
+          ASSERT_EQ(m.status, MeasureStatus::ok) << m.status_text();
+          const double dx = m.X_stage_platform.x_mm - truth.x_mm, dy = m.X_stage_platform.y_mm - truth.y_mm;
+          ex.add(dx);
+          ey.add(dy);
+          ep.add(m.X_stage_platform.phi_rad - truth.phi_rad);
+          worst_single_um = std::max(worst_single_um, std::hypot(dx, dy) * 1e3);
+        }
+        const double e = std::hypot(ex.mean(), ey.mean()) * 1e3;
+        EXPECT_LE(e, 1.0) << "at " << truth.x_mm << ", " << truth.y_mm << ", " << phi;
+        worst_mean_um = std::max(worst_mean_um, e);
+        worst_phi_urad = std::max(worst_phi_urad, std::abs(ep.mean()) * 1e6);
+        ++points;
+      }
+  std::printf("test square, %d poses: worst mean error %.3f um, worst single frame %.3f um, "
+              "worst mean phi error %.2f urad\n", points, worst_mean_um, worst_single_um, worst_phi_urad);
+}
+
+// Whole-frame detection and tracking return the same centroids on the same full frame.
+TEST(PoseAccuracy, WholeFrameAndTrackingAgree) {
+  const RenderConfig cfg = default_render_config();
+  const VisionModel model = true_model(cfg);
+  const Pose truth{70.0, 72.0, 0.2};
+  const cv::Mat f = render_frame(cfg, truth, 99);
+  MeasureState st;
+  const Measurement a = measure_frame(f, model, st, true);
+  const Measurement b = measure_frame(f, model, st, true);
+  ASSERT_EQ(a.status, MeasureStatus::ok) << a.status_text();
+  ASSERT_EQ(b.status, MeasureStatus::ok) << b.status_text();
+  EXPECT_FALSE(a.tracked);
+  EXPECT_TRUE(b.tracked);
+  for (size_t k = 0; k < 3; ++k) EXPECT_NEAR((a.marker[k].p_image_px - b.marker[k].p_image_px).norm(), 0, 1e-9);
+  const auto uv = marker_image_truth(cfg, truth);
+  for (size_t k = 0; k < 3; ++k) EXPECT_LT((a.marker[k].p_image_px - uv[k]).norm(), 0.03);
+  EXPECT_LT(std::hypot(a.X_stage_platform.x_mm - truth.x_mm, a.X_stage_platform.y_mm - truth.y_mm), 2e-3);
+  // The reported 1-sigma matches the observed scatter's order (0.2 - 0.5 um).
+  EXPECT_GT(a.sigma_x_mm(), 0.1e-3);
+  EXPECT_LT(a.sigma_x_mm(), 0.6e-3);
+}
+
+}  // namespace
+}  // namespace rrr::vision
