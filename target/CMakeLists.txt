@@ -17,8 +17,27 @@ add_library(rrr_core STATIC
   src/kinematics.cpp
   src/fuzzy.cpp
   src/pi.cpp
+  src/profile.cpp
+  src/controller.cpp
 )
 add_library(rrr::core ALIAS rrr_core)
 target_include_directories(rrr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(rrr_core PUBLIC cxx_std_20)
 rrr_strict_core(rrr_core)
+
+# Golden scenarios and the scripted plant: same sources on x86 and in the MCU image.
+add_library(rrr_golden STATIC
+  golden/builtin_models.cpp
+  golden/scripted_plant.cpp
+  golden/golden.cpp
+)
+add_library(rrr::golden ALIAS rrr_golden)
+target_include_directories(rrr_golden PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/golden)
+target_link_libraries(rrr_golden PUBLIC rrr_core)
+rrr_strict_core(rrr_golden)
+
+if(NOT CMAKE_CROSSCOMPILING)
+  add_executable(rrr_golden_host golden/host_main.cpp)
+  target_link_libraries(rrr_golden_host PRIVATE rrr_golden)
+  rrr_strict(rrr_golden_host)
+endif()

@@ -1,0 +1,172 @@
+// The correction cycle of section 4.2 (steps 2-6) as one pure function called at the servo rate:
+//   step(state, inputs) -> outputs
+// Inputs carry the time, the encoder feedback, a camera measurement when one arrived, and an
+// optional command / new model / new parameters; outputs carry the joint setpoints and status.
+// No globals, no clock, no I/O, no allocation; all state lives in the caller's ControllerState.
+//
+// The cycle: move_to(target) -> first movement to IK(target) along a joint-space trapezoid ->
+// settle (setpoint reached, settle_time elapsed, encoders within tolerance) -> wait for a
+// measurement captured after settling -> e = target - measured; converged when |e_x|, |e_y|,
+// |e_phi| are all below their thresholds -> otherwise the PI (per axis) gives a compensation u,
+// the commanded pose becomes commanded + u (incremental form, see CorrectionForm), and its IK is
+// the next joint goal (a correction movement; adjustments counts these) -> settle -> measure ...
+// up to max_adjustments, then give up with a reason.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "rrr/core/fixed.hpp"
+#include "rrr/core/kinematics.hpp"
+#include "rrr/core/pi.hpp"
+#include "rrr/core/profile.hpp"
+
+namespace rrr::core {
+
+enum class Axis : uint8_t { x = 0, y = 1, phi = 2 };
+
+// How the compensation enters the commanded pose.
+enum class CorrectionForm : uint8_t {
+  // commanded(k) = commanded(k-1) + u(k): each correction movement moves by the compensation
+  // from where the last one aimed (step 5: "sends the compensation value"). With Kp = 1 and
+  // Ki T = 1 this is deadbeat on a constant model error: two adjustments.
+  incremental,
+  // commanded(k) = target + u(k). With the paper's Kp = 1 the loop has a pole at |z| >= 1
+  // (z^2 + (Kp + Ki T - 1) z - Kp = 0 for a plant with a constant error), so it only
+  // converges for Kp < 1. Kept for comparison.
+  positional,
+};
+
+struct ControllerParams {
+  PiMode mode = PiMode::fuzzy;
+  CorrectionForm form = CorrectionForm::incremental;
+  std::array<AxisGains, 3> axis{};        // x, y in nm; phi in bam
+  int32_t pi_period_ms = 1000;            // T of eq. (13)
+  // Converged when |e| < threshold on every axis (section 4.2: 0.01 mm; phi: 10 um / h).
+  int32_t threshold_x_nm = 10000;
+  int32_t threshold_y_nm = 10000;
+  int32_t threshold_phi_bam = 61032;      // 10 um / 112 mm
+  uint16_t max_adjustments = 10;
+  // |commanded - target| is clamped to this per axis (pose-level anti-windup).
+  int32_t max_offset_nm = 5000000;
+  int32_t max_offset_bam = 30517578;      // 5 mm / 112 mm
+  // A measured error beyond this is not a stage error but a bad measurement: fault.
+  int32_t max_error_nm = 20000000;
+  int32_t max_error_bam = 122070313;      // 20 mm / 112 mm
+  // Joint-space profile of the lead joint.
+  int64_t joint_speed_bam_per_s = 238609294;     // 20 deg/s
+  int64_t joint_accel_bam_per_s2 = 1193046471;   // 100 deg/s^2
+  // Settling after a move.
+  uint32_t settle_time_us = 50000;
+  uint32_t settle_timeout_us = 2000000;
+  int32_t settle_tolerance_bam = 1024;           // 4 encoder counts
+  int32_t max_following_error_bam = 23860929;    // 2 deg: beyond, the drive is not following
+  // Watchdog: a measurement captured longer ago than max_age is stale; none fresh for timeout
+  // while a cycle is active stops motion. Zero disables the respective check.
+  uint32_t meas_max_age_us = 100000;
+  uint32_t meas_timeout_us = 250000;
+};
+
+enum class ParamStatus : uint8_t { ok, bad_profile_limits, bad_threshold, bad_limit, bad_period };
+ParamStatus validate_params(const ControllerParams& p) noexcept;
+const char* to_string(ParamStatus s) noexcept;
+
+// The defaults above, with the phi quantities (thresholds, ranges, limits) derived from the
+// model's characteristic length h (mean h_i): 10 um / h for the threshold, and so on.
+ControllerParams default_params(const PreparedModel& model) noexcept;
+
+enum class Phase : uint8_t {
+  idle,       // no target (start-up, after stop)
+  moving,     // first or correction movement along the profile
+  settling,   // at the goal, waiting settle_time and for the encoders
+  measuring,  // settled, waiting for a measurement captured after settling
+  converged,  // |e| below threshold on every axis: done
+  failed,     // gave up or faulted; `reason` says why
+};
+
+enum class Reason : uint8_t {
+  none,
+  converged,
+  max_adjustments,         // still above threshold after max_adjustments corrections
+  target_unreachable,      // IK of the target failed
+  correction_unreachable,  // IK of the corrected pose failed
+  implausible_error,       // measured error beyond max_error
+  settle_timeout,          // encoders did not settle within settle_timeout
+  following_error,         // |encoder - setpoint| beyond max_following_error
+  move_too_long,           // profile refused (limits or duration)
+  stopped,                 // stop command
+  no_model,                // no valid model loaded
+  invalid_params,          // parameters failed validate_params
+  stale_measurement,       // watchdog (halt): measurement older than meas_max_age
+  no_measurement,          // watchdog (halt): none fresh for meas_timeout
+};
+const char* to_string(Phase p) noexcept;
+const char* to_string(Reason r) noexcept;
+
+struct Measurement {
+  PoseFx pose{};            // measured pose, stage frame
+  uint64_t t_capture_us = 0;  // when the frame was exposed (same clock as Inputs::t_us)
+};
+
+enum class CommandKind : uint8_t { none, move_to, stop };
+struct Command {
+  CommandKind kind = CommandKind::none;
+  PoseFx target{};
+};
+
+struct Inputs {
+  uint64_t t_us = 0;                 // controller time, non-decreasing (earlier = same instant)
+  Joints encoder{};                  // joint feedback
+  bool has_measurement = false;      // a measurement arrived since the last step
+  Measurement measurement{};
+  Command command{};
+  // Replacements, applied only while no cycle is active (else rejected, see Outputs):
+  const ModelFx* new_model = nullptr;
+  const ControllerParams* new_params = nullptr;
+};
+
+enum class ReplaceStatus : uint8_t { none, accepted, rejected_busy, rejected_invalid };
+
+struct Outputs {
+  Joints setpoint{};                 // joint setpoints for the servo drives
+  Phase phase = Phase::idle;
+  Reason reason = Reason::none;      // why the phase is converged / failed / idle
+  bool halted = false;               // watchdog: motion stopped until a fresh measurement
+  Reason halt_reason = Reason::none;
+  uint16_t adjustments = 0;          // correction movements so far in this cycle
+  PoseFx target{};                   // the pose asked for
+  PoseFx commanded{};                // the (corrected) pose whose IK is the current goal
+  PoseFx last_error{};               // target - measured at the last evaluation
+  bool evaluated = false;            // this step evaluated a measurement (step 3)
+  ReplaceStatus model_update = ReplaceStatus::none;
+  ModelStatus model_status = ModelStatus::ok;   // when rejected_invalid
+  ReplaceStatus params_update = ReplaceStatus::none;
+};
+
+struct ControllerState {
+  PreparedModel model{};
+  ControllerParams params{};
+  bool initialized = false;          // setpoints taken from the encoders at the first step
+  Phase phase = Phase::idle;
+  Reason reason = Reason::none;
+  bool halted = false;
+  Reason halt_reason = Reason::none;
+  PoseFx target{}, commanded{}, last_error{};
+  Joints setpoint{};
+  Joints goal{};
+  Profile profile{};
+  uint64_t t_move_start_us = 0;
+  uint64_t t_settle_start_us = 0;
+  uint64_t t_settled_us = 0;
+  uint64_t t_last_fresh_us = 0;
+  uint64_t t_prev_us = 0;
+  std::array<AxisState, 3> axis{};
+  uint16_t adjustments = 0;
+};
+
+// A state ready for step(): the model (already prepared) and the parameters copied in.
+void init(ControllerState& s, const PreparedModel& model, const ControllerParams& params) noexcept;
+
+Outputs step(ControllerState& s, const Inputs& in) noexcept;
+
+}  // namespace rrr::core

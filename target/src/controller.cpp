@@ -1,0 +1,352 @@
+#include "rrr/core/controller.hpp"
+
+namespace rrr::core {
+
+const char* to_string(ParamStatus s) noexcept {
+  switch (s) {
+    case ParamStatus::ok: return "ok";
+    case ParamStatus::bad_profile_limits: return "bad_profile_limits";
+    case ParamStatus::bad_threshold: return "bad_threshold";
+    case ParamStatus::bad_limit: return "bad_limit";
+    case ParamStatus::bad_period: return "bad_period";
+  }
+  return "unknown";
+}
+
+const char* to_string(Phase p) noexcept {
+  switch (p) {
+    case Phase::idle: return "idle";
+    case Phase::moving: return "moving";
+    case Phase::settling: return "settling";
+    case Phase::measuring: return "measuring";
+    case Phase::converged: return "converged";
+    case Phase::failed: return "failed";
+  }
+  return "unknown";
+}
+
+const char* to_string(Reason r) noexcept {
+  switch (r) {
+    case Reason::none: return "none";
+    case Reason::converged: return "converged";
+    case Reason::max_adjustments: return "max_adjustments";
+    case Reason::target_unreachable: return "target_unreachable";
+    case Reason::correction_unreachable: return "correction_unreachable";
+    case Reason::implausible_error: return "implausible_error";
+    case Reason::settle_timeout: return "settle_timeout";
+    case Reason::following_error: return "following_error";
+    case Reason::move_too_long: return "move_too_long";
+    case Reason::stopped: return "stopped";
+    case Reason::no_model: return "no_model";
+    case Reason::invalid_params: return "invalid_params";
+    case Reason::stale_measurement: return "stale_measurement";
+    case Reason::no_measurement: return "no_measurement";
+  }
+  return "unknown";
+}
+
+ParamStatus validate_params(const ControllerParams& p) noexcept {
+  if (p.joint_speed_bam_per_s < 1 || p.joint_speed_bam_per_s > kMaxJointSpeed ||
+      p.joint_accel_bam_per_s2 < 1 || p.joint_accel_bam_per_s2 > kMaxJointAccel) {
+    return ParamStatus::bad_profile_limits;
+  }
+  if (p.threshold_x_nm <= 0 || p.threshold_y_nm <= 0 || p.threshold_phi_bam <= 0 ||
+      p.settle_tolerance_bam < 0) {
+    return ParamStatus::bad_threshold;
+  }
+  if (p.max_offset_nm < 0 || p.max_offset_bam < 0 || p.max_error_nm <= 0 || p.max_error_bam <= 0 ||
+      p.max_following_error_bam <= 0) {
+    return ParamStatus::bad_limit;
+  }
+  for (const AxisGains& g : p.axis) {
+    if (g.u_limit < 0 || g.integral_limit < 0 || g.e_range <= 0 || g.ec_range <= 0 ||
+        g.kp_max < g.kp_min || g.ki_max < g.ki_min) {
+      return ParamStatus::bad_limit;
+    }
+  }
+  if (p.pi_period_ms <= 0) return ParamStatus::bad_period;
+  return ParamStatus::ok;
+}
+
+namespace {
+
+// A length in nm seen at the platform radius h, as a rotation in bam: len / h rad.
+int32_t bam_for_length(int64_t len_nm, int32_t h_nm) noexcept {
+  if (h_nm <= 0) return 0;
+  return sat_i32(div_round(mul_sat_i64(len_nm, kBamPerRad), h_nm));
+}
+
+}  // namespace
+
+ControllerParams default_params(const PreparedModel& model) noexcept {
+  ControllerParams p;
+  const int32_t h = model.valid ? model.mean_h_nm : 112000000;
+  AxisGains xy;
+  xy.kp0 = Q16::from_int(1);
+  xy.ki0 = Q16::from_int(1);
+  xy.e_range = 500000;        // 0.5 mm: the first-move errors of Table 5 models are ~1 mm
+  xy.ec_range = 500000;       // 0.5 mm per adjustment
+  xy.dkp_range = Q16::ratio(1, 4);
+  xy.dki_range = Q16::ratio(1, 4);
+  xy.kp_min = Q16::from_int(0);
+  xy.kp_max = Q16::from_int(2);
+  xy.ki_min = Q16::from_int(0);
+  xy.ki_max = Q16::from_int(2);
+  xy.integral_limit = 5000000;  // 5 mm
+  xy.u_limit = 2000000;         // 2 mm per correction
+  AxisGains ph = xy;
+  ph.e_range = bam_for_length(xy.e_range, h);
+  ph.ec_range = bam_for_length(xy.ec_range, h);
+  ph.integral_limit = bam_for_length(xy.integral_limit, h);
+  ph.u_limit = bam_for_length(xy.u_limit, h);
+  p.axis = {xy, xy, ph};
+  p.threshold_phi_bam = bam_for_length(p.threshold_x_nm, h);
+  p.max_offset_bam = bam_for_length(p.max_offset_nm, h);
+  p.max_error_bam = bam_for_length(p.max_error_nm, h);
+  return p;
+}
+
+void init(ControllerState& s, const PreparedModel& model, const ControllerParams& params) noexcept {
+  s = ControllerState{};
+  s.model = model;
+  s.params = params;
+}
+
+namespace {
+
+uint64_t elapsed(uint64_t now, uint64_t since) noexcept { return now > since ? now - since : 0; }
+
+bool cycle_active(Phase p) noexcept {
+  return p == Phase::moving || p == Phase::settling || p == Phase::measuring;
+}
+
+void finish(ControllerState& s, Phase phase, Reason reason) noexcept {
+  s.phase = phase;
+  s.reason = reason;
+  s.halted = false;
+  s.halt_reason = Reason::none;
+  s.goal = s.setpoint;  // hold where we are
+}
+
+// Start a movement from the current setpoints to `goal` at time t.
+void start_move(ControllerState& s, const Joints& goal, uint64_t t) noexcept {
+  Profile p;
+  if (!plan_profile(p, s.setpoint, goal, s.params.joint_speed_bam_per_s,
+                    s.params.joint_accel_bam_per_s2)) {
+    finish(s, Phase::failed, Reason::move_too_long);
+    return;
+  }
+  s.profile = p;
+  s.goal = goal;
+  s.t_move_start_us = t;
+  s.phase = Phase::moving;
+  s.reason = Reason::none;
+}
+
+int32_t clamp_offset(int32_t commanded, int32_t target, int32_t max_offset) noexcept {
+  const int64_t lo = int64_t{target} - max_offset, hi = int64_t{target} + max_offset;
+  return sat_i32(clamp_i64(commanded, lo, hi));
+}
+
+bool below(int32_t e, int32_t threshold) noexcept { return abs_sat_i32(e) < threshold; }
+
+// Steps 3-5: evaluate a measurement taken after settling; converge, give up, or correct.
+void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out) noexcept {
+  const ControllerParams& P = s.params;
+  out.evaluated = true;
+  const PoseFx e{sub_sat_i32(s.target.x_nm, m.pose.x_nm), sub_sat_i32(s.target.y_nm, m.pose.y_nm),
+                 sub_sat_i32(s.target.phi_bam, m.pose.phi_bam)};
+  s.last_error = e;
+  if (!below(e.x_nm, P.max_error_nm) || !below(e.y_nm, P.max_error_nm) ||
+      !below(e.phi_bam, P.max_error_bam)) {
+    finish(s, Phase::failed, Reason::implausible_error);
+    return;
+  }
+  if (below(e.x_nm, P.threshold_x_nm) && below(e.y_nm, P.threshold_y_nm) &&
+      below(e.phi_bam, P.threshold_phi_bam)) {
+    finish(s, Phase::converged, Reason::converged);
+    return;
+  }
+  if (s.adjustments >= P.max_adjustments) {
+    finish(s, Phase::failed, Reason::max_adjustments);
+    return;
+  }
+  const int32_t ev[3] = {e.x_nm, e.y_nm, e.phi_bam};
+  int32_t u[3] = {};
+  for (unsigned i = 0; i < 3; ++i) u[i] = pi_update(s.axis[i], P.axis[i], P.mode, ev[i], P.pi_period_ms);
+  const PoseFx base = P.form == CorrectionForm::incremental ? s.commanded : s.target;
+  PoseFx c{add_sat_i32(base.x_nm, u[0]), add_sat_i32(base.y_nm, u[1]),
+           add_sat_i32(base.phi_bam, u[2])};
+  c.x_nm = clamp_offset(c.x_nm, s.target.x_nm, P.max_offset_nm);
+  c.y_nm = clamp_offset(c.y_nm, s.target.y_nm, P.max_offset_nm);
+  c.phi_bam = clamp_offset(c.phi_bam, s.target.phi_bam, P.max_offset_bam);
+  const IkFx ik = inverse_kinematics(s.model, c);
+  if (ik.status != IkStatus::ok) {
+    finish(s, Phase::failed, Reason::correction_unreachable);
+    return;
+  }
+  s.commanded = c;
+  ++s.adjustments;
+  start_move(s, ik.theta, t);
+}
+
+void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept {
+  s.target = target;
+  s.commanded = target;
+  s.last_error = PoseFx{};
+  s.adjustments = 0;
+  for (AxisState& a : s.axis) pi_reset(a);
+  s.halted = false;
+  s.halt_reason = Reason::none;
+  s.t_last_fresh_us = t;  // the watchdog's grace starts with the command
+  if (!s.model.valid) return finish(s, Phase::failed, Reason::no_model);
+  if (validate_params(s.params) != ParamStatus::ok) return finish(s, Phase::failed, Reason::invalid_params);
+  const IkFx ik = inverse_kinematics(s.model, target);
+  if (ik.status != IkStatus::ok) return finish(s, Phase::failed, Reason::target_unreachable);
+  start_move(s, ik.theta, t);  // step 2: the first movement
+}
+
+void halt(ControllerState& s, Reason why) noexcept {
+  s.halted = true;
+  s.halt_reason = why;
+}
+
+// A fresh measurement after a halt: resume. A move is re-planned from the frozen setpoint to its
+// goal; a settle (or the wait for a measurement) starts again, since the stage stood still for
+// an unknown time under an unknown disturbance.
+void resume(ControllerState& s, uint64_t t) noexcept {
+  s.halted = false;
+  s.halt_reason = Reason::none;
+  if (s.phase == Phase::moving) {
+    start_move(s, s.goal, t);
+  } else if (s.phase == Phase::settling || s.phase == Phase::measuring) {
+    s.phase = Phase::settling;
+    s.t_settle_start_us = t;
+  }
+}
+
+}  // namespace
+
+Outputs step(ControllerState& s, const Inputs& in) noexcept {
+  Outputs out;
+  const uint64_t t = in.t_us > s.t_prev_us ? in.t_us : s.t_prev_us;  // never backwards
+  s.t_prev_us = t;
+  if (!s.initialized) {
+    s.setpoint = in.encoder;  // no jump at start-up
+    s.goal = in.encoder;
+    s.initialized = true;
+  }
+  const bool active_before = cycle_active(s.phase);
+
+  // Replacements of model and parameters: between cycles only.
+  if (in.new_model != nullptr) {
+    if (active_before) {
+      out.model_update = ReplaceStatus::rejected_busy;
+    } else {
+      out.model_status = prepare_model(*in.new_model, s.model);
+      out.model_update = out.model_status == ModelStatus::ok ? ReplaceStatus::accepted
+                                                             : ReplaceStatus::rejected_invalid;
+    }
+  }
+  if (in.new_params != nullptr) {
+    if (active_before) {
+      out.params_update = ReplaceStatus::rejected_busy;
+    } else if (validate_params(*in.new_params) != ParamStatus::ok) {
+      out.params_update = ReplaceStatus::rejected_invalid;
+    } else {
+      s.params = *in.new_params;
+      out.params_update = ReplaceStatus::accepted;
+    }
+  }
+
+  // Commands.
+  if (in.command.kind == CommandKind::stop) {
+    if (cycle_active(s.phase)) finish(s, Phase::idle, Reason::stopped);
+  } else if (in.command.kind == CommandKind::move_to) {
+    begin_cycle(s, in.command.target, t);
+  }
+
+  const ControllerParams& P = s.params;
+  // Measurement intake and the watchdog (only while a cycle is active).
+  bool fresh = false;
+  if (in.has_measurement) {
+    const bool future = in.measurement.t_capture_us > t;
+    const uint64_t age = elapsed(t, in.measurement.t_capture_us);
+    fresh = !future && (P.meas_max_age_us == 0 || age <= P.meas_max_age_us);
+    if (fresh) {
+      s.t_last_fresh_us = t;
+    } else if (cycle_active(s.phase) && !s.halted) {
+      halt(s, Reason::stale_measurement);
+    }
+  }
+  if (cycle_active(s.phase)) {
+    if (s.halted && fresh) {
+      resume(s, t);
+    } else if (!s.halted && P.meas_timeout_us != 0 &&
+               elapsed(t, s.t_last_fresh_us) > P.meas_timeout_us) {
+      halt(s, Reason::no_measurement);
+    }
+  }
+
+  if (cycle_active(s.phase) && !s.halted) {
+    // The drives must follow: beyond the limit, stop where the setpoint is.
+    for (unsigned i = 0; i < 3; ++i) {
+      if (abs_sat_i32(bam_diff(in.encoder[i], s.setpoint[i])) > P.max_following_error_bam) {
+        finish(s, Phase::failed, Reason::following_error);
+        break;
+      }
+    }
+  }
+
+  if (!s.halted) {
+    switch (s.phase) {
+      case Phase::moving: {
+        const int64_t tau = static_cast<int64_t>(elapsed(t, s.t_move_start_us) > uint64_t{kMaxMoveUs}
+                                                     ? uint64_t{kMaxMoveUs}
+                                                     : elapsed(t, s.t_move_start_us));
+        s.setpoint = sample_profile(s.profile, tau);
+        if (tau >= s.profile.t_total_us) {
+          s.setpoint = s.goal;
+          s.phase = Phase::settling;
+          s.t_settle_start_us = t;
+        }
+        break;
+      }
+      case Phase::settling: {
+        bool close = true;
+        for (unsigned i = 0; i < 3; ++i) {
+          close = close && abs_sat_i32(bam_diff(in.encoder[i], s.setpoint[i])) <= P.settle_tolerance_bam;
+        }
+        const uint64_t waited = elapsed(t, s.t_settle_start_us);
+        if (close && waited >= P.settle_time_us) {
+          s.phase = Phase::measuring;
+          s.t_settled_us = t;
+        } else if (waited > P.settle_timeout_us) {
+          finish(s, Phase::failed, Reason::settle_timeout);
+        }
+        break;
+      }
+      case Phase::measuring:
+        // Step 3 needs a frame exposed after the stage settled: earlier ones show it moving.
+        if (fresh && in.measurement.t_capture_us >= s.t_settled_us) evaluate(s, in.measurement, t, out);
+        break;
+      case Phase::idle:
+      case Phase::converged:
+      case Phase::failed:
+        break;
+    }
+  }
+
+  out.setpoint = s.setpoint;
+  out.phase = s.phase;
+  out.reason = s.reason;
+  out.halted = s.halted;
+  out.halt_reason = s.halt_reason;
+  out.adjustments = s.adjustments;
+  out.target = s.target;
+  out.commanded = s.commanded;
+  out.last_error = s.last_error;
+  return out;
+}
+
+}  // namespace rrr::core
