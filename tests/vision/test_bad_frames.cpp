@@ -1,1 +1,138 @@
+// Frames the measurement must refuse or flag, each with its documented status
+// (docs/vision.md, "Statuses"): empty, wrong type or size, saturated, all dark, noise only,
+// extra bright blobs, markers hidden.
 #include <gtest/gtest.h>
+
+#include <random>
+
+#include "rrr/vision/pose.hpp"
+#include "rrr/vision/renderer.hpp"
+
+namespace rrr::vision {
+namespace {
+
+VisionModel model_of(const RenderConfig& cfg) {
+  VisionModel m{true_camera_calibration(cfg), true_stage_calibration(cfg), MeasureConfig{}};
+  m.config.detector.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
+  return m;
+}
+
+Measurement measure(const cv::Mat& f, const RenderConfig& cfg) {
+  MeasureState st;
+  return measure_frame(f, model_of(cfg), st);
+}
+
+TEST(BadFrames, EmptyWrongTypeWrongSize) {
+  const RenderConfig cfg = default_render_config();
+  EXPECT_EQ(measure(cv::Mat(), cfg).status_text(), "no_pose: empty frame");
+  EXPECT_EQ(measure(cv::Mat(2048, 2048, CV_8UC3, cv::Scalar(0)), cfg).status_text(),
+            "no_pose: not a mono 8- or 16-bit image");
+  EXPECT_EQ(measure(cv::Mat(2048, 2048, CV_32F, cv::Scalar(0)), cfg).status_text(),
+            "no_pose: not a mono 8- or 16-bit image");
+  EXPECT_EQ(measure(cv::Mat(1024, 2048, CV_8U, cv::Scalar(0)), cfg).status_text(),
+            "no_pose: image is 2048x1024, camera calibration is 2048x2048");
+}
+
+TEST(BadFrames, SaturatedFrame) {
+  const RenderConfig cfg = default_render_config();
+  EXPECT_EQ(measure(cv::Mat(2048, 2048, CV_8U, cv::Scalar(255)), cfg).status_text(),
+            "no_pose: saturated frame");
+  EXPECT_EQ(measure(cv::Mat(2048, 2048, CV_16U, cv::Scalar(65535)), cfg).status_text(),
+            "no_pose: saturated frame");
+  // Overexposed scene: the stage background itself at full scale.
+  RenderConfig bright = cfg;
+  bright.scene.background_e = 2 * cfg.sensor.full_well_e;
+  EXPECT_EQ(measure(render_frame(bright, {0, 0, 0}, 1), cfg).status_text(), "no_pose: saturated frame");
+}
+
+TEST(BadFrames, AllDark) {
+  const RenderConfig cfg = default_render_config();
+  EXPECT_EQ(measure(cv::Mat(2048, 2048, CV_8U, cv::Scalar(0)), cfg).status_text(),
+            "no_pose: no blobs above threshold");
+  // LEDs off: the sensor's own noise only.
+  RenderConfig off = cfg;
+  off.scene.led_flux_e = 0;
+  EXPECT_EQ(measure(render_frame(off, {0, 0, 0}, 2), cfg).status_text(), "no_pose: no blobs above threshold");
+}
+
+TEST(BadFrames, NoiseOnly) {
+  const RenderConfig cfg = default_render_config();
+  cv::Mat f(2048, 2048, CV_8U);
+  cv::RNG rng(5);
+  rng.fill(f, cv::RNG::UNIFORM, 0, 256);
+  const Measurement a = measure(f, cfg);
+  EXPECT_EQ(a.status, MeasureStatus::no_pose);
+  EXPECT_EQ(a.status_text(), "no_pose: no blobs above threshold");
+  // Gaussian noise around a mid-grey: isolated hot pixels pass the threshold, none is a marker.
+  rng.fill(f, cv::RNG::NORMAL, 100, 12);
+  const Measurement b = measure(f, cfg);
+  EXPECT_EQ(b.status, MeasureStatus::no_pose);
+  EXPECT_TRUE(b.status_text() == "no_pose: no blobs above threshold" ||
+              b.status_text().rfind("no_pose: no marker-like blobs", 0) == 0)
+      << b.status_text();
+}
+
+TEST(BadFrames, StrayBlobsAreRejectedWhenThePlateIsUnique) {
+  RenderConfig cfg = default_render_config();
+  const Pose pose{20, -30, 0.15};
+  // A reflection (elongated), a round stray the size of an LED, and a small glint.
+  cfg.scene.strays = {StrayBlob{300, 300, 3e5, 7, 2, 0.5}, StrayBlob{1700, 1500, 3.2e5, 2.7, 2.7, 0},
+                      StrayBlob{600, 1600, 4e4, 1.0, 1.0, 0}};
+  const Measurement m = measure(render_frame(cfg, pose, 3), cfg);
+  ASSERT_EQ(m.status_text(), "ok");
+  EXPECT_EQ(m.markers, 3);
+  EXPECT_EQ(m.rejected, 3);
+  EXPECT_LT(std::hypot(m.X_stage_platform.x_mm - pose.x_mm, m.X_stage_platform.y_mm - pose.y_mm), 2e-3);
+}
+
+TEST(BadFrames, FourOrMoreBlobsThatAreNotThePlate) {
+  RenderConfig cfg = default_render_config();
+  cfg.scene.led_flux_e = 0;
+  cfg.scene.strays = {StrayBlob{300, 300, 3.2e5, 2.7, 2.7, 0}, StrayBlob{900, 500, 3.2e5, 2.7, 2.7, 0},
+                      StrayBlob{1500, 900, 3.2e5, 2.7, 2.7, 0}, StrayBlob{400, 1700, 3.2e5, 2.7, 2.7, 0}};
+  EXPECT_EQ(measure(render_frame(cfg, {0, 0, 0}, 4), cfg).status_text(), "no_pose: no layout match (4 blobs)");
+}
+
+TEST(BadFrames, TwoPlatesInViewAreAmbiguous) {
+  RenderConfig cfg = default_render_config();
+  const Pose a{-40, 0, 0}, b{40, 10, 0.3};
+  for (const auto& p : marker_image_truth(cfg, b))
+    cfg.scene.strays.push_back(StrayBlob{p.x(), p.y(), cfg.scene.led_flux_e, led_sigma_px(cfg), led_sigma_px(cfg), 0});
+  EXPECT_EQ(measure(render_frame(cfg, a, 5), cfg).status_text(), "no_pose: ambiguous (2 layout matches)");
+}
+
+TEST(BadFrames, OneMarkerHiddenGivesATwoMarkerPose) {
+  for (int hidden = 0; hidden < 3; ++hidden) {
+    RenderConfig cfg = default_render_config();
+    cfg.scene.hidden_markers = {hidden};
+    const Pose pose{-55, 35, -0.12};
+    const Measurement m = measure(render_frame(cfg, pose, 6), cfg);
+    ASSERT_EQ(m.status_text(), "two_markers") << "hidden " << hidden;
+    EXPECT_EQ(m.markers, 2);
+    EXPECT_FALSE(m.marker[size_t(hidden)].found);
+    EXPECT_LT(std::hypot(m.X_stage_platform.x_mm - pose.x_mm, m.X_stage_platform.y_mm - pose.y_mm), 3e-3);
+    EXPECT_NEAR(m.X_stage_platform.phi_rad, pose.phi_rad, 1e-4);
+    EXPECT_GT(m.sigma_x_mm(), 0.0);
+  }
+}
+
+TEST(BadFrames, TwoMarkersHiddenGivesNoPose) {
+  RenderConfig cfg = default_render_config();
+  cfg.scene.hidden_markers = {0, 2};
+  EXPECT_EQ(measure(render_frame(cfg, {10, 10, 0}, 7), cfg).status_text(), "no_pose: fewer than two markers");
+  cfg.scene.hidden_markers = {0, 1, 2};
+  EXPECT_EQ(measure(render_frame(cfg, {10, 10, 0}, 7), cfg).status_text(), "no_pose: no blobs above threshold");
+}
+
+TEST(BadFrames, MarkerOffTheEdgeIsRejectedNotBiased) {
+  RenderConfig cfg = default_render_config();
+  // Platform pushed so far that marker 3 sits on the frame edge.
+  const auto uv = marker_image_truth(cfg, {0, 0, 0});
+  const double shift_mm = (2047 - uv[2].x()) * 0.1;
+  const Measurement m = measure(render_frame(cfg, {shift_mm, 0, 0}, 8), cfg);
+  EXPECT_EQ(m.status_text(), "two_markers");
+  EXPECT_FALSE(m.marker[2].found);
+}
+
+}  // namespace
+}  // namespace rrr::vision

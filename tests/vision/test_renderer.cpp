@@ -1,1 +1,113 @@
+// The synthetic camera: geometry (0.1 mm per pixel, the square in view), determinism,
+// sub-window identity, and the sensor's noise statistics against its model.
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rrr/vision/renderer.hpp"
+
+namespace rrr::vision {
+namespace {
+
+TEST(Renderer, DefaultSceneFollowsThePaper) {
+  const RenderConfig cfg = default_render_config();
+  EXPECT_EQ(cfg.camera.image_width, 2048);
+  EXPECT_NEAR(cfg.camera.fx_px * 5.5e-3, 16.0, 1e-9);  // 16 mm lens, 5.5 um pixels
+  const StageCalibration st = true_stage_calibration(cfg);
+  EXPECT_NEAR(mm_per_px(st), 0.100, 0.001);
+  // Every LED in view, away from the edge, at the corners of the test square at any angle.
+  for (double x : {-75.0, 75.0})
+    for (double y : {-75.0, 75.0})
+      for (double phi : {-3.14, -1.5, 0.0, 1.5, 3.0})
+        for (const auto& p : marker_image_truth(cfg, {x, y, phi})) {
+          EXPECT_GT(p.x(), 40);
+          EXPECT_GT(p.y(), 40);
+          EXPECT_LT(p.x(), 2008);
+          EXPECT_LT(p.y(), 2008);
+        }
+  // LEDs about 1 mm across: a 1/e^2 diameter of 4 sigma of the emitter.
+  EXPECT_NEAR(4 * cfg.scene.led_sigma_mm, 1.0, 1e-12);
+  EXPECT_NEAR(led_sigma_px(cfg), 2.69, 0.01);
+}
+
+TEST(Renderer, SameSeedSameFrameOtherSeedOtherNoise) {
+  const RenderConfig cfg = default_render_config();
+  const cv::Rect roi(900, 900, 300, 300);
+  const cv::Mat a = render_frame(cfg, {1, 2, 0.1}, 7, roi), b = render_frame(cfg, {1, 2, 0.1}, 7, roi);
+  const cv::Mat c = render_frame(cfg, {1, 2, 0.1}, 8, roi);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::countNonZero(a != c), 1000);
+}
+
+TEST(Renderer, SubWindowIsIdenticalToTheFullFrame) {
+  RenderConfig cfg = default_render_config();
+  cfg.scene.vignetting = 1;
+  cfg.scene.strays.push_back(StrayBlob{1500, 400, 3e5, 7, 2, 0.4});
+  const Pose pose{12.5, -40.0, 0.3};
+  const cv::Mat full = render_frame(cfg, pose, 4242);
+  for (const auto& p : marker_image_truth(cfg, pose)) {
+    const cv::Rect roi(int(p.x()) - 40, int(p.y()) - 40, 81, 81);
+    const cv::Mat win = render_frame(cfg, pose, 4242, roi);
+    EXPECT_EQ(cv::norm(win, full(roi), cv::NORM_INF), 0.0);
+  }
+  const cv::Rect stray(1450, 350, 100, 100);
+  EXPECT_EQ(cv::norm(render_frame(cfg, pose, 4242, stray), full(stray), cv::NORM_INF), 0.0);
+  cfg.sensor.bit_depth = 16;
+  cfg.sensor.gain_e_per_dn = cfg.sensor.full_well_e / 65535;
+  const cv::Rect r(1000, 1000, 64, 64);
+  EXPECT_EQ(cv::norm(render_frame(cfg, pose, 5, r), render_frame(cfg, pose, 5)(r), cv::NORM_INF), 0.0);
+}
+
+TEST(Renderer, BackgroundNoiseMatchesTheSensorModel) {
+  RenderConfig cfg = default_render_config();
+  cfg.sensor.bit_depth = 16;
+  cfg.sensor.gain_e_per_dn = 0.5;  // fine quantisation: the statistics are the electrons'
+  cfg.sensor.black_level_dn = 100;
+  cfg.scene.background_e = 400;
+  const cv::Mat f = render_frame(cfg, {0, 0, 0}, 3, cv::Rect(0, 0, 256, 256));
+  cv::Scalar mean, sd;
+  cv::meanStdDev(f, mean, sd);
+  // Mean: 400 e- / 0.5 + 100 = 900 DN; sd: sqrt(400 + 8^2) e- / 0.5 = 43.1 DN.
+  EXPECT_NEAR(mean[0], 900.0, 0.5);
+  EXPECT_NEAR(sd[0], 43.08, 0.5);
+  // Full well: a spot far beyond it clips at full_well / gain + black level.
+  cfg.scene.led_flux_e = 1e8;
+  double mx = 0;
+  const auto uv = marker_image_truth(cfg, {0, 0, 0})[0];
+  cv::minMaxLoc(render_frame(cfg, {0, 0, 0}, 3, cv::Rect(int(uv.x()) - 5, int(uv.y()) - 5, 11, 11)), nullptr, &mx);
+  EXPECT_NEAR(mx, 10000 / 0.5 + 100, 4 * 8 / 0.5);
+}
+
+TEST(Renderer, NoiseFreeSpotIsCentredOnTheTruth) {
+  const RenderConfig cfg = default_render_config();
+  const Pose pose{-60, 45, -0.2};
+  for (const auto& p : marker_image_truth(cfg, pose)) {
+    const cv::Rect roi(int(p.x()) - 20, int(p.y()) - 20, 41, 41);
+    const cv::Mat E = expected_electrons(cfg, pose, roi) - cfg.scene.background_e;
+    double s = 0, su = 0, sv = 0;
+    for (int j = 0; j < E.rows; ++j)
+      for (int i = 0; i < E.cols; ++i) {
+        const double e = E.at<double>(j, i);
+        s += e;
+        su += e * (roi.x + i);
+        sv += e * (roi.y + j);
+      }
+    EXPECT_NEAR(s, cfg.scene.led_flux_e, 1e-6 * cfg.scene.led_flux_e);
+    EXPECT_NEAR(su / s, p.x(), 1e-9);
+    EXPECT_NEAR(sv / s, p.y(), 1e-9);
+  }
+}
+
+TEST(Renderer, HiddenMarkersAreNotDrawn) {
+  RenderConfig cfg = default_render_config();
+  cfg.scene.hidden_markers = {1};
+  const Pose pose{0, 0, 0};
+  const auto uv = marker_image_truth(cfg, pose);
+  const cv::Mat E = expected_electrons(cfg, pose, cv::Rect(int(uv[1].x()) - 3, int(uv[1].y()) - 3, 7, 7));
+  double mx = 0;
+  cv::minMaxLoc(E, nullptr, &mx);
+  EXPECT_NEAR(mx, cfg.scene.background_e, 1e-6);
+}
+
+}  // namespace
+}  // namespace rrr::vision

@@ -167,8 +167,7 @@ bool identify(const VisionModel& model, const std::vector<Blob>& blobs, double p
   int matches = 0;
   size_t bi = 0, bj = 0, ba = 0, bb = 0;
   for (size_t a = 0; a < nl; ++a)
-    for (size_t b = 0; b < nl; ++b) {
-      if (a == b) continue;
+    for (size_t b = a + 1; b < nl; ++b) {
       for (size_t i = 0; i < nb; ++i)
         for (size_t j = 0; j < nb; ++j) {
           if (i == j || !dist_ok(i, j, a, b)) continue;

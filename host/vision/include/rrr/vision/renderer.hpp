@@ -28,7 +28,8 @@ struct CameraMount {
 struct SensorModel {
   int bit_depth = 8;                  // 8 (CV_8U) or 16 (CV_16U)
   double full_well_e = 10000;         // electrons; charge beyond it is lost
-  double gain_e_per_dn = 40;          // electrons per output count
+  double gain_e_per_dn = 38;          // electrons per output count: full well lands above
+                                      // 255 counts, so the ADC clips first, as on real cameras
   double read_noise_e = 8;            // Gaussian, per pixel
   double black_level_dn = 3;          // offset added before quantisation
 };
