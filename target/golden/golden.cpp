@@ -247,11 +247,15 @@ int scenario_extremes(const Sink& sink) noexcept {
     s.params.max_adjustments = 6;
     run("noisy_huge_ec", 0, s);
   }
-  {  // the paper's Kp = 1 in the positional form: oscillates, gives up (see CorrectionForm)
+  for (int form = 0; form < 2; ++form) {
+    // A strongly pose-dependent error (5 %), so the first correction cannot remove it all. The
+    // paper's Kp = 1 in the positional form then oscillates (pole at |z| >= 1, see
+    // CorrectionForm) and gives up; the incremental form converges.
     CycleSetup s = base();
     s.params.mode = core::PiMode::conventional;
-    s.params.form = core::CorrectionForm::positional;
-    run("positional_kp1", 0, s);
+    s.params.form = form == 0 ? core::CorrectionForm::positional : core::CorrectionForm::incremental;
+    s.script.slope_ppm = 50000;
+    run(form == 0 ? "positional_kp1" : "incremental_kp1", 0, s);
   }
   {  // drives that barely follow: following error
     CycleSetup s = base();
@@ -264,7 +268,7 @@ int scenario_extremes(const Sink& sink) noexcept {
     run("stop", 0, s);
   }
   {  // a model that cannot assemble, offered mid-cycle (busy) and then between cycles
-    static core::ModelFx broken = theo;
+    core::ModelFx broken = theo;  // outlives both runs below
     broken.chains[2].a_nm = 100000000;
     broken.chains[2].b_nm = 100000000;
     CycleSetup s = base();

@@ -84,16 +84,18 @@ ControllerParams default_params(const PreparedModel& model) noexcept {
   AxisGains xy;
   xy.kp0 = Q16::from_int(1);
   xy.ki0 = Q16::from_int(1);
-  xy.e_range = 500000;        // 0.5 mm: the first-move errors of Table 5 models are ~1 mm
-  xy.ec_range = 500000;       // 0.5 mm per adjustment
+  // The first movement with a Table 5 control model misses by 1-2.5 mm (and up to ~1 deg):
+  // the ranges and limits below are sized so that it is corrected without clamping.
+  xy.e_range = 2000000;       // e_1 = 2 mm
+  xy.ec_range = 2000000;      // ec_1 = 2 mm per adjustment
   xy.dkp_range = Q16::ratio(1, 4);
   xy.dki_range = Q16::ratio(1, 4);
   xy.kp_min = Q16::from_int(0);
   xy.kp_max = Q16::from_int(2);
   xy.ki_min = Q16::from_int(0);
   xy.ki_max = Q16::from_int(2);
-  xy.integral_limit = 5000000;  // 5 mm
-  xy.u_limit = 2000000;         // 2 mm per correction
+  xy.integral_limit = 10000000;  // 10 mm
+  xy.u_limit = 5000000;          // 5 mm per correction
   AxisGains ph = xy;
   ph.e_range = bam_for_length(xy.e_range, h);
   ph.ec_range = bam_for_length(xy.ec_range, h);

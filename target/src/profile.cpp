@@ -23,9 +23,15 @@ int64_t up(const Profile& p, int64_t tau) noexcept {
 int64_t profile_distance(const Profile& p, int64_t tau_us) noexcept {
   if (tau_us >= p.t_total_us) return p.lead_bam;
   if (tau_us <= 0) return 0;
-  const int64_t rise = up(p, tau_us);
+  // up() accelerates then cruises for ever: it is the true profile up to the end of the cruise,
+  // and its mirror D - up(T - tau) is the true profile from the end of the ramp on. The middle
+  // T/2 lies in both; the two halves meet there to within v * 1 us (the cruise time is rounded
+  // up), and the later half waits at the earlier one's value so s stays monotone.
+  const int64_t half = p.t_total_us / 2;
+  const int64_t rise = up(p, tau_us <= half ? tau_us : half);
+  if (tau_us <= half) return clamp_i64(rise, 0, p.lead_bam);
   const int64_t fall = p.lead_bam - up(p, p.t_total_us - tau_us);
-  return clamp_i64(rise < fall ? rise : fall, 0, p.lead_bam);
+  return clamp_i64(fall > rise ? fall : rise, 0, p.lead_bam);
 }
 
 bool plan_profile(Profile& p, const Joints& start, const Joints& goal, int64_t speed,

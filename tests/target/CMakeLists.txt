@@ -6,7 +6,9 @@ add_executable(rrr_test_core
   test_fuzzy.cpp
   test_pi.cpp
   test_trig.cpp
+  test_profile.cpp
+  test_controller.cpp
 )
-target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::common GTest::gtest_main)
+target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::golden rrr::common GTest::gtest_main)
 rrr_strict(rrr_test_core)
 gtest_discover_tests(rrr_test_core DISCOVERY_TIMEOUT 30)

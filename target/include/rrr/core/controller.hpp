@@ -28,8 +28,10 @@ enum class Axis : uint8_t { x = 0, y = 1, phi = 2 };
 // How the compensation enters the commanded pose.
 enum class CorrectionForm : uint8_t {
   // commanded(k) = commanded(k-1) + u(k): each correction movement moves by the compensation
-  // from where the last one aimed (step 5: "sends the compensation value"). With Kp = 1 and
-  // Ki T = 1 this is deadbeat on a constant model error: two adjustments.
+  // from where the last one aimed (step 5: "sends the compensation value"). With Kp = 1 and a
+  // small Ki T this removes a constant model error in one adjustment; the closed loop on such a
+  // plant has poles 0 and 1 - Ki T (z^2 + (Kp + Ki T - 2) z + 1 - Kp = 0), so Ki T must stay
+  // small or the integral's memory of the first (large) error drags on for ~1/(Ki T) steps.
   incremental,
   // commanded(k) = target + u(k). With the paper's Kp = 1 the loop has a pole at |z| >= 1
   // (z^2 + (Kp + Ki T - 1) z - Kp = 0 for a plant with a constant error), so it only
@@ -41,15 +43,19 @@ struct ControllerParams {
   PiMode mode = PiMode::fuzzy;
   CorrectionForm form = CorrectionForm::incremental;
   std::array<AxisGains, 3> axis{};        // x, y in nm; phi in bam
-  int32_t pi_period_ms = 1000;            // T of eq. (13)
+  // T of eq. (13), "the sampling period": the motion controller's servo period (1 ms). With
+  // Kp = Ki = 1 (the paper's tuning) Ki T = 0.001: the rigid-body simulation with Table 5
+  // models converges in 2 adjustments (conventional) / 3 (fuzzy); with T = 33 ms (a camera
+  // frame) some points need more than 10, with T = 1 s 5 to 7 (test_controller.cpp prints them).
+  int32_t pi_period_ms = 1;
   // Converged when |e| < threshold on every axis (section 4.2: 0.01 mm; phi: 10 um / h).
   int32_t threshold_x_nm = 10000;
   int32_t threshold_y_nm = 10000;
   int32_t threshold_phi_bam = 61032;      // 10 um / 112 mm
   uint16_t max_adjustments = 10;
   // |commanded - target| is clamped to this per axis (pose-level anti-windup).
-  int32_t max_offset_nm = 5000000;
-  int32_t max_offset_bam = 30517578;      // 5 mm / 112 mm
+  int32_t max_offset_nm = 10000000;
+  int32_t max_offset_bam = 61035156;      // 10 mm / 112 mm
   // A measured error beyond this is not a stage error but a bad measurement: fault.
   int32_t max_error_nm = 20000000;
   int32_t max_error_bam = 122070313;      // 20 mm / 112 mm

@@ -31,8 +31,8 @@ struct Profile {
 // Plans start -> goal. Each joint takes the short way round (|delta| <= pi).
 // Lead-joint distance travelled by time tau (s = lead distance):
 //   up(tau)   = a tau^2 / 2 for tau < t_a, then up(t_a) + v (tau - t_a)
-//   s(tau)    = min(up(tau), D - up(T - tau)), clamped to [0, D]; s(T) = D
-// (the min of the rising and the mirrored falling curve: monotone, continuous to a bam).
+//   s(tau)    = up(tau) for tau <= T/2, then max(D - up(T - tau), up(T/2)), clamped to [0, D]
+// (the rising curve, then the mirrored falling one: monotone, continuous to v * 1 us).
 // Scaling: a tau / 1e6 <= v <= 2^31 bam/s, times tau <= 2^32 us, saturating; joint i is at
 // start_i + delta_i * s / D (int64, < 2^62), rounded. Returns false (profile untouched) when the
 // limits are out of range or the move would exceed kMaxMoveUs.
