@@ -1,0 +1,14 @@
+# The processes of the running system. Each is a thin main around one node.
+add_executable(rrr-stage rrr_stage_main.cpp)
+target_link_libraries(rrr-stage PRIVATE rrr::sim_node CLI11::CLI11)
+rrr_strict(rrr-stage)
+
+add_executable(rrr-controller rrr_controller_main.cpp)
+target_link_libraries(rrr-controller PRIVATE rrr::controller_node rrr::common CLI11::CLI11)
+rrr_strict(rrr-controller)
+
+if(TARGET rrr_vision_node)
+  add_executable(rrr-vision rrr_vision_main.cpp)
+  target_link_libraries(rrr-vision PRIVATE rrr_vision_node CLI11::CLI11)
+  rrr_strict(rrr-vision)
+endif()

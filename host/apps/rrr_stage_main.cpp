@@ -1,0 +1,30 @@
+// rrr-stage: the simulated stage (drives, encoders, true mechanism, camera scene) as a process.
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "app_common.hpp"
+#include "rrr/sim/stage_node.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rrr-stage: the simulated 3-RRR stage on LCM"};
+  rrr::apps::CommonOptions common;
+  rrr::apps::add_common_options(app, common);
+  rrr::sim::StageNodeParams p;
+  app.add_option("--nominal-model", p.plant.nominal_model, "Design the true geometry deviates from")
+      ->capture_default_str();
+  app.add_option("--seed", p.plant.flaws.seed, "Seed of the geometry flaws and sensor noise")
+      ->capture_default_str();
+  app.add_option("--length-sigma-mm", p.plant.flaws.length_sigma_mm, "Link length deviations, 1 sigma")
+      ->capture_default_str();
+  app.add_option("--angle-sigma-rad", p.plant.flaws.angle_sigma_rad, "Joint position deviations, 1 sigma")
+      ->capture_default_str();
+  app.add_option("--backlash-rad", p.plant.drive.backlash_rad, "Drive play")->capture_default_str();
+  app.add_option("--drift-ppm-per-hour", p.plant.flaws.drift_ppm_per_hour, "Thermal drift")
+      ->capture_default_str();
+  app.add_option("--camera-period-us", p.camera_period_us, "Camera frame period")->capture_default_str();
+  app.add_option("--boot-id", p.boot_id, "Identifies this start in the feedback")->capture_default_str();
+  return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) {
+    return std::make_unique<rrr::sim::StageNode>(lcm, p);
+  });
+}

@@ -1,0 +1,43 @@
+// rrr-vision: the vision service. Frames from the synthetic camera (the simulator's scene
+// channel), image files, a video file or a V4L2 device; poses out on RRR_POSE.
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "app_common.hpp"
+#include "rrr/vision_service/vision_node.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rrr-vision: LED marker measurement of the platform pose on LCM"};
+  rrr::apps::CommonOptions common;
+  rrr::apps::add_common_options(app, common);
+  std::string camera_file, stage_file, source = "synthetic";
+  std::vector<std::string> images;
+  bool no_track = false;
+  app.add_option("--camera", camera_file, "Camera calibration (OpenCV YAML); default: the synthetic camera's");
+  app.add_option("--stage", stage_file, "Stage calibration (OpenCV YAML); default: the synthetic scene's");
+  app.add_option("--source", source, "synthetic | video:PATH | device:/dev/videoN | files")
+      ->capture_default_str();
+  app.add_option("--images", images, "Image files, with --source files");
+  app.add_flag("--no-track", no_track, "Measure every frame over the whole frame");
+  return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
+    auto p = rrr::vision_service::default_sim_params();
+    if (!camera_file.empty()) p.model.camera = rrr::vision::load_camera_calibration(camera_file);
+    if (!stage_file.empty()) p.model.stage = rrr::vision::load_stage_calibration(stage_file);
+    p.track = !no_track;
+    if (!common.lockstep) p.wall_clock_us = rrr::runtime::wall_clock_us;
+    if (source == "synthetic") return std::make_unique<rrr::vision_service::VisionNode>(lcm, p);
+    std::unique_ptr<rrr::vision::FrameSource> src;
+    const int w = p.model.camera.image_width, h = p.model.camera.image_height;
+    if (source == "files") {
+      src = std::make_unique<rrr::vision::ImageFileSource>(images, w, h);
+    } else if (source.rfind("video:", 0) == 0 || source.rfind("device:", 0) == 0) {
+      auto v = std::make_unique<rrr::vision::VideoSource>(source.substr(source.find(':') + 1), w, h);
+      if (!v->is_open()) throw std::runtime_error("cannot open " + source);
+      src = std::move(v);
+    } else {
+      throw std::runtime_error("unknown --source '" + source + "'");
+    }
+    return std::make_unique<rrr::vision_service::VisionNode>(lcm, p, std::move(src));
+  });
+}

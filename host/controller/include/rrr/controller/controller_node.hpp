@@ -1,0 +1,87 @@
+// The x86 shell of the control core: moves bytes between LCM and core::step(), at the servo
+// rate. Every decode, range and freshness check on what arrives happens here, before anything
+// reaches the core; the core itself (target/) is the same code as on the MCU.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "rrr/core/controller.hpp"
+#include "rrr/runtime/inbox.hpp"
+#include "rrr/runtime/node.hpp"
+#include "rrr_msgs/control_model_t.hpp"
+#include "rrr_msgs/controller_status_t.hpp"
+#include "rrr_msgs/encoder_feedback_t.hpp"
+#include "rrr_msgs/move_request_t.hpp"
+#include "rrr_msgs/pose_measurement_t.hpp"
+
+namespace rrr::controller {
+
+// A measurement is published when its processing is done, not when its frame was captured.
+inline int64_t pose_published_at(const rrr_msgs::pose_measurement_t& m) {
+  return m.utime + (m.processing_us > 0 ? m.processing_us : 0);
+}
+
+struct ControllerNodeParams {
+  int64_t boot_id = 1;
+  int64_t status_period_us = 20000;       // 50 Hz
+  int64_t feedback_timeout_us = 10000;    // no encoder feedback for this long: stop
+  core::ModelFx initial_model{};          // the model in the controller's flash
+  // Gains for each controller; the move request picks one.
+  core::ControllerParams fuzzy_params{};
+  core::ControllerParams pi_params{};
+};
+
+// Defaults for a model: the core's defaults, fuzzy-PI and conventional PI (Kp = Ki = 1).
+ControllerNodeParams default_node_params(const core::ModelFx& model);
+
+class ControllerNode : public runtime::Node {
+ public:
+  ControllerNode(lcm::LCM& lcm, const ControllerNodeParams& p);
+  const char* name() const override { return "controller"; }
+  int8_t id() const override;
+  void tick(int64_t t_us) override;
+  bool busy() const override;
+
+  const core::Outputs& last_outputs() const { return out_; }
+  const rrr_msgs::controller_status_t& last_status() const { return status_; }
+
+ private:
+  void publish_status(int64_t t_us);
+
+  lcm::LCM& lcm_;
+  ControllerNodeParams p_;
+  core::ControllerState st_{};
+  core::Outputs out_{};
+  runtime::Inbox<rrr_msgs::encoder_feedback_t> enc_;
+  runtime::Inbox<rrr_msgs::pose_measurement_t, pose_published_at> pose_;
+  runtime::Inbox<rrr_msgs::move_request_t> move_;
+  runtime::Inbox<rrr_msgs::control_model_t> model_;
+  rrr_msgs::controller_status_t status_{};
+
+  bool have_feedback_ = false;
+  int64_t last_feedback_us_ = 0;
+  int64_t last_feedback_seq_ = -1;
+  int64_t feedback_boot_id_ = 0;
+  core::Joints encoder_{};
+  int64_t last_pose_seq_ = -1;
+  int64_t last_pose_capture_us_ = INT64_MIN;
+  int64_t last_used_capture_us_ = 0;
+  int32_t request_id_ = 0;
+  int8_t controller_kind_ = rrr_msgs::move_request_t::CONTROLLER_FUZZY_PI;
+  int64_t seq_ = 0, status_seq_ = 0;
+  int64_t next_status_us_ = 0;
+  int32_t rejected_ = 0, dropped_ = 0;
+  bool feedback_lost_ = false;
+  core::Phase last_phase_ = core::Phase::idle;
+  uint16_t last_adjustments_ = 0;
+  int8_t last_reason_ = 0;
+  core::ModelFx pending_model_{};
+  core::ControllerParams pending_params_{};
+  core::PoseFx first_error_{};
+  bool have_first_error_ = false;
+};
+
+}  // namespace rrr::controller

@@ -1,0 +1,118 @@
+#include "rrr/system/move_driver.hpp"
+
+#include <cmath>
+
+#include "rrr/runtime/channels.hpp"
+#include "rrr_msgs/control_model_t.hpp"
+#include "rrr_msgs/move_request_t.hpp"
+
+namespace rrr::system {
+namespace {
+
+int32_t nm(double mm) { return static_cast<int32_t>(std::llround(mm * 1e6)); }
+int64_t nrad(double rad) { return std::llround(rad * 1e9); }
+
+rrr_msgs::control_model_t model_message(const StageModel& m, int64_t t_us, int64_t seq) {
+  rrr_msgs::control_model_t msg{};
+  msg.utime = t_us;
+  msg.seq = seq;
+  msg.model_id = 1;
+  for (int i = 0; i < 3; ++i) {
+    const Chain& c = m.chains[i];
+    msg.a_nm[i] = nm(c.a_mm);
+    msg.b_nm[i] = nm(c.b_mm);
+    msg.h_nm[i] = nm(c.h_mm);
+    msg.d_nm[i] = nm(c.d_mm);
+    msg.alpha_nrad[i] = nrad(c.alpha_rad);
+    msg.beta_nrad[i] = nrad(c.beta_rad);
+    msg.zero_offset_nrad[i] = nrad(c.zero_offset_rad);
+    msg.elbow[i] = static_cast<int8_t>(c.elbow);
+  }
+  return msg;
+}
+
+}  // namespace
+
+MoveDriver::MoveDriver(lcm::LCM& lcm, MoveJob job)
+    : lcm_(lcm),
+      job_(std::move(job)),
+      status_(lcm, channels::kStatus, 64),
+      truth_(lcm, channels::kSimTruth, 64) {}
+
+void MoveDriver::send_move(int64_t t_us) {
+  rrr_msgs::move_request_t m{};
+  m.utime = t_us;
+  m.seq = ++seq_;
+  m.request_id = job_.request_id;
+  m.command = rrr_msgs::move_request_t::COMMAND_MOVE;
+  m.controller = job_.controller;
+  m.x_nm = nm(job_.target.x_mm);
+  m.y_nm = nm(job_.target.y_mm);
+  m.phi_nrad = static_cast<int32_t>(nrad(job_.target.phi_rad));
+  m.tolerance_xy_nm = nm(job_.tolerance_xy_mm);
+  m.tolerance_phi_nrad = static_cast<int32_t>(nrad(job_.tolerance_phi_rad));
+  m.max_adjustments = job_.max_adjustments;
+  lcm_.publish(channels::kMove, &m);
+  move_sent_ = true;
+  sent_us_ = t_us;
+}
+
+void MoveDriver::tick(int64_t t_us) {
+  truth_.take_before(t_us, [&](const rrr_msgs::stage_truth_t& s) {
+    last_truth_ = s;
+    have_truth_ = true;
+    if (move_sent_ && !done() && job_.trajectory_period_us > 0 &&
+        s.utime - last_sample_us_ >= job_.trajectory_period_us) {
+      result_.trajectory.push_back({s.utime, s.x_mm, s.y_mm, s.phi_rad});
+      last_sample_us_ = s.utime;
+    }
+  });
+  status_.take_before(t_us, [&](const rrr_msgs::controller_status_t& s) {
+    if (done() || !move_sent_ || s.request_id != job_.request_id) return;
+    using S = rrr_msgs::controller_status_t;
+    acknowledged_ = true;
+    result_.last_status = s;
+    // An evaluation happened where the controller leaves MEASURING: the truth then is the
+    // settled pose the measurement saw.
+    const bool evaluated = prev_state_ == S::STATE_MEASURING && s.state != S::STATE_MEASURING;
+    prev_state_ = s.state;
+    if (evaluated && have_truth_) {
+      result_.evaluations.push_back({last_truth_.utime, last_truth_.x_mm, last_truth_.y_mm, last_truth_.phi_rad});
+      if (result_.evaluations.size() == 1) {
+        result_.first_move_error_um = 1e3 * std::hypot(last_truth_.x_mm - job_.target.x_mm,
+                                                       last_truth_.y_mm - job_.target.y_mm);
+      }
+    }
+    if (s.state == S::STATE_CONVERGED || s.state == S::STATE_FAILED ||
+        (s.state == S::STATE_IDLE && s.stop_reason != S::REASON_NONE)) {
+      result_.finished = true;
+      result_.converged = s.state == S::STATE_CONVERGED;
+      result_.state = s.state;
+      result_.reason = s.stop_reason;
+      result_.adjustments = s.adjustments;
+      result_.measured_error_x_um = s.error_x_nm * 1e-3;
+      result_.measured_error_y_um = s.error_y_nm * 1e-3;
+      result_.sim_time_s = (s.utime - sent_us_) * 1e-6;
+      if (have_truth_) {
+        result_.final_error_x_um = 1e3 * (last_truth_.x_mm - job_.target.x_mm);
+        result_.final_error_y_um = 1e3 * (last_truth_.y_mm - job_.target.y_mm);
+        result_.final_error_phi_urad = 1e6 * (last_truth_.phi_rad - job_.target.phi_rad);
+      }
+    }
+  });
+  if (done()) return;
+  if (job_.model && !model_sent_ && t_us >= job_.start_us / 2) {
+    const auto m = model_message(*job_.model, t_us, ++seq_);
+    lcm_.publish(channels::kModel, &m);
+    model_sent_ = true;
+  }
+  if (!move_sent_ && t_us >= job_.start_us) send_move(t_us);
+  // The request travels over UDP: repeat it until the controller shows it is serving it.
+  if (move_sent_ && !acknowledged_ && t_us - sent_us_ >= 200000) send_move(t_us);
+  if (move_sent_ && t_us - sent_us_ > job_.timeout_us) {
+    result_.timed_out = true;
+    result_.sim_time_s = (t_us - sent_us_) * 1e-6;
+  }
+}
+
+}  // namespace rrr::system

@@ -1,0 +1,29 @@
+#include "rrr/system/world.hpp"
+
+#include <stdexcept>
+
+#include "rrr/core/host_convert.hpp"
+
+namespace rrr::system {
+
+World::World(const WorldParams& p) : lcm_(p.lcm_url) {
+  if (!lcm_.good()) throw std::runtime_error("cannot open LCM at " + p.lcm_url);
+  stage_ = std::make_unique<sim::StageNode>(lcm_, p.stage);
+  vision_ = std::make_unique<vision_service::VisionNode>(lcm_, p.vision);
+  controller_ = std::make_unique<controller::ControllerNode>(
+      lcm_, controller::default_node_params(core::host::to_fixed(load_model(p.controller_boot_model))));
+}
+
+MoveResult World::run(const MoveJob& job) {
+  MoveJob j = job;
+  j.start_us += t_us_;
+  MoveDriver driver(lcm_, j);
+  // Fixed order every tick; each node sees only what was published at earlier ticks, so the
+  // order does not change the result (and the multi-process run gives the same one).
+  const std::vector<runtime::Node*> nodes = {stage_.get(), vision_.get(), controller_.get(), &driver};
+  t_us_ = runtime::run_lockstep(lcm_, nodes, t_us_, t_us_ + j.start_us + j.timeout_us + 1000000,
+                                [&](int64_t) { return driver.done(); });
+  return driver.result();
+}
+
+}  // namespace rrr::system

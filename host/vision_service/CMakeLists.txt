@@ -1,0 +1,7 @@
+# The vision service: host/vision's measurement behind an LCM shell, with the synthetic camera
+# of the simulator as one of its frame sources.
+add_library(rrr_vision_node src/vision_node.cpp)
+add_library(rrr::vision_node ALIAS rrr_vision_node)
+target_include_directories(rrr_vision_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rrr_vision_node PUBLIC rrr::vision rrr::runtime)
+rrr_strict(rrr_vision_node)

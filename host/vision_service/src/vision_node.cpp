@@ -1,0 +1,133 @@
+#include "rrr/vision_service/vision_node.hpp"
+
+#include <cmath>
+
+#include "rrr/runtime/channels.hpp"
+#include "rrr_msgs/sim_ack_t.hpp"
+
+namespace rrr::vision_service {
+namespace {
+
+int32_t to_i32(double v) {
+  if (!std::isfinite(v)) return 0;
+  if (v > 2147483647.0) return INT32_MAX;
+  if (v < -2147483648.0) return INT32_MIN;
+  return static_cast<int32_t>(std::llround(v));
+}
+
+}  // namespace
+
+VisionNodeParams default_sim_params() {
+  VisionNodeParams p;
+  p.scene = vision::default_render_config();
+  p.model.camera = vision::true_camera_calibration(p.scene);
+  p.model.stage = vision::true_stage_calibration(p.scene);
+  return p;
+}
+
+rrr_msgs::pose_measurement_t to_message(const vision::Measurement& m, int64_t capture_us, int64_t seq,
+                                        int64_t processing_us) {
+  using P = rrr_msgs::pose_measurement_t;
+  P msg{};
+  msg.utime = capture_us;
+  msg.seq = seq;
+  msg.markers = static_cast<int8_t>(m.markers);
+  msg.processing_us = processing_us;
+  if (m.status == vision::MeasureStatus::no_pose) {
+    msg.status = P::STATUS_NO_POSE;
+    return msg;
+  }
+  msg.status = m.status == vision::MeasureStatus::ok ? P::STATUS_OK : P::STATUS_TWO_MARKERS;
+  msg.x_nm = to_i32(m.X_stage_platform.x_mm * 1e6);
+  msg.y_nm = to_i32(m.X_stage_platform.y_mm * 1e6);
+  msg.phi_nrad = to_i32(m.X_stage_platform.phi_rad * 1e9);
+  msg.sigma_x_nm = to_i32(m.sigma_x_mm() * 1e6);
+  msg.sigma_y_nm = to_i32(m.sigma_y_mm() * 1e6);
+  msg.sigma_phi_nrad = to_i32(m.sigma_phi_rad() * 1e9);
+  msg.residual_nm = to_i32(m.residual_rms_mm * 1e6);
+  return msg;
+}
+
+VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p)
+    : lcm_(lcm),
+      p_(std::move(p)),
+      scenes_(std::make_unique<runtime::Inbox<rrr_msgs::camera_scene_t>>(lcm, channels::kSimScene, 8)) {}
+
+VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision::FrameSource> source)
+    : lcm_(lcm), p_(std::move(p)), source_(std::move(source)) {}
+
+int8_t VisionNode::id() const { return rrr_msgs::sim_ack_t::NODE_VISION; }
+
+void VisionNode::tick(int64_t t_us) {
+  if (scenes_) {
+    // Only the newest scene is worth a frame; older ones waiting are frames the service
+    // could not keep up with.
+    bool have = false;
+    rrr_msgs::camera_scene_t newest{};
+    scenes_->take_before(t_us, [&](const rrr_msgs::camera_scene_t& s) {
+      if (have) ++skipped_;
+      newest = s;
+      have = true;
+    });
+    if (have) measure_scene(newest, t_us);
+    return;
+  }
+  if (source_) {
+    vision::Frame f;
+    if (!source_->next(f)) return;
+    const int64_t capture = p_.wall_clock_us ? p_.wall_clock_us() : t_us;
+    vision::Measurement m;
+    if (!f.reason.empty()) {
+      m.status = vision::MeasureStatus::no_pose;
+      m.reason = f.reason;
+    } else {
+      m = vision::measure_frame(f.image, p_.model, state_, p_.track);
+    }
+    publish(m, capture, t_us);
+  }
+}
+
+void VisionNode::measure_scene(const rrr_msgs::camera_scene_t& s, int64_t t_us) {
+  const Pose truth{s.x_mm, s.y_mm, s.phi_rad};
+  const auto seed = static_cast<uint64_t>(s.noise_seed);
+  const cv::Size size(p_.scene.camera.image_width, p_.scene.camera.image_height);
+  const int type = p_.scene.sensor.bit_depth == 16 ? CV_16UC1 : CV_8UC1;
+  if (frame_.size() != size || frame_.type() != type) frame_ = cv::Mat::zeros(size, type);
+  vision::Measurement m;
+  bool done = false;
+  int64_t frame_ready_us = 0;
+  // Simulation shortcut, exact: when tracking, only the tracking windows of the frame are read,
+  // so only they are rendered (render_frame gives exactly the full frame's pixels in a window).
+  // If the measurement falls back to the whole frame, the whole frame is rendered and measured.
+  if (p_.track && state_.have_track && !state_.windows.empty()) {
+    for (const cv::Rect& w0 : state_.windows) {
+      const cv::Rect w = w0 & cv::Rect(0, 0, size.width, size.height);
+      if (w.area() > 0) vision::render_frame(p_.scene, truth, seed, w).copyTo(frame_(w));
+    }
+    vision::MeasureState probe = state_;
+    if (p_.wall_clock_us) frame_ready_us = p_.wall_clock_us();
+    m = vision::measure_frame(frame_, p_.model, probe, true);
+    if (m.tracked) {
+      state_ = std::move(probe);
+      done = true;
+    }
+  }
+  if (!done) {
+    frame_ = vision::render_frame(p_.scene, truth, seed);
+    if (p_.wall_clock_us) frame_ready_us = p_.wall_clock_us();
+    m = vision::measure_frame(frame_, p_.model, state_, p_.track);
+  }
+  // Lockstep: the capture stamp is the scene's exposure time. Real time: the frame is stamped
+  // when the synthetic camera has delivered it, as a camera driver stamps a received frame.
+  publish(m, p_.wall_clock_us ? frame_ready_us : s.utime, t_us);
+}
+
+void VisionNode::publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us) {
+  ++frames_;
+  last_ = m;
+  const int64_t now = p_.wall_clock_us ? p_.wall_clock_us() : t_us;
+  const auto msg = to_message(m, capture_us, ++seq_, now - capture_us);
+  lcm_.publish(channels::kPose, &msg);
+}
+
+}  // namespace rrr::vision_service
