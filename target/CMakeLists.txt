@@ -13,6 +13,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 endif()
 include(${CMAKE_CURRENT_LIST_DIR}/../cmake/RrrWarnings.cmake)
 
+# ---- the core -------------------------------------------------------------------------------
 add_library(rrr_core STATIC
   src/kinematics.cpp
   src/fuzzy.cpp
@@ -25,7 +26,7 @@ target_include_directories(rrr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(rrr_core PUBLIC cxx_std_20)
 rrr_strict_core(rrr_core)
 
-# Golden scenarios and the scripted plant: same sources on x86 and in the MCU image.
+# ---- golden scenarios and the scripted plant: same sources on x86 and in the MCU image -------
 add_library(rrr_golden STATIC
   golden/builtin_models.cpp
   golden/scripted_plant.cpp
@@ -36,8 +37,47 @@ target_include_directories(rrr_golden PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/golden)
 target_link_libraries(rrr_golden PUBLIC rrr_core)
 rrr_strict_core(rrr_golden)
 
-if(NOT CMAKE_CROSSCOMPILING)
+if(CMAKE_CROSSCOMPILING)
+  # ---- the Cortex-M4 image (this directory configured with the toolchain file) --------------
+  foreach(t rrr_core rrr_golden)
+    target_compile_options(${t} PRIVATE -fstack-usage)
+  endforeach()
+  add_executable(rrr_mcu_image mcu/startup.cpp mcu/main.cpp)
+  set_target_properties(rrr_mcu_image PROPERTIES SUFFIX ".elf")
+  target_compile_options(rrr_mcu_image PRIVATE -fstack-usage)
+  rrr_strict_core(rrr_mcu_image)
+  target_link_libraries(rrr_mcu_image PRIVATE rrr_golden)
+  target_link_options(rrr_mcu_image PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/mcu/mps2_an386.ld
+                      -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_image.map)
+  set_target_properties(rrr_mcu_image PROPERTIES LINK_DEPENDS
+                        ${CMAKE_CURRENT_SOURCE_DIR}/mcu/mps2_an386.ld)
+  add_custom_command(TARGET rrr_mcu_image POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DIMAGE=$<TARGET_FILE:rrr_mcu_image>
+            -DCORE_LIB=$<TARGET_FILE:rrr_core> -DSU_DIR=${CMAKE_CURRENT_BINARY_DIR}
+            -P ${CMAKE_CURRENT_LIST_DIR}/../cmake/RrrFootprint.cmake
+    VERBATIM)
+else()
   add_executable(rrr_golden_host golden/host_main.cpp)
   target_link_libraries(rrr_golden_host PRIVATE rrr_golden)
   rrr_strict(rrr_golden_host)
+
+  # ---- the same directory cross-compiled, as a sub-build, when the toolchain is installed ----
+  option(RRR_BUILD_MCU_IMAGE "Cross-compile the Cortex-M4 image when arm-none-eabi-gcc exists" ON)
+  find_program(RRR_ARM_GCC_FOUND arm-none-eabi-gcc)
+  if(RRR_BUILD_MCU_IMAGE AND RRR_ARM_GCC_FOUND)
+    include(ExternalProject)
+    set(_mcu_dir ${CMAKE_CURRENT_BINARY_DIR}/mcu)
+    ExternalProject_Add(rrr_mcu
+      SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
+      BINARY_DIR ${_mcu_dir}
+      CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${CMAKE_CURRENT_LIST_DIR}/../cmake/arm-none-eabi-cortex-m4.cmake
+                 -DCMAKE_BUILD_TYPE=MinSizeRel
+      BUILD_ALWAYS ON
+      INSTALL_COMMAND ""
+      BUILD_BYPRODUCTS ${_mcu_dir}/rrr_mcu_image.elf ${_mcu_dir}/librrr_core.a
+      USES_TERMINAL_BUILD ON)
+    set_property(GLOBAL PROPERTY RRR_MCU_IMAGE ${_mcu_dir}/rrr_mcu_image.elf)
+    set_property(GLOBAL PROPERTY RRR_MCU_CORE_LIB ${_mcu_dir}/librrr_core.a)
+    set_property(GLOBAL PROPERTY RRR_MCU_BUILD_DIR ${_mcu_dir})
+  endif()
 endif()

@@ -15,7 +15,7 @@ core::ControllerParams golden_params(const core::PreparedModel& model) noexcept 
   return p;
 }
 
-CycleResult run_cycle(const CycleSetup& setup, core::ControllerState& state) noexcept {
+__attribute__((noinline)) CycleResult run_cycle(const CycleSetup& setup, core::ControllerState& state) noexcept {
   CycleResult r;
   core::PreparedModel pm;
   if (core::prepare_model(setup.control_model, pm) != core::ModelStatus::ok) return r;
@@ -59,7 +59,7 @@ CycleResult run_cycle(const CycleSetup& setup, core::ControllerState& state) noe
 
 namespace {
 
-void print_cycle(const Sink& sink, const char* name, int a, int b, const CycleResult& r) noexcept {
+__attribute__((noinline)) void print_cycle(const Sink& sink, const char* name, int a, int b, const CycleResult& r) noexcept {
   Line l;
   l.key(name).i64(a).i64(b)
       .key(core::to_string(r.last.phase)).key(core::to_string(r.last.reason))
@@ -70,7 +70,7 @@ void print_cycle(const Sink& sink, const char* name, int a, int b, const CycleRe
   l.emit(sink);
 }
 
-int scenario_ik(const Sink& sink) noexcept {
+__attribute__((noinline)) int scenario_ik(const Sink& sink) noexcept {
   int lines = 0;
   for (const NamedModel& nm : kBuiltinModels) {
     core::PreparedModel pm;
@@ -109,7 +109,7 @@ int scenario_ik(const Sink& sink) noexcept {
   return lines;
 }
 
-int scenario_fuzzy(const Sink& sink) noexcept {
+__attribute__((noinline)) int scenario_fuzzy(const Sink& sink) noexcept {
   int lines = 0;
   const core::RuleTable* tables[2] = {&core::kRulesKp, &core::kRulesKi};
   const char* names[2] = {"kp", "ki"};
@@ -148,14 +148,17 @@ core::PoseFx paper_point(int n) noexcept {
   return {(col - 2) * 30000000, (2 - row) * 30000000, 0};
 }
 
-core::ControllerState g_state;  // scratch for the cycles (static storage, not on the stack)
+// Scratch for the cycles, in static storage rather than on the stack.
+core::ControllerState g_state;
+CycleSetup g_setup;
 
-int scenario_cycles(const Sink& sink) noexcept {
+__attribute__((noinline)) int scenario_cycles(const Sink& sink) noexcept {
   int lines = 0;
   for (unsigned m = 0; m < kBuiltinModels.size(); m += 2) {  // theoretical, modified-2, modified-4
     for (int mode = 0; mode < 2; ++mode) {
       for (int n = 1; n <= 24; ++n) {
-        CycleSetup s;
+        CycleSetup& s = g_setup;
+        s = CycleSetup{};
         s.control_model = kBuiltinModels[m].model;
         s.target = paper_point(n);
         core::PreparedModel pm;
@@ -173,13 +176,14 @@ int scenario_cycles(const Sink& sink) noexcept {
   return lines;
 }
 
-int scenario_extremes(const Sink& sink) noexcept {
+__attribute__((noinline)) int scenario_extremes(const Sink& sink) noexcept {
   int lines = 0;
   const core::ModelFx& theo = kBuiltinModels[0].model;
   core::PreparedModel pm;
   core::prepare_model(theo, pm);
-  auto base = [&]() {
-    CycleSetup s;
+  auto base = [&]() -> CycleSetup& {
+    CycleSetup& s = g_setup;
+    s = CycleSetup{};
     s.control_model = theo;
     s.params = golden_params(pm);
     s.use_default_params = false;
@@ -192,17 +196,17 @@ int scenario_extremes(const Sink& sink) noexcept {
     ++lines;
   };
   {  // far outside the workspace
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.target = {400000000, 0, 0};
     run("unreachable_target", 0, s);
   }
   {  // int32 extremes as a target
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.target = {INT32_MIN, INT32_MAX, INT32_MIN};
     run("extreme_target", 0, s);
   }
   {  // at the edge of the reachable workspace along +y: the corrected pose leaves it
-    CycleSetup s = base();
+    CycleSetup& s = base();
     int32_t y = 100000000;
     while (core::inverse_kinematics(pm, core::PoseFx{0, y + 100000, 0}).status == core::IkStatus::ok) y += 100000;
     s.target = {0, y, 0};
@@ -210,39 +214,39 @@ int scenario_extremes(const Sink& sink) noexcept {
     run("edge_target", y / 1000, s);
   }
   {  // camera dark for 400 ms during the first move: halt, then resume and converge
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.script.blackout_from_us = 200000;
     s.script.blackout_until_us = 600000;
     run("blackout", 0, s);
   }
   {  // frames delivered 150 ms late for a while: stale, halt, resume
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.script.extra_delay_from_us = 100000;
     s.script.extra_delay_until_us = 400000;
     s.script.extra_delay_us = 150000;
     run("stale", 0, s);
   }
   {  // camera never comes back: halted for good (the run ends at max_time)
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.script.blackout_from_us = 100000;
     s.script.blackout_until_us = UINT64_MAX;
     s.max_time_us = 3000000;
     run("camera_lost", 0, s);
   }
   {  // one adjustment allowed, large model error: give up with max_adjustments
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.params.max_adjustments = 1;
     s.script.bias = {900000, -700000, 200000};
     s.script.slope_ppm = 20000;
     run("max_adjustments", 1, s);
   }
   {  // a measurement 30 mm off: implausible, fault
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.script.bias = {30000000, 0, 0};
     run("implausible", 0, s);
   }
   {  // huge camera noise: large, alternating ec (saturated fuzzy inputs)
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.script.noise_nm = 3000000;
     s.params.max_adjustments = 6;
     run("noisy_huge_ec", 0, s);
@@ -251,19 +255,19 @@ int scenario_extremes(const Sink& sink) noexcept {
     // A strongly pose-dependent error (5 %), so the first correction cannot remove it all. The
     // paper's Kp = 1 in the positional form then oscillates (pole at |z| >= 1, see
     // CorrectionForm) and gives up; the incremental form converges.
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.params.mode = core::PiMode::conventional;
     s.params.form = form == 0 ? core::CorrectionForm::positional : core::CorrectionForm::incremental;
     s.script.slope_ppm = 50000;
     run(form == 0 ? "positional_kp1" : "incremental_kp1", 0, s);
   }
   {  // drives that barely follow: following error
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.script.lag_shift = 14;
     run("following_error", 0, s);
   }
   {  // stop command during the first move
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.stop_at_us = 150000;
     run("stop", 0, s);
   }
@@ -271,7 +275,7 @@ int scenario_extremes(const Sink& sink) noexcept {
     core::ModelFx broken = theo;  // outlives both runs below
     broken.chains[2].a_nm = 100000000;
     broken.chains[2].b_nm = 100000000;
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.model_at = &broken;
     s.model_at_us = 100000;
     run("model_busy", 0, s);
@@ -279,7 +283,7 @@ int scenario_extremes(const Sink& sink) noexcept {
     run("model_broken", static_cast<int>(core::ModelStatus::cannot_assemble), s);
   }
   {  // a control model that cannot assemble as the starting model
-    CycleSetup s = base();
+    CycleSetup& s = base();
     s.control_model.chains[0].d_nm = 10000000;
     s.control_model.chains[0].a_nm = 10000000;
     s.control_model.chains[0].b_nm = 10000000;

@@ -70,7 +70,7 @@ class Line {
   void put(char c) noexcept {
     if (len_ + 1 < sizeof buf_) buf_[len_++] = c;
   }
-  char buf_[256] = {};
+  char buf_[192] = {};
   size_t len_ = 0;
 };
 

@@ -109,9 +109,20 @@ ControllerParams default_params(const PreparedModel& model) noexcept {
 }
 
 void init(ControllerState& s, const PreparedModel& model, const ControllerParams& params) noexcept {
-  s = ControllerState{};
+  // Field by field rather than s = ControllerState{}: no 800-byte temporary on the MCU stack.
   s.model = model;
   s.params = params;
+  s.initialized = false;
+  s.phase = Phase::idle;
+  s.reason = Reason::none;
+  s.halted = false;
+  s.halt_reason = Reason::none;
+  s.target = s.commanded = s.last_error = PoseFx{};
+  s.setpoint = s.goal = Joints{};
+  s.profile = Profile{};
+  s.t_move_start_us = s.t_settle_start_us = s.t_settled_us = s.t_last_fresh_us = s.t_prev_us = 0;
+  for (AxisState& a : s.axis) pi_reset(a);
+  s.adjustments = 0;
 }
 
 namespace {

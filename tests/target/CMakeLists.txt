@@ -1,6 +1,6 @@
 # Tests of the control core (target/): unit tests against the double reference of common/, the
-# golden-scenario comparison between x86 and the Cortex-M4 image, the symbol proofs, and the
-# benchmark rrr_bench_core.
+# golden-scenario comparison between x86 and the Cortex-M4 image, the symbol proofs, the
+# footprint limits, and the benchmark rrr_bench_core.
 add_executable(rrr_test_core
   test_ik.cpp
   test_fuzzy.cpp
@@ -8,7 +8,59 @@ add_executable(rrr_test_core
   test_trig.cpp
   test_profile.cpp
   test_controller.cpp
+  test_golden_models.cpp
 )
 target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::golden rrr::common GTest::gtest_main)
 rrr_strict(rrr_test_core)
-gtest_discover_tests(rrr_test_core DISCOVERY_TIMEOUT 30)
+gtest_discover_tests(rrr_test_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+
+set(_cmake_dir ${CMAKE_CURRENT_LIST_DIR}/../../cmake)
+set(_forbidden "malloc;free;calloc;realloc;_sbrk;_sbrk_r;_malloc_r;_free_r;_Znwm;_Znam;_ZdlPv;_ZdaPv;_ZdlPvm;_ZdaPvm;_Znwj;_Znaj;__cxa_throw;__cxa_allocate_exception")
+
+# Allocation- and exception-free: the x86 core library.
+add_test(NAME rrr_core_x86_no_alloc_symbols
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DFILE=$<TARGET_FILE:rrr_core> "-DFORBID=${_forbidden}"
+          -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+# The checker itself must be able to fail: common/ uses std::vector and std::string.
+add_test(NAME rrr_symbol_check_detects_allocation
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DFILE=$<TARGET_FILE:rrr_common> "-DFORBID=${_forbidden}"
+          -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+set_tests_properties(rrr_symbol_check_detects_allocation PROPERTIES WILL_FAIL TRUE)
+
+get_property(_image GLOBAL PROPERTY RRR_MCU_IMAGE)
+get_property(_mcu_core GLOBAL PROPERTY RRR_MCU_CORE_LIB)
+get_property(_mcu_dir GLOBAL PROPERTY RRR_MCU_BUILD_DIR)
+find_program(RRR_QEMU_ARM qemu-system-arm)
+find_program(RRR_ARM_NM arm-none-eabi-nm)
+find_program(RRR_ARM_SIZE arm-none-eabi-size)
+find_program(RRR_ARM_GCC arm-none-eabi-gcc)
+if(_image AND RRR_ARM_NM)
+  add_test(NAME rrr_mcu_image_no_alloc_symbols
+    COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_image} "-DFORBID=${_forbidden}"
+            -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+  # -mfloat-abi=soft: any float or double in the image would call these helpers.
+  add_test(NAME rrr_mcu_image_no_soft_float
+    COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_image} "-DFORBID=" "-DFORBID_PREFIX=__aeabi_d;__aeabi_f"
+            -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+  # ... and the soft-float check can fail: libgcc for this ABI defines them.
+  execute_process(COMMAND ${RRR_ARM_GCC} -mcpu=cortex-m4 -mthumb -mfloat-abi=soft -print-libgcc-file-name
+                  OUTPUT_VARIABLE _libgcc OUTPUT_STRIP_TRAILING_WHITESPACE)
+  add_test(NAME rrr_soft_float_check_detects_helpers
+    COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_libgcc} "-DFORBID=" "-DFORBID_PREFIX=__aeabi_d;__aeabi_f"
+            -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+  set_tests_properties(rrr_soft_float_check_detects_helpers PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME rrr_mcu_core_no_alloc_symbols
+    COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_mcu_core} "-DFORBID=${_forbidden}"
+            "-DFORBID_PREFIX=__aeabi_d;__aeabi_f" -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+  add_test(NAME rrr_mcu_footprint
+    COMMAND ${CMAKE_COMMAND} -DSIZE=${RRR_ARM_SIZE} -DIMAGE=${_image} -DCORE_LIB=${_mcu_core}
+            -DSU_DIR=${_mcu_dir} -DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=16384 -DMAX_FRAME=1024
+            -P ${_cmake_dir}/RrrFootprint.cmake)
+  if(RRR_QEMU_ARM)
+    add_test(NAME rrr_golden_x86_vs_cortex_m4
+      COMMAND ${CMAKE_COMMAND} -DHOST=$<TARGET_FILE:rrr_golden_host> -DQEMU=${RRR_QEMU_ARM}
+              -DIMAGE=${_image} -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR} -DQEMU_TIMEOUT=60
+              -P ${_cmake_dir}/RrrGoldenCompare.cmake)
+    set_tests_properties(rrr_golden_x86_vs_cortex_m4 PROPERTIES TIMEOUT 90)
+  endif()
+endif()
