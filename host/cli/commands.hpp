@@ -16,6 +16,9 @@ void register_core_commands(CLI::App& app);
 // angles converted back to rad for output. cmd_core.cpp.
 IkResult fixed_point_ik(const StageModel& model, const Pose& pose);
 
+// move, experiment: the running system (host/system). cmd_system.cpp.
+void register_system_commands(CLI::App& app);
+
 // render, measure, calibrate: host/vision. cmd_vision.cpp.
 void register_vision_commands(CLI::App& app);
 

@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
 #ifdef RRR_HAVE_CORE_CLI
   rrr::cli::register_core_commands(app);
 #endif
+#ifdef RRR_HAVE_SYSTEM_CLI
+  rrr::cli::register_system_commands(app);
+#endif
 #ifdef RRR_HAVE_VISION_CLI
   rrr::cli::register_vision_commands(app);
 #endif

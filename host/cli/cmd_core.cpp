@@ -1,0 +1,132 @@
+// rrr fuzzy, and the fixed-point IK behind rrr ik --fixed: thin shells over target/'s core.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "rrr/core/fuzzy.hpp"
+#include "rrr/core/host_convert.hpp"
+#include "rrr/core/kinematics.hpp"
+
+namespace rrr::cli {
+namespace {
+
+std::string fmt(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.15g", v);
+  return buf;
+}
+
+int32_t to_q16_domain(double v) {
+  const double c = std::fmax(-4.0, std::fmin(4.0, v));  // the core clamps too; this keeps int32
+  return static_cast<int32_t>(std::nearbyint(c * 65536.0));
+}
+
+double infer(const core::RuleTable& t, double e, double ec) {
+  return core::fuzzy_infer_q16(t, to_q16_domain(e), to_q16_domain(ec)) / 65536.0;
+}
+
+struct FuzzyOpts {
+  std::string table = "kp";
+  std::string in;
+  std::string out;
+  int grid = 161;
+};
+
+void run_fuzzy(const FuzzyOpts& o) {
+  if (o.table != "kp" && o.table != "ki") throw UsageError("--table must be kp or ki");
+  const core::RuleTable& t = o.table == "kp" ? core::kRulesKp : core::kRulesKi;
+  std::ostringstream csv;
+  csv << "e,ec,value\n";
+  if (!o.out.empty() && o.in.empty()) {
+    if (o.grid < 2 || o.grid > 2001) throw UsageError("--grid must be in [2, 2001]");
+    for (int i = 0; i < o.grid; ++i) {
+      for (int k = 0; k < o.grid; ++k) {
+        const double e = -4.0 + 8.0 * i / (o.grid - 1), ec = -4.0 + 8.0 * k / (o.grid - 1);
+        csv << fmt(e) << ',' << fmt(ec) << ',' << fmt(infer(t, e, ec)) << '\n';
+      }
+    }
+  } else {
+    Input input(o.in);
+    std::string line;
+    int n = 0;
+    bool first = true;
+    while (std::getline(input.stream(), line)) {
+      ++n;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      if (first && looks_like_header(line)) {
+        first = false;
+        continue;
+      }
+      first = false;
+      const auto f = split_csv(line);
+      double e = 0, ec = 0;
+      if (f.size() != 2 || !parse_double(f[0], e) || !parse_double(f[1], ec)) {
+        throw UsageError("line " + std::to_string(n) + ": expected two numbers e,ec");
+      }
+      csv << fmt(e) << ',' << fmt(ec) << ',' << fmt(infer(t, e, ec)) << '\n';
+    }
+  }
+  if (o.out.empty()) {
+    std::cout << csv.str();
+    return;
+  }
+  std::string base = o.out;
+  if (base.size() > 4 && base.substr(base.size() - 4) == ".png") base.resize(base.size() - 4);
+  const std::string csv_path = base + ".csv";
+  write_file_atomic(csv_path, csv.str());
+  run_plot_script("plot_fuzzy_surface.py",
+                  {"--csv", csv_path, "--out", o.out, "--table", o.table});
+  std::cerr << "fuzzy: wrote " << o.out << " and " << csv_path << "\n";
+}
+
+}  // namespace
+
+IkResult fixed_point_ik(const StageModel& model, const Pose& pose) {
+  IkResult r;
+  core::PreparedModel pm;
+  const core::ModelStatus ms = core::prepare_model(core::host::to_fixed(model), pm);
+  if (ms != core::ModelStatus::ok) {
+    throw UsageError(std::string("model '") + model.name + "' rejected by the core: " +
+                     core::to_string(ms));
+  }
+  if (!std::isfinite(pose.x_mm) || !std::isfinite(pose.y_mm) || !std::isfinite(pose.phi_rad)) {
+    return r;  // unreachable, as the reference says
+  }
+  const core::IkFx fx = core::inverse_kinematics(pm, core::host::to_fixed(pose));
+  if (fx.status != core::IkStatus::ok) {
+    r.status = IkStatus::unreachable;
+    r.chain = fx.chain;
+    return r;
+  }
+  for (unsigned i = 0; i < 3; ++i) {
+    r.theta_rad[i] = core::host::rad_from_bam(fx.theta[i]);
+    // (-pi, pi] like the reference: the bam view is [-pi, pi).
+    if (r.theta_rad[i] <= -core::host::kPi) r.theta_rad[i] += 2.0 * core::host::kPi;
+  }
+  // The core does not compute conditioning; the status uses the reference's measure of it at
+  // the fixed-point solution, so --fixed flags the same singular poses.
+  r.condition = condition_number(model, pose, r.theta_rad);
+  r.status = r.condition > kSingularConditionBound ? IkStatus::singular : IkStatus::ok;
+  return r;
+}
+
+void register_core_commands(CLI::App& app) {
+  auto fz = std::make_shared<FuzzyOpts>();
+  auto* c = app.add_subcommand(
+      "fuzzy",
+      "The controller core's fuzzy gain tables (Tables 1, 2): e,ec rows (domain units, [-4, 4]) in, "
+      "e,ec,value out; --out draws the control surface (Figs. 10, 11)");
+  c->add_option("--table", fz->table, "kp (dKp, Table 1) or ki (dKi, Table 2)")
+      ->capture_default_str();
+  c->add_option("--in", fz->in, "Input CSV (default: stdin; with --out and no --in, a grid)");
+  c->add_option("--out", fz->out, "Surface picture to write (PNG); the CSV goes beside it");
+  c->add_option("--grid", fz->grid, "Points per side of the --out grid")->capture_default_str();
+  c->callback([fz] { run_fuzzy(*fz); });
+}
+
+}  // namespace rrr::cli

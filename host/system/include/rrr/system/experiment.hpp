@@ -1,0 +1,52 @@
+// The paper's experiment (section 4.2): from home to each test point, with each control model
+// and each controller, counting adjustments until |e_x|, |e_y| < 10 um. Every run is a fresh
+// simulated system in lockstep (the stage starts at home with the same true geometry), so
+// runs are independent and may run in parallel without changing any result.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rrr/system/world.hpp"
+#include "rrr/workspace.hpp"
+
+namespace rrr::system {
+
+struct ExperimentRun {
+  std::string controller;   // "fuzzy-pi" or "pi"
+  std::string model;        // control model name
+  TestPoint point{};
+};
+
+struct ExperimentRecord {
+  ExperimentRun run;
+  MoveResult result;
+};
+
+struct ExperimentParams {
+  std::vector<std::string> controllers = {"fuzzy-pi", "pi"};
+  std::vector<std::string> models;          // empty: all five
+  std::string points = "paper";
+  WorldParams world{};
+  int16_t max_adjustments = 50;
+  int threads = 2;
+  // Keep the whole truth trajectory for these (point, model) pairs (the paper's Figs. 19, 20).
+  std::vector<std::pair<int, std::string>> trajectories = {{4, "modified-1"}};
+};
+
+std::vector<ExperimentRun> plan_runs(const ExperimentParams& p);
+
+// Runs every planned run; `progress(done, total, record)` after each (from the calling
+// thread's view: calls are serialised). Records come back in plan order.
+std::vector<ExperimentRecord> run_experiment(
+    const ExperimentParams& p,
+    const std::function<void(int, int, const ExperimentRecord&)>& progress = {});
+
+int8_t controller_code(const std::string& name);  // throws std::invalid_argument
+
+// results.csv: one line per run, with the header the README documents.
+std::string results_csv_header();
+std::string results_csv_row(const ExperimentRecord& r);
+
+}  // namespace rrr::system
