@@ -37,8 +37,13 @@ CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, con
     std::vector<cv::Point2f> corners;
     bool found = false;
     if (board.kind == BoardSpec::Kind::chessboard) {
-      found = cv::findChessboardCornersSB(g, pattern, corners,
-                                          cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
+      // The classic detector finds a 2048 x 2048 board in ~10 ms where the sector-based one
+      // takes seconds; cornerSubPix then refines to a few hundredths of a pixel.
+      found = cv::findChessboardCorners(g, pattern, corners,
+                                        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+      if (found)
+        cv::cornerSubPix(g, corners, cv::Size(11, 11), cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
     } else {
       found = cv::findCirclesGrid(g, pattern, corners, cv::CALIB_CB_SYMMETRIC_GRID);
     }
@@ -86,22 +91,19 @@ std::vector<Blob> detect_all(const cv::Mat& img, DetectorConfig cfg, int max_blo
 
 }  // namespace
 
-StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
-                                       const cv::Mat& plate_image,
-                                       const std::vector<cv::Mat>& home_frames,
-                                       const std::vector<cv::Mat>& check_frames,
-                                       const DetectorConfig& detector) {
-  StageCalibrationResult res;
+// The plate's dots in grid order (slot = row * cols + col, row 0 at -y), distorted pixels.
+std::vector<Eigen::Vector2d> index_plate(const CameraCalibration& camera, const PlateSpec& plate,
+                                         const cv::Mat& image, const DetectorConfig& detector,
+                                         const std::string& what) {
   const int n_dots = plate.cols * plate.rows;
-  // 1. Plate: undistorted dot centroids, indexed on the grid.
   std::vector<Blob> dots;
   try {
-    dots = detect_all(plate_image, detector, n_dots + 8);
+    dots = detect_all(image, detector, n_dots + 8);
   } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("plate image: ") + e.what());
+    throw std::runtime_error(what + ": " + e.what());
   }
   if (int(dots.size()) != n_dots)
-    throw std::runtime_error("plate image: found " + std::to_string(dots.size()) + " dots, the plate has " +
+    throw std::runtime_error(what + ": found " + std::to_string(dots.size()) + " dots, the plate has " +
                              std::to_string(n_dots) + " (the whole plate must be in view)");
   std::vector<Eigen::Vector2d> pu;
   Eigen::Vector2d mean(0, 0);
@@ -110,17 +112,9 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
     mean += pu.back();
   }
   mean /= double(pu.size());
-  auto nearest = [&](const Eigen::Vector2d& q, size_t skip) {
-    size_t best = 0;
-    double bd = 1e300;
-    for (size_t i = 0; i < pu.size(); ++i)
-      if (i != skip && (pu[i] - q).norm() < bd) {
-        bd = (pu[i] - q).norm();
-        best = i;
-      }
-    return best;
-  };
-  const size_t c0 = nearest(mean, size_t(-1));
+  size_t c0 = 0;
+  for (size_t i = 0; i < pu.size(); ++i)
+    if ((pu[i] - mean).norm() < (pu[c0] - mean).norm()) c0 = i;
   // The four neighbours of the centre dot; +x nearest image +u, +y nearest image -v.
   std::vector<std::pair<double, size_t>> nb;
   for (size_t i = 0; i < pu.size(); ++i)
@@ -144,39 +138,91 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
   A.col(0) = ax;
   A.col(1) = ay;
   if (std::abs(A.determinant()) < 1e-6 * ax.squaredNorm())
-    throw std::runtime_error("plate image: cannot find the grid directions");
+    throw std::runtime_error(what + ": cannot find the grid directions");
   const Eigen::Matrix2d Ainv = A.inverse();
   const int hc = (plate.cols - 1) / 2, hr = (plate.rows - 1) / 2;
+  std::vector<Eigen::Vector2d> out(size_t(n_dots), Eigen::Vector2d(-1, -1));
   std::vector<char> taken(size_t(n_dots), 0);
-  Eigen::MatrixXd X(n_dots, 3);
-  Eigen::MatrixXd Y(n_dots, 2);
   for (size_t i = 0; i < pu.size(); ++i) {
-    // Grid steps are not uniform in pixels far from the centre only through distortion, which
-    // is removed; the remaining map is affine, so rounding the affine index is exact.
+    // With the distortion removed the grid is affine in pixels: rounding the index is exact.
     const Eigen::Vector2d k = Ainv * (pu[i] - pu[c0]);
     const long ki = std::lround(k.x()), kj = std::lround(k.y());
     if (std::abs(k.x() - double(ki)) > 0.25 || std::abs(k.y() - double(kj)) > 0.25 || std::abs(ki) > hc ||
         std::abs(kj) > hr)
-      throw std::runtime_error("plate image: a dot is off the grid");
+      throw std::runtime_error(what + ": a dot is off the grid");
     const size_t slot = size_t((kj + hr) * plate.cols + (ki + hc));
-    if (taken[slot]) throw std::runtime_error("plate image: two dots on one grid node");
+    if (taken[slot]) throw std::runtime_error(what + ": two dots on one grid node");
     taken[slot] = 1;
-    X.row(long(i)) << pu[i].x(), pu[i].y(), 1;
-    Y.row(long(i)) << double(ki) * plate.pitch_mm, double(kj) * plate.pitch_mm;
+    out[slot] = dots[i].p_image_px;
   }
-  // Least-squares affine map, solved in a centred, scaled basis for conditioning.
-  const Eigen::MatrixXd Mt = X.colPivHouseholderQr().solve(Y);  // 3x2
+  return out;
+}
+
+StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
+                                       const std::vector<cv::Mat>& plate_images,
+                                       const std::vector<cv::Mat>& home_frames,
+                                       const std::vector<cv::Mat>& check_frames,
+                                       const DetectorConfig& detector, bool refine_distortion) {
+  StageCalibrationResult res;
+  res.camera = camera;
+  const int n_dots = plate.cols * plate.rows;
+  if (plate_images.empty()) throw std::runtime_error("no plate image");
+  // 1. Plate: dot centroids averaged over the plate frames, in grid order.
+  std::vector<Eigen::Vector2d> raw(size_t(n_dots), Eigen::Vector2d::Zero());
+  for (size_t f = 0; f < plate_images.size(); ++f) {
+    const auto one = index_plate(camera, plate, plate_images[f], detector, "plate image " + std::to_string(f));
+    for (size_t i = 0; i < raw.size(); ++i) raw[i] += one[i] / double(plate_images.size());
+  }
+  const int hc = (plate.cols - 1) / 2, hr = (plate.rows - 1) / 2;
+  Eigen::MatrixXd X(n_dots, 3);
+  Eigen::MatrixXd Y(n_dots, 2);
+  for (int slot = 0; slot < n_dots; ++slot)
+    Y.row(slot) << double(slot % plate.cols - hc) * plate.pitch_mm, double(slot / plate.cols - hr) * plate.pitch_mm;
+  // Least-squares affine map from the undistorted dots to the nominal grid.
+  auto affine_fit = [&](const CameraCalibration& cam, Eigen::MatrixXd& Xc, Eigen::Matrix<double, 3, 2>& Mt) {
+    for (size_t i = 0; i < raw.size(); ++i) {
+      const Eigen::Vector2d q = undistort_pixel(cam, raw[i]);
+      Xc.row(long(i)) << q.x(), q.y(), 1;
+    }
+    Mt = Xc.colPivHouseholderQr().solve(Y);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>((Xc * Mt - Y).eval().data(), 2 * Xc.rows()));
+  };
+  Eigen::Matrix<double, 3, 2> Mt;
+  Eigen::VectorXd r = affine_fit(camera, X, Mt);
+  res.plate_residual_rms_before_mm = std::sqrt(r.squaredNorm() / double(X.rows()));
+  if (refine_distortion) {
+    // Gauss-Newton on (k1, k2, p1, p2) with the affine map solved in closed form inside
+    // (variable projection); numeric Jacobian, steps scaled to each coefficient's effect.
+    CameraCalibration cam = camera;
+    const int idx[4] = {0, 1, 2, 3};
+    const double h[4] = {1e-6, 1e-6, 1e-7, 1e-7};
+    for (int it = 0; it < 15; ++it) {
+      Eigen::MatrixXd J(r.size(), 4);
+      for (int k = 0; k < 4; ++k) {
+        CameraCalibration c2 = cam;
+        c2.dist[size_t(idx[k])] += h[k];
+        Eigen::MatrixXd X2 = X;
+        Eigen::Matrix<double, 3, 2> M2;
+        J.col(k) = (affine_fit(c2, X2, M2) - r) / h[k];
+      }
+      const Eigen::Vector4d step = J.colPivHouseholderQr().solve(-r);
+      for (int k = 0; k < 4; ++k) cam.dist[size_t(idx[k])] += step[k];
+      const double before = r.squaredNorm();
+      r = affine_fit(cam, X, Mt);
+      if (std::abs(before - r.squaredNorm()) < 1e-12 * before) break;
+    }
+    res.camera = cam;
+  }
   StageCalibration& st = res.stage;
   st.pixel_to_stage = Mt.transpose();
-  const Eigen::MatrixXd R = X * Mt - Y;
   double ss = 0;
-  for (long i = 0; i < R.rows(); ++i) {
-    const double r = R.row(i).norm();
-    res.plate_residual_mm.push_back(r);
-    res.plate_residual_max_mm = std::max(res.plate_residual_max_mm, r);
-    ss += r * r;
+  for (long i = 0; i < X.rows(); ++i) {
+    const double e = std::hypot(r[i], r[i + X.rows()]);  // column-major: all x, then all y
+    res.plate_residual_mm.push_back(e);
+    res.plate_residual_max_mm = std::max(res.plate_residual_max_mm, e);
+    ss += e * e;
   }
-  st.plate_residual_rms_mm = std::sqrt(ss / double(R.rows()));
+  st.plate_residual_rms_mm = std::sqrt(ss / double(X.rows()));
   st.plate_dots = n_dots;
   st.reference = "dot plate " + std::to_string(plate.cols) + "x" + std::to_string(plate.rows) + " pitch " +
                  std::to_string(plate.pitch_mm) + " mm: origin its centre dot, +x its rows";
@@ -195,7 +241,7 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
       throw std::runtime_error("home frame " + std::to_string(f) + ": found " + std::to_string(b.size()) +
                                " marker-like blobs, need exactly 3");
     std::vector<Eigen::Vector2d> p;
-    for (const auto& x : b) p.push_back(pixel_to_stage(st, undistort_pixel(camera, x.p_image_px)));
+    for (const auto& x : b) p.push_back(pixel_to_stage(st, undistort_pixel(res.camera, x.p_image_px)));
     const auto order = canonical_marker_order(p);
     for (size_t k = 0; k < 3; ++k) acc[k] += p[size_t(order[k])];
   }
@@ -210,7 +256,7 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
   res.home_mm = centre;
 
   // 3. Check frames: the layout must fit rigidly everywhere.
-  VisionModel model{camera, st, MeasureConfig{}};
+  VisionModel model{res.camera, st, MeasureConfig{}};
   model.config.detector = detector;
   MeasureState state;
   double ss2 = 0;

@@ -34,18 +34,22 @@ struct CameraCalibrationResult {
 using Progress = std::function<void(int, int)>;
 
 // Zhang's method through cv::calibrateCamera (k1, k2, p1, p2, k3). Board corners found with
-// findChessboardCornersSB (or findCirclesGrid). Throws std::runtime_error with fewer than 3
+// findChessboardCorners + cornerSubPix (or findCirclesGrid). Throws std::runtime_error with fewer than 3
 // usable views or images of differing size.
 CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const BoardSpec& board,
                                          const Progress& progress = {});
 
 struct PlateSpec {
-  int cols = 17, rows = 17;
+  int cols = 19, rows = 19;
   double pitch_mm = 10;
 };
 
 struct StageCalibrationResult {
   StageCalibration stage;
+  // The camera the stage calibration is valid with: the input camera, or, with distortion
+  // refinement, the same intrinsics with k1, k2, p1, p2 refitted on the plate.
+  CameraCalibration camera;
+  double plate_residual_rms_before_mm = 0;  // with the input camera's distortion
   std::vector<double> plate_residual_mm;   // per dot, |fit - nominal|
   double plate_residual_max_mm = 0;
   Eigen::Vector2d home_mm{0, 0};           // LED centroid at home, stage frame
@@ -53,7 +57,7 @@ struct StageCalibrationResult {
 };
 
 // Stage calibration (the paper's hand-eye step, solved as the planar problem it is):
-//  1. the reference dot plate, lying in the marker plane on the base's datum, defines the stage
+//  1. the reference dot plate (one or more frames of it, averaged), lying in the marker plane on the base's datum, defines the stage
 //     frame: its centre dot is the origin, +x its row direction nearest image +u, +y its column
 //     direction nearest image -v. pixel_to_stage is the least-squares affine map from the
 //     undistorted dot centroids to their nominal positions (a similarity, eq. 11, plus any
@@ -62,11 +66,17 @@ struct StageCalibrationResult {
 //     layout: LED positions relative to their centroid, axes of the platform frame = stage axes
 //     at home, markers in canonical order (canonical_marker_order);
 //  3. optional check frames at other poses give the rigid-fit residual (layout consistency).
+// With refine_distortion, step 1 also refits k1, k2, p1, p2 (fx, fy, cx, cy and k3 kept) by
+// Gauss-Newton on the plate: the plate lies in the very plane the markers move in and its 289
+// dots are centred to ~0.006 px, where Zhang's board corners (~0.05 px, other planes) leave
+// errors of several micrometres at the corners of the square. Use the returned camera with
+// the returned stage calibration.
 // Throws std::runtime_error naming the image and the problem.
 StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
-                                       const cv::Mat& plate_image,
+                                       const std::vector<cv::Mat>& plate_images,
                                        const std::vector<cv::Mat>& home_frames,
                                        const std::vector<cv::Mat>& check_frames,
-                                       const DetectorConfig& detector = {});
+                                       const DetectorConfig& detector = {},
+                                       bool refine_distortion = true);
 
 }  // namespace rrr::vision

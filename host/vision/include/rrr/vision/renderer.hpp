@@ -108,7 +108,7 @@ std::vector<BoardPose> chessboard_views(const RenderConfig& cfg, int cols, int r
 // The reference dot plate lying in the marker plane: a backlit grid of dots whose centre dot and
 // rows define the stage frame. Dot (i, j) sits at ((i - (cols-1)/2) pitch, (j - (rows-1)/2) pitch).
 struct DotPlate {
-  int cols = 17, rows = 17;
+  int cols = 19, rows = 19;
   double pitch_mm = 10;
   double dot_sigma_mm = 0.25;
   double dot_flux_e = 3.2e5;
