@@ -94,6 +94,17 @@ ControllerNodeParams default_node_params(const core::ModelFx& model) {
   core::prepare_model(model, pm);
   p.fuzzy_params = core::default_params(pm);
   p.fuzzy_params.mode = core::PiMode::fuzzy;
+  // Fuzzy-adaptive PI on the correction loop (incremental form, see core::CorrectionForm):
+  // Kp0 = 1 is one Newton step on the pose error, Ki0 = 0 leaves the integral to the rules
+  // (Ki = max(0, dKi)), and output factors of 1/16 keep the adaptation to +-0.0625. Chosen by a
+  // sweep of the experiment over (Kp0, Ki0, factor): (1, 1, 1/4) needs up to 4 adjustments,
+  // (1, 0, 1/4) 3, (1, 0, 1/8) 2.25 on average, (1, 0, 1/16) 2.05 (README, "Tuning").
+  for (auto& a : p.fuzzy_params.axis) {
+    a.kp0 = core::Q16::from_int(1);
+    a.ki0 = core::Q16::from_int(0);
+    a.dkp_range = core::Q16::ratio(1, 16);
+    a.dki_range = core::Q16::ratio(1, 16);
+  }
   p.pi_params = core::default_params(pm);
   p.pi_params.mode = core::PiMode::conventional;
   for (auto& a : p.pi_params.axis) {

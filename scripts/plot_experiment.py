@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""Pictures of `rrr experiment` (the paper's Figs. 17-20) from DIR/results.csv and the
+trajectory files beside it:
+  fig17_theoretical.png        adjustments per test point, theoretical control model
+  fig18_modified.png           adjustments per point, modified models, both controllers
+  fig19_fuzzy_pi_trajectory.png / fig20_pi_trajectory.png
+                               the trajectory to (30, 60) with control model 1: whole, local,
+                               terminal (simulator's truth)."""
+import argparse
+import csv
+import glob
+import os
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def save(fig, path):
+    tmp = path + ".partial.png"
+    fig.savefig(tmp)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def load_results(d):
+    with open(os.path.join(d, "results.csv"), newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def bars(ax, rows, controllers, model, title):
+    width = 0.8 / max(1, len(controllers))
+    colors = {"fuzzy-pi": "tab:blue", "pi": "tab:orange"}
+    for k, c in enumerate(controllers):
+        sel = sorted((r for r in rows if r["controller"] == c and r["model"] == model),
+                     key=lambda r: int(r["point"]))
+        if not sel:
+            continue
+        pts = np.array([int(r["point"]) for r in sel])
+        adj = np.array([int(r["adjustments"]) for r in sel])
+        conv = np.array([r["converged"] == "1" for r in sel])
+        off = (k - (len(controllers) - 1) / 2) * width
+        ax.bar(pts + off, adj, width, color=colors.get(c, "gray"), label=c)
+        for p, a, ok in zip(pts, adj, conv):
+            if not ok:
+                ax.text(p + off, a, "x", ha="center", va="bottom", color="red")
+    ax.set_title(title, fontsize=9)
+    ax.set_xticks(range(1, 25))
+    ax.tick_params(axis="x", labelsize=7)
+    ax.set_ylabel("adjustments")
+    ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    ax.grid(axis="y", alpha=0.3)
+
+
+def trajectory(d, controller, point, model, out, label):
+    path = os.path.join(d, f"trajectory_{controller}_{model}_point{point}.csv")
+    if not os.path.exists(path):
+        return False
+    t = np.genfromtxt(path, delimiter=",", names=True)
+    ev_path = path.replace(".csv", "_evaluations.csv")
+    ev = np.genfromtxt(ev_path, delimiter=",", names=True) if os.path.exists(ev_path) else None
+    if ev is not None and ev.shape == ():
+        ev = ev.reshape(1)
+    tx, ty = 30.0, 60.0
+    fig, axs = plt.subplots(1, 3, figsize=(14, 4.6), dpi=110)
+    # (a) whole movement, mm
+    axs[0].plot(t["x_mm"], t["y_mm"], "-", color="tab:blue", lw=1)
+    axs[0].plot([0], [0], "ko", ms=4, label="home")
+    axs[0].plot([tx], [ty], "r+", ms=12, mew=2, label="target (30, 60)")
+    axs[0].set_title("(a) whole movement", fontsize=10)
+    axs[0].set_xlabel("x (mm)")
+    axs[0].set_ylabel("y (mm)")
+    axs[0].set_aspect("equal", adjustable="datalim")
+    axs[0].legend(fontsize=8)
+    # (b) local, um about the target
+    dx = (t["x_mm"] - tx) * 1e3
+    dy = (t["y_mm"] - ty) * 1e3
+    near = np.hypot(dx, dy) < 3000
+    axs[1].plot(dx[near], dy[near], "-", color="tab:blue", lw=1)
+    if ev is not None:
+        ex, ey = (ev["x_mm"] - tx) * 1e3, (ev["y_mm"] - ty) * 1e3
+        axs[1].plot(ex, ey, "o", color="tab:orange", ms=4, label="settled, measured")
+        for i, (a, b) in enumerate(zip(ex, ey)):
+            axs[1].annotate(str(i), (a, b), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    axs[1].plot([0], [0], "r+", ms=12, mew=2)
+    axs[1].set_title("(b) local trajectory about the target", fontsize=10)
+    axs[1].set_xlabel("x - 30 mm (um)")
+    axs[1].set_ylabel("y - 60 mm (um)")
+    axs[1].legend(fontsize=8)
+    # (c) terminal: error against time, with the 10 um band
+    ts = t["t_s"] - t["t_s"][0]
+    term = ts >= (ts[np.argmax(np.hypot(dx, dy) < 2000)] if np.any(np.hypot(dx, dy) < 2000) else 0)
+    axs[2].plot(ts[term], dx[term], label="e_x", lw=1)
+    axs[2].plot(ts[term], dy[term], label="e_y", lw=1)
+    axs[2].axhspan(-10, 10, color="green", alpha=0.12, label="+-10 um")
+    axs[2].set_ylim(-60, 60)
+    axs[2].set_title("(c) terminal trajectory", fontsize=10)
+    axs[2].set_xlabel("time since the request (s)")
+    axs[2].set_ylabel("error (um, truth)")
+    axs[2].legend(fontsize=8)
+    fig.suptitle(f"Positioning trajectory to (30, 60), control model {model}, {label}", fontsize=11)
+    fig.tight_layout()
+    save(fig, out)
+    return True
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--dir", required=True)
+    a = ap.parse_args()
+    rows = load_results(a.dir)
+    controllers = [c for c in ("fuzzy-pi", "pi") if any(r["controller"] == c for r in rows)]
+
+    fig, ax = plt.subplots(figsize=(10, 3.8), dpi=110)
+    bars(ax, rows, controllers, "theoretical", "Adjustments per test point, theoretical control model")
+    ax.set_xlabel("test point")
+    ax.legend()
+    fig.tight_layout()
+    save(fig, os.path.join(a.dir, "fig17_theoretical.png"))
+
+    mods = [m for m in ("modified-1", "modified-2", "modified-3", "modified-4")
+            if any(r["model"] == m for r in rows)]
+    if mods:
+        fig, axs = plt.subplots(len(mods), 1, figsize=(10, 2.4 * len(mods) + 0.6), dpi=110, sharex=True)
+        axs = np.atleast_1d(axs)
+        for ax, m in zip(axs, mods):
+            note = " (identical to model 3 in Table 5)" if m == "modified-2" else (
+                " (identical to model 2 in Table 5)" if m == "modified-3" else "")
+            bars(ax, rows, controllers, m, f"group {m[-1]}: control model {m}{note}")
+        axs[0].legend(fontsize=8, loc="upper left", ncol=2)
+        axs[-1].set_xlabel("test point")
+        fig.tight_layout()
+        save(fig, os.path.join(a.dir, "fig18_modified.png"))
+
+    trajectory(a.dir, "fuzzy-pi", 4, "modified-1", os.path.join(a.dir, "fig19_fuzzy_pi_trajectory.png"),
+               "fuzzy-adaptive PI")
+    trajectory(a.dir, "pi", 4, "modified-1", os.path.join(a.dir, "fig20_pi_trajectory.png"),
+               "conventional PI (Kp = Ki = 1)")
+
+
+if __name__ == "__main__":
+    main()
