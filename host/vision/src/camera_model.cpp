@@ -81,6 +81,8 @@ CameraCalibration load_camera_calibration(const std::string& path) {
   for (size_t i = 0; i < D.total(); ++i) cam.dist[i] = D.at<double>(static_cast<int>(i));
   cv::FileNode e = fs["avg_reprojection_error"];
   cam.avg_reprojection_error_px = e.empty() ? 0.0 : static_cast<double>(e);
+  cv::FileNode g = fs["sensor_gain_e_per_dn"];
+  cam.gain_e_per_dn = g.empty() ? 0.0 : static_cast<double>(g);
   if (cam.image_width <= 0 || cam.image_height <= 0 || !(cam.fx_px > 0) || !(cam.fy_px > 0))
     throw std::runtime_error(path + ": image size and focal lengths must be positive");
   return cam;
@@ -95,6 +97,7 @@ void save_camera_calibration(const CameraCalibration& cam, const std::string& pa
   fs << "image_width" << cam.image_width << "image_height" << cam.image_height
      << "camera_matrix" << K << "distortion_coefficients" << D
      << "avg_reprojection_error" << cam.avg_reprojection_error_px;
+  if (cam.gain_e_per_dn > 0) fs << "sensor_gain_e_per_dn" << cam.gain_e_per_dn;
 }
 
 }  // namespace rrr::vision

@@ -1,5 +1,7 @@
 #include "rrr/vision/frame_source.hpp"
 
+#include <filesystem>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -18,6 +20,11 @@ std::string check_frame(const cv::Mat& image, int width, int height) {
 Frame load_frame_file(const std::string& path, int width, int height) {
   Frame f;
   f.name = path;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    f.reason = "no such file";
+    return f;
+  }
   try {
     f.image = cv::imread(path, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception&) {

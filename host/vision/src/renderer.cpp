@@ -246,7 +246,11 @@ double centroid_crb_px(const RenderConfig& cfg, const Pose& X, int marker) {
   return 1.0 / std::sqrt(fisher);
 }
 
-CameraCalibration true_camera_calibration(const RenderConfig& cfg) { return cfg.camera; }
+CameraCalibration true_camera_calibration(const RenderConfig& cfg) {
+  CameraCalibration cam = cfg.camera;
+  cam.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
+  return cam;
+}
 
 StageCalibration true_stage_calibration(const RenderConfig& cfg) {
   // Undistorted pixel -> ray -> marker plane. Affine (and a similarity for fx = fy) when the

@@ -19,6 +19,9 @@ struct CameraCalibration {
   // k1, k2, p1, p2, k3 of OpenCV: x_d = x (1 + k1 r^2 + k2 r^4 + k3 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2)
   std::array<double, 5> dist{};
   double avg_reprojection_error_px = 0;  // RMS of the calibration that produced it (0 if exact)
+  // Sensor gain, e- per count, when known (key sensor_gain_e_per_dn; 0 = unknown). Not part of
+  // the intrinsics: the centroid's noise weights use it (DetectorConfig::gain_e_per_dn).
+  double gain_e_per_dn = 0;
 };
 
 // Normalized (ideal pinhole) coordinates -> distorted normalized coordinates.
@@ -33,7 +36,8 @@ Eigen::Vector2d normalize_pixel(const CameraCalibration& cam, const Eigen::Vecto
 Eigen::Vector2d undistort_pixel(const CameraCalibration& cam, const Eigen::Vector2d& p_image_px);
 
 // OpenCV FileStorage YAML with the keys of OpenCV's calibration sample: image_width,
-// image_height, camera_matrix (3x3), distortion_coefficients (5x1), avg_reprojection_error.
+// image_height, camera_matrix (3x3), distortion_coefficients (5x1), avg_reprojection_error;
+// plus the optional sensor_gain_e_per_dn.
 // Throws std::runtime_error naming the file and the key on any missing or malformed entry.
 CameraCalibration load_camera_calibration(const std::string& path);
 void save_camera_calibration(const CameraCalibration& cam, const std::string& path);
