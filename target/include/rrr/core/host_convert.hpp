@@ -68,10 +68,14 @@ inline ModelFx to_fixed(const rrr::StageModel& m) {
   return f;
 }
 
-// Joint angle error a - b in encoder counts (2^24 per turn), from the bam difference.
+// Joint angle a - b in encoder counts (2^24 per turn), shortest way round. b is rounded to
+// bam first: that adds at most 0.5 bam = 0.002 count to the figure.
 inline double counts_between(Bam32 a, double b_rad) {
-  return bam_diff(a, bam_from_rad(b_rad)) / 256.0 +
-         0.0;  // b's own rounding to bam (<= 0.5 bam = 0.002 count) is included
+  return bam_diff(a, bam_from_rad(b_rad)) / 256.0;
+}
+// Joint angle as 24-bit encoder counts, rounded (the servo interface's unit).
+inline int32_t counts_from_bam(Bam32 a) {
+  return static_cast<int32_t>(rshift_round(a.signed_raw(), 8));
 }
 
 }  // namespace rrr::core::host
