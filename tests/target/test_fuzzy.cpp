@@ -46,6 +46,19 @@ TEST_P(FuzzyTables, Grid161x161MatchesDefinition) {
   std::printf("[ %s ] 161x161 grid: max |fixed - double| = %.3g\n", GetParam().name, worst);
 }
 
+// The same grid with the reference fed the decimal grid values themselves (-4 + 0.05 i in
+// double, not their Q16 roundings): the rounding of the input to Q16 changes no result either.
+TEST_P(FuzzyTables, Grid161x161MatchesDefinitionAtUnroundedInputs) {
+  const core::RuleTable& t = *GetParam().rules;
+  for (int i = 0; i <= 160; ++i)
+    for (int k = 0; k <= 160; ++k) {
+      const double e = -4.0 + i * 0.05, ec = -4.0 + k * 0.05;
+      const double f = fixed_at(t, e, ec), r = rrr::ref::fuzzy_infer(t, e, ec);
+      ASSERT_LE(std::abs(f - r), kHalfUlp) << "e=" << e << " ec=" << ec << ": fixed " << f
+                                           << " ref " << r;
+    }
+}
+
 TEST_P(FuzzyTables, RandomPointsMatchDefinition) {
   const core::RuleTable& t = *GetParam().rules;
   std::mt19937_64 rng(12345);
