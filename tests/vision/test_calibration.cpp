@@ -51,7 +51,7 @@ const Calibrated& calibrated() {
   return c;
 }
 
-TEST(CameraCalibration, ZhangRecoversTheRenderersIntrinsics) {
+void check_camera_calibration() {
   const Calibrated& c = calibrated();
   const CameraCalibration& t = c.cfg.camera;
   const CameraCalibration& e = c.camera.camera;
@@ -98,7 +98,7 @@ void expect_stage_close(const StageCalibration& got, const StageCalibration& wan
   EXPECT_LT(worst_layout_um, 0.5);
 }
 
-TEST(StageCalibration, RecoversTheMappingAndTheLayout) {
+void check_stage_calibration() {
   const Calibrated& c = calibrated();
   const StageCalibration truth = true_stage_calibration(c.cfg);
   expect_stage_close(c.stage.stage, truth, "true camera");
@@ -161,7 +161,7 @@ double worst_pose_error_um(const RenderConfig& cfg, const VisionModel& model) {
   return worst;
 }
 
-TEST(StageCalibration, PoseErrorAfterCalibrationWithinOneMicrometre) {
+void check_pose_after_calibration() {
   const Calibrated& c = calibrated();
   VisionModel model{true_camera_calibration(c.cfg), c.stage.stage, MeasureConfig{}};
   model.config.detector.gain_e_per_dn = c.cfg.sensor.gain_e_per_dn;
@@ -175,13 +175,30 @@ TEST(StageCalibration, PoseErrorAfterCalibrationWithinOneMicrometre) {
   EXPECT_LE(e_cal_cam, 1.0);
 }
 
+// One test for the whole chain, so its 15 board views are rendered and calibrated once
+// (gtest_discover_tests runs every test in its own process).
+TEST(Calibration, ZhangThenStageRecoverTheRenderersTruthAndPoseWithinOneMicrometre) {
+  {
+    SCOPED_TRACE("camera calibration");
+    check_camera_calibration();
+  }
+  {
+    SCOPED_TRACE("stage calibration");
+    check_stage_calibration();
+  }
+  {
+    SCOPED_TRACE("pose after calibration");
+    check_pose_after_calibration();
+  }
+}
+
 // The stage is driven through a wrong control model (modified-1 commands a stage whose true
 // geometry is the theoretical one): the platform lands millimetres from where it was sent.
 // The stage calibration never sees a commanded pose, so it is the same as with a perfect
 // model, and the measurement reports where the platform truly is. A hand-eye fit against
 // commanded poses instead absorbs the model error.
 TEST(StageCalibration, ControlModelErrorDoesNotLeakIn) {
-  const Calibrated& c = calibrated();
+  const Calibrated c;  // the scene only: this test needs no camera calibration
   const StageModel true_geometry = load_model("theoretical");
   const StageModel control = load_model("modified-1");
   DotPlate dp;
