@@ -136,3 +136,58 @@ TEST(BadFrames, MarkerOffTheEdgeIsRejectedNotBiased) {
 
 }  // namespace
 }  // namespace rrr::vision
+
+namespace rrr::vision {
+namespace {
+
+// The coarse scan reads every scan_stride_rows-th row: any bright region at least that many
+// rows tall is found wherever it sits; the default LED spot is ~10 rows tall.
+TEST(CoarseScan, FindsEveryBlobAtLeastStrideRowsTallAtEveryRowPhase) {
+  DetectorConfig cfg;
+  cfg.min_area_px = 12;
+  cfg.max_elongation = 3;
+  cfg.max_candidates = 100;
+  ASSERT_EQ(cfg.scan_stride_rows, 4);
+  for (int phase = 0; phase < 8; ++phase) {
+    cv::Mat f(2048, 2048, CV_8U, cv::Scalar(5));
+    // 4 rows x 5 columns of 200 counts: 20 px, as short as the guarantee allows.
+    int n = 0;
+    for (int y = 100 + phase; y < 1900; y += 297)
+      for (int x = 50; x < 2000; x += 311) {
+        f(cv::Rect(x, y, 5, 4)).setTo(200);
+        ++n;
+      }
+    DetectScratch s;
+    Detection d;
+    detect_blobs(f, cfg, s, d);
+    EXPECT_EQ(d.bright_regions, n) << "phase " << phase;
+    EXPECT_FALSE(d.too_many);
+    // 3 rows tall: not guaranteed, and indeed missed at some phase (the guarantee is tight).
+    cv::Mat g(2048, 2048, CV_8U, cv::Scalar(5));
+    g(cv::Rect(500, 500 + phase, 8, 3)).setTo(200);
+    detect_blobs(g, cfg, s, d);
+    if (phase % 4 == 3) {
+      EXPECT_EQ(d.bright_regions, 0) << "phase " << phase;  // rows 3..5 mod 4 miss scan rows 2 mod 4
+    }
+  }
+}
+
+TEST(Tracking, FallsBackToTheWholeFrameWhenTheMarkersMove) {
+  const RenderConfig cfg = default_render_config();
+  const VisionModel model = model_of(cfg);
+  MeasureState st;
+  const Measurement a = measure_frame(render_frame(cfg, {0, 0, 0}, 1), model, st, true);
+  const Measurement b = measure_frame(render_frame(cfg, {0.5, 0, 0}, 2), model, st, true);
+  const Measurement c = measure_frame(render_frame(cfg, {40, -30, 0.2}, 3), model, st, true);
+  ASSERT_EQ(a.status_text(), "ok");
+  ASSERT_EQ(b.status_text(), "ok");
+  ASSERT_EQ(c.status_text(), "ok");
+  EXPECT_FALSE(a.tracked);
+  EXPECT_TRUE(b.tracked);   // 5 px: inside the +-24 px windows
+  EXPECT_FALSE(c.tracked);  // 500 px away: windows empty, whole frame searched
+  EXPECT_NEAR(c.X_stage_platform.x_mm, 40, 2e-3);
+  EXPECT_NEAR(c.X_stage_platform.y_mm, -30, 2e-3);
+}
+
+}  // namespace
+}  // namespace rrr::vision
