@@ -75,7 +75,8 @@ void run_render(const RenderArgs& a) {
   RenderConfig cfg = default_render_config();
   if (a.bits != 8 && a.bits != 16) throw UsageError("--bits must be 8 or 16");
   cfg.sensor.bit_depth = a.bits;
-  if (a.bits == 16) cfg.sensor.gain_e_per_dn = cfg.sensor.full_well_e / 60000.0;
+  // 16-bit: full well lands just above 65535 counts, so the ADC clips first, as in 8-bit.
+  if (a.bits == 16) cfg.sensor.gain_e_per_dn = cfg.sensor.full_well_e / 66000.0;
   if (a.blur_px >= 0) cfg.scene.blur_sigma_px = a.blur_px;
   if (a.flux_e >= 0) cfg.scene.led_flux_e = a.flux_e;
   if (a.background_e >= 0) cfg.scene.background_e = a.background_e;

@@ -15,3 +15,11 @@ add_executable(rrr_bench_vision bench_vision.cpp)
 target_link_libraries(rrr_bench_vision PRIVATE rrr::vision benchmark::benchmark)
 set_source_files_properties(bench_vision.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 rrr_strict(rrr_bench_vision)
+
+# The command line end to end (render -> files -> measure -> CSV).
+if(TARGET rrr)
+  add_test(NAME vision_cli_render_measure
+           COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_render_measure
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_measure.cmake)
+  set_tests_properties(vision_cli_render_measure PROPERTIES TIMEOUT 60)
+endif()
