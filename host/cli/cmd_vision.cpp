@@ -143,7 +143,8 @@ void run_render(const RenderArgs& a) {
 // ---- measure ----
 
 struct MeasureArgs {
-  std::string camera, stage, out, video;
+  std::string camera, stage, out, video, plot;
+  double true_x_mm = NAN, true_y_mm = NAN;
   bool track = false;
   double gain = -1, threshold = -1;
   long frames = -1;
@@ -184,6 +185,7 @@ void run_measure(const MeasureArgs& a) {
     model.config.detector.threshold_dn = a.threshold;
   }
   if (a.images.empty() && a.video.empty()) throw UsageError("give IMAGES... or --video");
+  if (!a.plot.empty() && (a.out.empty() || a.out == "-")) throw UsageError("--plot needs --out FILE.csv");
   std::ostringstream csv;
   csv << "image,x_mm,y_mm,phi_rad,markers,status,u1_px,v1_px,u2_px,v2_px,u3_px,v3_px\n";
   MeasureState state;
@@ -218,6 +220,14 @@ void run_measure(const MeasureArgs& a) {
   else
     write_file_atomic(a.out, csv.str());
   std::cerr << "measure: " << n << " frames, " << ok << " with a pose\n";
+  if (!a.plot.empty()) {
+    std::vector<std::string> args = {"--csv", a.out, "--out", a.plot};
+    if (!std::isnan(a.true_x_mm) && !std::isnan(a.true_y_mm)) {
+      args.insert(args.end(), {"--true-x-mm", fmt(a.true_x_mm), "--true-y-mm", fmt(a.true_y_mm)});
+    }
+    run_plot_script("plot_vision_repeatability.py", args);
+    std::cerr << "measure: wrote " << a.plot << "\n";
+  }
 }
 
 // ---- calibrate ----
@@ -364,6 +374,9 @@ void register_vision_commands(CLI::App& app) {
   c_m->add_option("--video", ma->video, "Video file or V4L2 device (/dev/videoN) instead of IMAGES");
   c_m->add_option("--frames", ma->frames, "Stop after this many frames");
   c_m->add_option("--out", ma->out, "CSV file to write (default: stdout)");
+  c_m->add_option("--plot", ma->plot, "Repeatability figure (PNG) of the frames, needs --out");
+  c_m->add_option("--true-x-mm", ma->true_x_mm, "True x for the figure (default: the mean)");
+  c_m->add_option("--true-y-mm", ma->true_y_mm, "True y for the figure (default: the mean)");
   c_m->add_option("IMAGES", ma->images, "Image files (PNG, TIFF, BMP; 8- or 16-bit mono)");
   c_m->callback([ma] { run_measure(*ma); });
 
