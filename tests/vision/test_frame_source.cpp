@@ -75,3 +75,37 @@ TEST(SyntheticSource, RendersTheGivenPosesWithConsecutiveSeeds) {
 
 }  // namespace
 }  // namespace rrr::vision
+
+namespace rrr::vision {
+namespace {
+
+// A video file through cv::VideoCapture: frames come out mono 8-bit of the written size. The
+// codec is lossy, so only the pose is compared, not the pixels.
+TEST(VideoSource, ReadsAVideoFileAsMonoFrames) {
+  const auto path = (std::filesystem::temp_directory_path() / "rrr_test_video.avi").string();
+  const RenderConfig cfg = default_render_config();
+  {
+    cv::VideoWriter w(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, cv::Size(2048, 2048), false);
+    if (!w.isOpened()) GTEST_SKIP() << "no MJPG writer in this OpenCV build";
+    for (int k = 0; k < 3; ++k) w.write(render_frame(cfg, {5.0 * k, 0, 0}, std::uint64_t(k)));
+  }
+  VideoSource src(path, 2048, 2048);
+  ASSERT_TRUE(src.is_open());
+  VisionModel model{true_camera_calibration(cfg), true_stage_calibration(cfg), MeasureConfig{}};
+  Frame f;
+  int n = 0;
+  MeasureState st;
+  while (src.next(f)) {
+    ASSERT_EQ(f.reason, "") << f.name;
+    EXPECT_EQ(f.image.type(), CV_8UC1);
+    const Measurement m = measure_frame(f.image, model, st);
+    ASSERT_EQ(m.status_text(), "ok") << f.name;
+    EXPECT_NEAR(m.X_stage_platform.x_mm, 5.0 * n, 0.01);  // JPEG artefacts: a few um
+    ++n;
+  }
+  EXPECT_EQ(n, 3);
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace rrr::vision

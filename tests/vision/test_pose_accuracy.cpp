@@ -55,7 +55,7 @@ TEST(PoseAccuracy, ThousandStaticFramesRepeatabilityAndCentroidVsCramerRao) {
   WindowedFrames wf(cfg, truth, true);
   MeasureState st;
   const auto uv_true = marker_image_truth(cfg, truth);
-  Stats x, y, phi, eu[3], ev[3], mom[3];
+  Stats x, y, phi, eu[3], ev[3], mom[3], pred_x, pred_y, pred_phi;
   for (int k = 0; k < 1000; ++k) {
     const Measurement m = measure_frame(wf.render(truth, 1000 + std::uint64_t(k)), model, st, true);
     ASSERT_EQ(m.status, MeasureStatus::ok) << "frame " << k << ": " << m.status_text();
@@ -63,6 +63,9 @@ TEST(PoseAccuracy, ThousandStaticFramesRepeatabilityAndCentroidVsCramerRao) {
     x.add(m.X_stage_platform.x_mm - truth.x_mm);
     y.add(m.X_stage_platform.y_mm - truth.y_mm);
     phi.add(m.X_stage_platform.phi_rad - truth.phi_rad);
+    pred_x.add(m.sigma_x_mm());
+    pred_y.add(m.sigma_y_mm());
+    pred_phi.add(m.sigma_phi_rad());
     for (int i = 0; i < 3; ++i) {
       eu[i].add(m.marker[size_t(i)].p_image_px.x() - uv_true[size_t(i)].x());
       ev[i].add(m.marker[size_t(i)].p_image_px.y() - uv_true[size_t(i)].y());
@@ -74,6 +77,12 @@ TEST(PoseAccuracy, ThousandStaticFramesRepeatabilityAndCentroidVsCramerRao) {
               y.sd() * 1e3, phi.sd() * 1e6);
   std::printf("pose mean error: x %.3f um, y %.3f um, phi %.3f urad\n", x.mean() * 1e3,
               y.mean() * 1e3, phi.mean() * 1e6);
+  // The reported uncertainty is the observed scatter (within 15 %).
+  std::printf("reported 1-sigma: x %.3f um, y %.3f um, phi %.3f urad\n", pred_x.mean() * 1e3,
+              pred_y.mean() * 1e3, pred_phi.mean() * 1e6);
+  EXPECT_NEAR(pred_x.mean() / x.sd(), 1.0, 0.15);
+  EXPECT_NEAR(pred_y.mean() / y.sd(), 1.0, 0.15);
+  EXPECT_NEAR(pred_phi.mean() / phi.sd(), 1.0, 0.15);
   EXPECT_LE(x.sd() * 1e3, 0.5);
   EXPECT_LE(y.sd() * 1e3, 0.5);
   EXPECT_LE(std::abs(x.mean()) * 1e3, 1.0);
