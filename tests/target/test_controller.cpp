@@ -207,9 +207,10 @@ TEST(Controller, UsesOnlyFramesCapturedAfterSettling) {
   EXPECT_EQ(out.last_error.x_nm, -100000);
   EXPECT_EQ(out.phase, core::Phase::moving);
   EXPECT_EQ(out.adjustments, 1);
-  // fuzzy: e = -0.8 on the domain, ec = 0 -> dKp in (0, 1/4], dKi in [-1/4, 0): u within
-  EXPECT_LT(out.commanded.x_nm, 30000000 - 100000);
-  EXPECT_GT(out.commanded.x_nm, 30000000 - 300000);
+  // fuzzy: e = -0.1 mm is -0.2 on the domain (e_1 = 2 mm), ec = 0: Z wins both tables, so
+  // Kp = Ki = 1 and u = e + Ki T e = -100 um - 0.1 um (T = 1 ms).
+  EXPECT_EQ(out.commanded.x_nm, 30000000 - 100100);
+  EXPECT_EQ(out.commanded.y_nm, 60000000);
   // The correction converges once the stage reports the target.
   out = r.run_until(core::Phase::converged, {30000000 + 3000, 60000000 - 2000, 100});
   EXPECT_EQ(out.phase, core::Phase::converged);

@@ -94,11 +94,12 @@ constexpr int64_t div_round(int64_t n, int64_t d) noexcept {
   return n >= 0 ? m : -m;
 }
 
-// floor(sqrt(n)) for every uint64 n, bit by bit (32 iterations, no division).
+// floor(sqrt(n)) for every uint64 n, bit by bit (at most 32 iterations, no division).
 constexpr uint32_t isqrt_floor(uint64_t n) noexcept {
   uint64_t res = 0;
-  uint64_t bit = uint64_t{1} << 62;
-  while (bit > n) bit >>= 2;
+  if (n == 0) return 0;
+  // Highest power of 4 not above n.
+  uint64_t bit = uint64_t{1} << ((63 - __builtin_clzll(n)) & ~1);
   while (bit != 0) {
     if (n >= res + bit) {
       n -= res + bit;

@@ -14,7 +14,8 @@ namespace rrr::core {
 
 // Angles inside the CORDIC are "turn62": 2^62 units per turn, int64 (range +-2 turns).
 inline constexpr int64_t kTurn62PerRad = 733972625820500307;  // 2^62 / (2 pi), rounded
-inline constexpr int kCordicSteps = 40;
+inline constexpr int kCordicSteps = 40;   // table length; the compile-time rotation uses all
+inline constexpr int kVectorSteps = 34;   // run-time atan2: residual < 2^-33 rad = 0.2 bam
 
 // atan(2^-i) in turn62 units, i = 0 .. kCordicSteps-1, from the alternating series
 // atan(x) = sum (-1)^k x^(2k+1) / (2k+1), each term exact to one unit (x is a power of two).
@@ -38,7 +39,7 @@ inline constexpr std::array<int64_t, kCordicSteps> kAtanTurn62 = make_atan_table
 // CORDIC vectoring: the angle of (x, y) in turn62 units, in (-1/2, 1/2] turn; (0, 0) gives 0.
 // Precondition |x|, |y| <= 2^62 (callers pass nm-scale values far below). The vector is first
 // normalised so its larger component lies in [2^57, 2^58): CORDIC growth (1.65 * sqrt 2) keeps
-// every intermediate below 2^60. Residual angle after 40 steps < 2^-39 rad.
+// every intermediate below 2^60. Residual angle after 34 steps < 2^-33 rad (0.2 bam).
 constexpr int64_t atan2_turn62(int64_t y, int64_t x) noexcept {
   if (x == 0 && y == 0) return 0;
   int64_t z = 0;
@@ -48,10 +49,9 @@ constexpr int64_t atan2_turn62(int64_t y, int64_t x) noexcept {
     else        { x = -y; y = t; z = -(int64_t{1} << 60); }
   }
   const uint64_t m = static_cast<uint64_t>(x > (y < 0 ? -y : y) ? x : (y < 0 ? -y : y));
-  int sh = 0;
-  while ((m << sh) < (uint64_t{1} << 57)) ++sh;  // m > 0 here
-  int rsh = 0;
-  while ((m >> rsh) >= (uint64_t{1} << 58)) ++rsh;
+  const int lz = __builtin_clzll(m);  // m > 0 here; 6 leading zeros puts m in [2^57, 2^58)
+  const int sh = lz > 6 ? lz - 6 : 0;
+  const int rsh = lz < 6 ? 6 - lz : 0;
   // Left shift of a possibly negative value is done on the magnitude to stay defined.
   auto scale = [&](int64_t v) -> int64_t {
     if (rsh > 0) return v >> rsh;
@@ -60,7 +60,7 @@ constexpr int64_t atan2_turn62(int64_t y, int64_t x) noexcept {
   };
   x = scale(x);
   y = scale(y);
-  for (int i = 0; i < kCordicSteps; ++i) {
+  for (int i = 0; i < kVectorSteps; ++i) {
     const int64_t xs = x >> i, ys = y >> i;  // arithmetic shifts (defined in C++20)
     if (y > 0) { x += ys; y -= xs; z += kAtanTurn62[static_cast<unsigned>(i)]; }
     else       { x -= ys; y += xs; z -= kAtanTurn62[static_cast<unsigned>(i)]; }
