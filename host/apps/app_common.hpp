@@ -23,6 +23,7 @@ struct CommonOptions {
   int cpu = -1;
   double duration_s = 0;
   int idle_timeout_ms = 10000;
+  int rt_priority = 0;
 };
 
 inline void add_common_options(CLI::App& app, CommonOptions& o) {
@@ -30,6 +31,7 @@ inline void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_flag("--lockstep", o.lockstep, "Follow the simulated clock on RRR_SIM_TICK instead of the wall clock");
   app.add_option("--cpu", o.cpu, "Pin the process to this CPU");
   app.add_option("--duration", o.duration_s, "Stop after this many seconds (real clock; 0: run until signalled)");
+  app.add_option("--rt-priority", o.rt_priority, "Run under SCHED_FIFO at this priority (1-99; needs the right)");
   app.add_option("--idle-timeout-ms", o.idle_timeout_ms, "Lockstep: exit when no tick arrives for this long")
       ->capture_default_str();
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
@@ -51,6 +53,9 @@ int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, Make&&
     }
     if (o.cpu >= 0 && !runtime::pin_to_cpu(o.cpu)) {
       std::cerr << app.get_name() << ": warning: cannot pin to CPU " << o.cpu << "\n";
+    }
+    if (o.rt_priority > 0 && !runtime::set_realtime_priority(o.rt_priority)) {
+      std::cerr << app.get_name() << ": warning: cannot run under SCHED_FIFO " << o.rt_priority << "\n";
     }
     lcm::LCM lcm(o.lcm_url);
     if (!lcm.good()) {

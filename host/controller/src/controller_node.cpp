@@ -223,7 +223,9 @@ void ControllerNode::tick(int64_t t_us) {
 
   const uint16_t adj_before = out_.adjustments;
   out_ = core::step(st_, in);
-  if (in.has_measurement && out_.evaluated) last_used_capture_us_ = in.measurement.t_capture_us;
+  // Every accepted measurement enters the step (the watchdog's freshness, the evaluation when
+  // one is due): this setpoint is the first computed with it.
+  if (in.has_measurement) last_used_capture_us_ = static_cast<int64_t>(in.measurement.t_capture_us);
   if (out_.evaluated && adj_before == 0 && out_.adjustments <= 1 && !have_first_error_) {
     first_error_ = out_.last_error;
     have_first_error_ = true;

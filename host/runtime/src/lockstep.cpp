@@ -35,9 +35,14 @@ int follow_lockstep(lcm::LCM& lcm, Node& node, int idle_timeout_ms) {
       rc = 0;
       break;
     }
-    if (l.tick.tick <= last_tick) continue;  // a repeated tick is acknowledged once
-    last_tick = l.tick.tick;
-    node.tick(l.tick.utime);
+    // Tick 0 is the master's roll call: acknowledged, never run. A repeated tick (the master
+    // retrying) is acknowledged again but run once.
+    if (l.tick.tick > last_tick && l.tick.tick > 0) {
+      last_tick = l.tick.tick;
+      node.tick(l.tick.utime);
+    } else if (l.tick.tick != 0 && l.tick.tick < last_tick) {
+      continue;
+    }
     rrr_msgs::sim_ack_t ack;
     ack.utime = l.tick.utime;
     ack.tick = l.tick.tick;
@@ -83,6 +88,28 @@ bool LockstepMaster::tick(int64_t t_us, const std::vector<Node*>& local, int tim
   }
   for (Node* n : local) n->tick(t_us);
   return true;
+}
+
+bool LockstepMaster::roll_call(int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  const int64_t saved = tick_;
+  tick_ = 0;
+  acked_.clear();
+  bool ok = false;
+  while (std::chrono::steady_clock::now() < deadline) {
+    rrr_msgs::sim_tick_t t;
+    t.utime = 0;
+    t.tick = 0;
+    lcm_.publish(channels::kSimTick, &t);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(50);
+    while (std::chrono::steady_clock::now() < until && acked_.size() < nodes_.size()) lcm_.handleTimeout(10);
+    if (acked_.size() >= nodes_.size()) {
+      ok = true;
+      break;
+    }
+  }
+  tick_ = saved;
+  return ok;
 }
 
 void LockstepMaster::stop() {

@@ -40,7 +40,10 @@ int64_t run_realtime(lcm::LCM& lcm, Node& node, int64_t duration_us) {
       FD_ZERO(&fds);
       FD_SET(fd, &fds);
       timeval tv{0, static_cast<suseconds_t>(next - now)};
-      if (select(fd + 1, &fds, nullptr, nullptr, &tv) > 0) lcm.handle();
+      if (select(fd + 1, &fds, nullptr, nullptr, &tv) > 0) {
+        lcm.handle();
+        if (node.wants_tick()) node.tick(wall_clock_us());
+      }
     }
     const int64_t now = wall_clock_us();
     if (now - next > kBasePeriodUs) {
@@ -59,6 +62,12 @@ bool pin_to_cpu(int cpu) {
   CPU_ZERO(&set);
   CPU_SET(cpu, &set);
   return sched_setaffinity(0, sizeof set, &set) == 0;
+}
+
+bool set_realtime_priority(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
 }
 
 }  // namespace rrr::runtime

@@ -174,15 +174,21 @@ double elongation_of(const Region& r) {
 // window, by Newton on the score. Weights g / var with var = background noise^2 + signal/gain:
 // the Fisher-optimal weighting, which is what brings the centroid to the Cramer-Rao bound
 // where a plain intensity moment over the thresholded blob loses about 1.7 x.
+// Reads only pixels inside `bounds` (the frame, or a tracking window); false if it would need
+// more.
 template <typename T>
-bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorConfig& cfg, Blob& b) {
+bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorConfig& cfg,
+            const cv::Rect& bounds, Blob& b) {
+  auto inside = [&](int x0, int y0, int x1, int y1) {
+    return x0 >= bounds.x && y0 >= bounds.y && x1 < bounds.x + bounds.width && y1 < bounds.y + bounds.height;
+  };
   // Background: median of a ring just outside the blob's box.
   const int ext = std::max(reg.x1 - reg.x0, reg.y1 - reg.y0) + 1;
   double cx = reg.sw > 0 ? reg.sx / reg.sw : 0.5 * (reg.x0 + reg.x1);
   double cy = reg.sw > 0 ? reg.sy / reg.sw : 0.5 * (reg.y0 + reg.y1);
   int R = std::max(ext / 2 + 4, 6);
   const int ix = static_cast<int>(std::lround(cx)), iy = static_cast<int>(std::lround(cy));
-  if (ix - R - 1 < 0 || iy - R - 1 < 0 || ix + R + 1 >= f.cols || iy + R + 1 >= f.rows) return false;
+  if (!inside(ix - R - 1, iy - R - 1, ix + R + 1, iy + R + 1)) return false;
   double ring[512];
   int nr = 0;
   for (int k = -R - 1; k <= R + 1 && nr + 4 <= 512; ++k) {
@@ -213,7 +219,7 @@ bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
   // Window for the fit: +-4 sigma about the start.
   R = std::clamp(static_cast<int>(std::ceil(4 * sigma)), 4, std::max(4, ext));
   const int jx = static_cast<int>(std::lround(cx)), jy = static_cast<int>(std::lround(cy));
-  if (jx - R < 0 || jy - R < 0 || jx + R >= f.cols || jy + R >= f.rows) return false;
+  if (!inside(jx - R, jy - R, jx + R, jy + R)) return false;
   const double V = noise * noise;
   const double inv_gain = cfg.gain_e_per_dn > 0 ? 1.0 / cfg.gain_e_per_dn : 0.0;
   double A = m0 / (2 * 3.14159265358979 * sigma * sigma);
@@ -276,7 +282,7 @@ bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
 // Classifies a region and, if it is marker-like, refines it into out.blobs.
 template <typename T>
 void accept(const cv::Mat& f, const Region& reg, double noise, const DetectorConfig& cfg,
-            Detection& out) {
+            const cv::Rect& bounds, Detection& out) {
   ++out.bright_regions;
   if (reg.touches_window || reg.area > cfg.max_area_px ||
       reg.x1 - reg.x0 + 1 > cfg.max_extent_px || reg.y1 - reg.y0 + 1 > cfg.max_extent_px) {
@@ -292,7 +298,7 @@ void accept(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
     return;
   }
   Blob b;
-  if (!refine<T>(f, reg, noise, cfg, b)) {
+  if (!refine<T>(f, reg, noise, cfg, bounds, b)) {
     ++out.rejected_edge;
     return;
   }
@@ -338,7 +344,7 @@ void detect_t(const cv::Mat& f, const DetectorConfig& cfg, DetectScratch& s, Det
       s.done.push_back(reg.touches_window ? lim
                                           : cv::Rect(reg.x0, reg.y0, reg.x1 - reg.x0 + 1,
                                                      reg.y1 - reg.y0 + 1));
-      accept<T>(f, reg, noise, cfg, out);
+      accept<T>(f, reg, noise, cfg, cv::Rect(0, 0, f.cols, f.rows), out);
       if (static_cast<int>(out.blobs.size()) > cfg.max_candidates ||
           out.bright_regions > 8 * cfg.max_candidates) {
         out.too_many = true;
@@ -372,12 +378,12 @@ void windows_t(const cv::Mat& f, const DetectorConfig& cfg, const std::vector<cv
     }
     out.blobs.emplace_back();
     if (bx < 0) continue;
-    const int half = cfg.max_extent_px;
-    const cv::Rect lim = cv::Rect(bx - half, by - half, 2 * half + 1, 2 * half + 1) & frame;
-    const Region reg = flood<T>(f, bx, by, thr, bg, lim, s);
+    // Everything stays inside the window: a blob that reaches its edge, or whose refinement
+    // would read beyond it, is "not found" and the caller searches the whole frame.
+    const Region reg = flood<T>(f, bx, by, thr, bg, w, s);
     const size_t before = out.blobs.size();
     out.blobs.pop_back();
-    accept<T>(f, reg, noise, cfg, out);
+    accept<T>(f, reg, noise, cfg, w, out);
     if (out.blobs.size() == before) {
       found[k] = true;
     } else {

@@ -113,13 +113,33 @@ void VisionNode::measure_scene(const rrr_msgs::camera_scene_t& s, int64_t t_us) 
     }
   }
   if (!done) {
-    frame_ = vision::render_frame(p_.scene, truth, seed);
+    if (p_.full_frames) {
+      frame_ = vision::render_frame(p_.scene, truth, seed);
+    } else {
+      render_sparse(truth, seed);
+    }
     if (p_.wall_clock_us) frame_ready_us = p_.wall_clock_us();
     m = vision::measure_frame(frame_, p_.model, state_, p_.track);
   }
   // Lockstep: the capture stamp is the scene's exposure time. Real time: the frame is stamped
   // when the synthetic camera has delivered it, as a camera driver stamps a received frame.
   publish(m, p_.wall_clock_us ? frame_ready_us : s.utime, t_us);
+}
+
+void VisionNode::render_sparse(const Pose& truth, uint64_t seed) {
+  const vision::SensorModel& sn = p_.scene.sensor;
+  // The expected background level, quantised as the renderer does (no vignetting here).
+  const double bg_dn = p_.scene.scene.background_e / sn.gain_e_per_dn + sn.black_level_dn;
+  frame_.setTo(cv::Scalar(std::round(bg_dn)));
+  const cv::Rect all(0, 0, frame_.cols, frame_.rows);
+  const int h = p_.sparse_half_window_px;
+  auto paint = [&](double u, double v) {
+    const cv::Rect w = cv::Rect(static_cast<int>(std::floor(u)) - h, static_cast<int>(std::floor(v)) - h,
+                                2 * h + 1, 2 * h + 1) & all;
+    if (w.area() > 0) vision::render_frame(p_.scene, truth, seed, w).copyTo(frame_(w));
+  };
+  for (const Eigen::Vector2d& p : vision::marker_image_truth(p_.scene, truth)) paint(p.x(), p.y());
+  for (const vision::StrayBlob& b : p_.scene.scene.strays) paint(b.u_px, b.v_px);
 }
 
 void VisionNode::publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us) {

@@ -27,7 +27,9 @@ inline int64_t pose_published_at(const rrr_msgs::pose_measurement_t& m) {
 struct ControllerNodeParams {
   int64_t boot_id = 1;
   int64_t status_period_us = 20000;       // 50 Hz
-  int64_t feedback_timeout_us = 10000;    // no encoder feedback for this long: stop
+  // No encoder feedback for this long: stop. 50 servo periods: a process on a general-purpose
+  // kernel can be descheduled for tens of ms; an MCU shell would use 2-3 periods.
+  int64_t feedback_timeout_us = 50000;
   core::ModelFx initial_model{};          // the model in the controller's flash
   // Gains for each controller; the move request picks one.
   core::ControllerParams fuzzy_params{};
@@ -44,6 +46,7 @@ class ControllerNode : public runtime::Node {
   int8_t id() const override;
   void tick(int64_t t_us) override;
   bool busy() const override;
+  bool wants_tick() const override { return pose_.waiting() > 0; }
 
   const core::Outputs& last_outputs() const { return out_; }
   const rrr_msgs::controller_status_t& last_status() const { return status_; }

@@ -29,6 +29,8 @@ class LockstepMaster {
   // Local nodes (in this process) tick after the remote ones have acknowledged. Returns false
   // if an acknowledgement did not come within timeout_ms.
   bool tick(int64_t t_us, const std::vector<Node*>& local, int timeout_ms = 5000);
+  // Waits until every expected node answers (processes starting up). Runs no tick.
+  bool roll_call(int timeout_ms = 10000);
   // Tells the followers to exit.
   void stop();
   // True if any remote node said it is busy at the last tick.

@@ -22,6 +22,9 @@ class Node {
   virtual void tick(int64_t t_us) = 0;
   // True while the node needs the clock to keep running (a move in flight).
   virtual bool busy() const { return false; }
+  // Real clock only: true when something arrived that is worth an extra tick now rather than
+  // at the next period (a measurement for the controller, a frame for the vision service).
+  virtual bool wants_tick() const { return false; }
 };
 
 // Lockstep in one process over one LCM instance (memq:// or udpm): at each tick, deliver every

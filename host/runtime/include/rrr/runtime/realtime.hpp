@@ -23,5 +23,7 @@ int64_t run_realtime(lcm::LCM& lcm, Node& node, int64_t duration_us = 0);
 
 // Pins the calling process to one CPU (0-based); returns false if the kernel refused.
 bool pin_to_cpu(int cpu);
+// Puts the calling process under SCHED_FIFO at `priority`; false if the kernel refused.
+bool set_realtime_priority(int priority);
 
 }  // namespace rrr::runtime

@@ -76,7 +76,9 @@ void detect_blobs(const cv::Mat& frame, const DetectorConfig& cfg, DetectScratch
 
 // Detection in windows only (tracking): background, noise and threshold are given (from the
 // last whole-frame detection). Each window yields at most one blob, the brightest region in
-// it; out.blobs[k] is window k's blob, and found[k] says whether it has one.
+// it; out.blobs[k] is window k's blob, and found[k] says whether it has one. Reads no pixel
+// outside the windows: a blob touching a window's edge, or too close to it for the centroid's
+// fit and background ring (about 12 px for the default LED), is not found.
 void detect_in_windows(const cv::Mat& frame, const DetectorConfig& cfg,
                        const std::vector<cv::Rect>& windows, double background_dn,
                        double noise_dn, double threshold_dn, DetectScratch& scratch,

@@ -29,8 +29,9 @@ struct MeasureConfig {
   // is taken (the last pose's phi when tracking); it must be within max_phi_offset_rad of it.
   double phi_prior_rad = 0;
   double max_phi_offset_rad = 1.5;
-  // Tracking: half-size of the search window around each marker's last position, px.
-  int track_half_window_px = 24;
+  // Tracking: half-size of the search window around each marker's last position, px. A marker
+  // may move about this minus 12 px between frames (2 mm at 0.1 mm/px) and still be tracked.
+  int track_half_window_px = 32;
 };
 
 struct MarkerMeasurement {
@@ -84,7 +85,9 @@ struct VisionModel {
 };
 
 // Whole-frame measurement (track = false) or tracking mode (track = true: windows around the
-// last positions in `state`, whole frame when a marker is lost or there is no history).
+// last positions in `state`, whole frame when a marker is lost or there is no history). A
+// result with `tracked` set read no pixel outside state.windows, so a simulator may render
+// only those windows and fall back to a full frame when `tracked` comes back false.
 // The frame must be mono 8- or 16-bit of the camera calibration's size.
 Measurement measure_frame(const cv::Mat& frame, const VisionModel& model, MeasureState& state,
                           bool track = false);

@@ -23,6 +23,12 @@ struct VisionNodeParams {
   vision::VisionModel model{};         // camera and stage calibration, measurement config
   vision::RenderConfig scene{};        // the synthetic camera (simulation only)
   bool track = true;                   // tracking mode after the first full-frame find
+  // Synthetic camera, whole-frame measurements: render every pixel (exact, ~0.6 s a frame), or
+  // only windows of sparse_half_window_px around each LED and stray blob, on the noise-free
+  // background elsewhere (what the simulator uses: the same thresholds and centroids to well
+  // within the noise, see tests/vision_service). Tracking windows are always rendered exactly.
+  bool full_frames = false;
+  int sparse_half_window_px = 32;
   // Wall clock for real-time runs (capture stamp when a frame arrives, processing time);
   // empty in lockstep, where both follow the simulated clock.
   std::function<int64_t()> wall_clock_us;
@@ -45,6 +51,7 @@ class VisionNode : public runtime::Node {
   const char* name() const override { return "vision"; }
   int8_t id() const override;
   void tick(int64_t t_us) override;
+  bool wants_tick() const override { return scenes_ && scenes_->waiting() > 0; }
 
   uint64_t frames() const { return frames_; }
   uint64_t scenes_skipped() const { return skipped_; }
@@ -52,6 +59,7 @@ class VisionNode : public runtime::Node {
 
  private:
   void measure_scene(const rrr_msgs::camera_scene_t& s, int64_t t_us);
+  void render_sparse(const Pose& truth, uint64_t seed);
   void publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us);
 
   lcm::LCM& lcm_;

@@ -1,0 +1,222 @@
+// The three processes as separate OS processes over LCM udpm (ttl=0) inside a private network
+// namespace (in_netns.sh), pinned to the machine's two cores: lockstep moves that must give the
+// same result as the same scenario in one process over memq://, and a real-clock run that
+// measures the latency from a frame's capture stamp to the first servo setpoint that uses it.
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "rrr/runtime/channels.hpp"
+#include "rrr/runtime/lockstep.hpp"
+#include "rrr/runtime/realtime.hpp"
+#include "rrr/system/world.hpp"
+#include "rrr_msgs/move_request_t.hpp"
+#include "rrr_msgs/servo_setpoint_t.hpp"
+#include "rrr_msgs/sim_ack_t.hpp"
+
+extern char** environ;
+
+namespace rrr::system {
+namespace {
+
+const char* kUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+// Refuses to run outside a private namespace: the test must never send on a real network.
+bool in_private_netns() {
+  std::ifstream f("/proc/net/dev");
+  std::string line;
+  int n = 0;
+  bool lo = false;
+  while (std::getline(f, line)) {
+    if (line.find(':') == std::string::npos) continue;
+    ++n;
+    if (line.find("lo:") != std::string::npos) lo = true;
+  }
+  return n == 1 && lo;
+}
+
+struct Proc {
+  pid_t pid = -1;
+};
+
+Proc spawn(const std::vector<std::string>& args) {
+  std::vector<std::string> a = args;
+  std::vector<char*> argv;
+  for (auto& s : a) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  Proc p;
+  if (posix_spawn(&p.pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) p.pid = -1;
+  return p;
+}
+
+int wait_exit(Proc& p, int timeout_ms) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < until) {
+    int st = 0;
+    const pid_t r = waitpid(p.pid, &st, WNOHANG);
+    if (r == p.pid) {
+      p.pid = -1;
+      return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(p.pid, SIGKILL);
+  waitpid(p.pid, nullptr, 0);
+  p.pid = -1;
+  return -1;
+}
+
+struct Processes {
+  std::vector<Proc> procs;
+  explicit Processes(const std::vector<std::string>& extra) {
+    procs.push_back(spawn({RRR_STAGE_BIN, "--lcm-url", kUrl, "--cpu", "0"}));
+    procs.push_back(spawn({RRR_VISION_BIN, "--lcm-url", kUrl, "--cpu", "1"}));
+    procs.push_back(spawn({RRR_CONTROLLER_BIN, "--lcm-url", kUrl, "--cpu", "1"}));
+    for (auto& p : procs) (void)p;
+    (void)extra;
+  }
+  Processes(const std::vector<std::string>& stage, const std::vector<std::string>& vision,
+            const std::vector<std::string>& controller) {
+    for (const auto* args : {&stage, &vision, &controller}) procs.push_back(spawn(*args));
+  }
+  ~Processes() {
+    for (auto& p : procs) {
+      if (p.pid > 0) {
+        kill(p.pid, SIGTERM);
+        wait_exit(p, 3000);
+      }
+    }
+  }
+};
+
+std::vector<std::string> args(const char* bin, const std::vector<std::string>& more) {
+  std::vector<std::string> a = {bin, "--lcm-url", kUrl};
+  a.insert(a.end(), more.begin(), more.end());
+  return a;
+}
+
+MoveJob job_to(double x, double y) {
+  MoveJob job;
+  job.target = Pose{x, y, 0};
+  job.model = load_model("modified-1");
+  job.controller = rrr_msgs::move_request_t::CONTROLLER_FUZZY_PI;
+  job.trajectory_period_us = 0;
+  return job;
+}
+
+class Loopback : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!in_private_netns()) GTEST_SKIP() << "not inside a private network namespace (run via in_netns.sh)";
+  }
+};
+
+TEST_F(Loopback, LockstepAcrossProcessesEqualsOneProcess) {
+  Processes p(args(RRR_STAGE_BIN, {"--lockstep", "--cpu", "0"}),
+              args(RRR_VISION_BIN, {"--lockstep", "--cpu", "1"}),
+              args(RRR_CONTROLLER_BIN, {"--lockstep", "--cpu", "0"}));
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  using A = rrr_msgs::sim_ack_t;
+  runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+  ASSERT_TRUE(master.roll_call(15000)) << "processes did not answer: " << master.missing();
+
+  for (const auto& xy : std::vector<std::pair<double, double>>{{30, 60}, {60, -60}}) {
+    // Each process keeps its state between moves; the in-process world does the same.
+    static World world(WorldParams{});
+    static int64_t t = 0;
+    MoveJob job = job_to(xy.first, xy.second);
+    job.request_id = static_cast<int32_t>(xy.first * 1000 + xy.second);
+    const MoveResult local = world.run(job);
+
+    MoveJob remote_job = job;
+    remote_job.start_us += t;
+    MoveDriver driver(lcm, remote_job);
+    const int64_t t_end = t + remote_job.start_us + 30000000;
+    while (!driver.done() && t < t_end) {
+      t += runtime::kBasePeriodUs;
+      ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
+    }
+    const MoveResult& r = driver.result();
+    std::printf("target (%g, %g): processes %d adjustments, truth error (%.4f, %.4f) um; one process %d, (%.4f, %.4f) um\n",
+                xy.first, xy.second, r.adjustments, r.final_error_x_um, r.final_error_y_um,
+                local.adjustments, local.final_error_x_um, local.final_error_y_um);
+    ASSERT_TRUE(r.finished);
+    EXPECT_TRUE(r.converged);
+    EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
+    EXPECT_LT(std::abs(r.final_error_y_um), 10.0);
+    // Bit for bit the same run.
+    EXPECT_EQ(r.adjustments, local.adjustments);
+    EXPECT_EQ(r.final_error_x_um, local.final_error_x_um);
+    EXPECT_EQ(r.final_error_y_um, local.final_error_y_um);
+    EXPECT_EQ(r.final_error_phi_urad, local.final_error_phi_urad);
+    EXPECT_EQ(r.measured_error_x_um, local.measured_error_x_um);
+    EXPECT_EQ(r.sim_time_s, local.sim_time_s);
+  }
+  master.stop();
+  for (auto& pr : p.procs) EXPECT_EQ(wait_exit(pr, 5000), 0);
+}
+
+// Real clock: latency from capture stamp to the first setpoint that uses the measurement.
+TEST_F(Loopback, RealClockMoveAndMeasurementLatency) {
+  Processes p(args(RRR_STAGE_BIN, {"--cpu", "0", "--rt-priority", "20"}),
+              args(RRR_VISION_BIN, {"--cpu", "1", "--rt-priority", "10"}),
+              args(RRR_CONTROLLER_BIN, {"--cpu", "0", "--rt-priority", "30"}));
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  struct Probe {
+    int64_t last_meas = 0;
+    std::vector<int64_t> latency_us;
+    void on_sp(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::servo_setpoint_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) != static_cast<int>(rb->data_size)) return;
+      if (m.measurement_utime != 0 && m.measurement_utime != last_meas) {
+        last_meas = m.measurement_utime;
+        latency_us.push_back(m.utime - m.measurement_utime);
+      }
+    }
+  } probe;
+  lcm.subscribe(channels::kServo, &Probe::on_sp, &probe);
+  MoveJob job = job_to(30, 60);
+  const int64_t t0 = runtime::wall_clock_us();
+  job.start_us = t0 + 1500000;  // let the processes come up
+  job.timeout_us = 20000000;
+  MoveDriver driver(lcm, job);
+  while (!driver.done() && runtime::wall_clock_us() - t0 < 30000000) {
+    lcm.handleTimeout(5);
+    driver.tick(runtime::wall_clock_us());
+  }
+  // Hold at the target a little longer: the vision service keeps measuring at 30 fps.
+  const int64_t hold_until = runtime::wall_clock_us() + 3000000;
+  while (runtime::wall_clock_us() < hold_until) lcm.handleTimeout(5);
+  const MoveResult& r = driver.result();
+  ASSERT_TRUE(r.finished) << "no end of move reported";
+  EXPECT_TRUE(r.converged) << "state " << int(r.state) << " reason " << int(r.reason) << " after "
+                           << r.adjustments << " adjustments";
+  EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
+  EXPECT_LT(std::abs(r.final_error_y_um), 10.0);
+  ASSERT_GE(probe.latency_us.size(), 10u);
+  std::vector<int64_t> v = probe.latency_us;
+  std::sort(v.begin(), v.end());
+  const int64_t p50 = v[v.size() / 2], p99 = v[std::min(v.size() - 1, v.size() * 99 / 100)];
+  std::printf("latency capture -> first setpoint using it: n = %zu, p50 = %lld us, p99 = %lld us, max = %lld us\n",
+              v.size(), static_cast<long long>(p50), static_cast<long long>(p99), static_cast<long long>(v.back()));
+  RecordProperty("latency_p50_us", static_cast<int>(p50));
+  RecordProperty("latency_p99_us", static_cast<int>(p99));
+  EXPECT_GT(p50, 0);
+}
+
+}  // namespace
+}  // namespace rrr::system
