@@ -95,3 +95,15 @@ if(RRR_CORE_SANITIZER_TESTS)
   set_tests_properties(rrr_core_tests_ubsan_asan PROPERTIES TIMEOUT 120
                        ENVIRONMENT "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1;ASAN_OPTIONS=detect_leaks=1")
 endif()
+
+# The core's subcommands of the `rrr` binary (runner shared with tests/host).
+if(TARGET rrr AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../host/cli_runner.cpp)
+  add_executable(rrr_test_cli_core test_cli_core.cpp ../host/cli_runner.cpp)
+  target_include_directories(rrr_test_cli_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../host)
+  target_link_libraries(rrr_test_cli_core PRIVATE GTest::gtest_main)
+  target_compile_definitions(rrr_test_cli_core PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
+                                                       RRR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(rrr_test_cli_core rrr)
+  rrr_strict(rrr_test_cli_core)
+  gtest_discover_tests(rrr_test_cli_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+endif()

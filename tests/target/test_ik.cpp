@@ -122,6 +122,43 @@ TEST(Ik, ExtremePosesAreUnreachableNotUndefined) {
   EXPECT_LT(reachable, 64);
 }
 
+// Beyond the test square: over the reachable disc at phi = 0.1 rad, the error grows with the
+// condition number of the Jacobian (nm rounding of p and l, amplified near the reach limit).
+// Pinned: <= 0.25 count where condition <= 10, <= 2 counts where <= 100 (the reference's
+// `singular` bound); measured 0.20 and 1.1 (up to 1.5 at other orientations).
+TEST(Ik, ConditioningBoundsTheError) {
+  const rrr::StageModel model = rrr::load_model("theoretical");
+  core::PreparedModel pm;
+  ASSERT_EQ(core::prepare_model(host::to_fixed(model), pm), core::ModelStatus::ok);
+  double worst10 = 0, worst100 = 0;
+  int n10 = 0, n100 = 0;
+  for (int k = 0; k < 360; k += 6) {
+    const double a = k * kPi / 180.0;
+    for (double r = 0.0; r < 260.0; r += 0.097) {
+      const core::PoseFx pf = host::to_fixed(rrr::Pose{r * std::cos(a), r * std::sin(a), 0.1});
+      const rrr::Pose p = host::to_double(pf);
+      const rrr::IkResult ref = rrr::inverse_kinematics(model, p);
+      const core::IkFx fx = core::inverse_kinematics(pm, pf);
+      if (ref.status != rrr::IkStatus::ok || fx.status != core::IkStatus::ok) continue;
+      double err = 0;
+      for (unsigned j = 0; j < 3; ++j) {
+        err = std::max(err, std::abs(host::counts_between(fx.theta[j], ref.theta_rad[j])));
+      }
+      if (ref.condition <= 10) {
+        worst10 = std::max(worst10, err);
+        ++n10;
+      }
+      worst100 = std::max(worst100, err);
+      ++n100;
+    }
+  }
+  std::printf("[ workspace ] condition <= 10: %d poses, max %.3f counts; <= 100: %d poses, max %.3f\n",
+              n10, worst10, n100, worst100);
+  EXPECT_GT(n10, 10000);
+  EXPECT_LE(worst10, 0.25);
+  EXPECT_LE(worst100, 2.0);
+}
+
 TEST(Ik, NoModelGivesNoModel) {
   const core::PreparedModel empty;
   EXPECT_EQ(core::inverse_kinematics(empty, core::PoseFx{}).status, core::IkStatus::no_model);
