@@ -183,10 +183,43 @@ TEST(Tracking, FallsBackToTheWholeFrameWhenTheMarkersMove) {
   ASSERT_EQ(b.status_text(), "ok");
   ASSERT_EQ(c.status_text(), "ok");
   EXPECT_FALSE(a.tracked);
-  EXPECT_TRUE(b.tracked);   // 5 px: inside the +-24 px windows
+  EXPECT_TRUE(b.tracked);   // 5 px: well inside the +-32 px windows
   EXPECT_FALSE(c.tracked);  // 500 px away: windows empty, whole frame searched
   EXPECT_NEAR(c.X_stage_platform.x_mm, 40, 2e-3);
   EXPECT_NEAR(c.X_stage_platform.y_mm, -30, 2e-3);
+}
+
+// A tracked result reads nothing outside the windows: garbage there changes nothing.
+TEST(Tracking, ReadsNoPixelOutsideItsWindows) {
+  const RenderConfig cfg = default_render_config();
+  const VisionModel model = model_of(cfg);
+  MeasureState st;
+  ASSERT_EQ(measure_frame(render_frame(cfg, {10, 20, 0.1}, 1), model, st, true).status_text(), "ok");
+  for (double dx : {0.0, 0.9, -1.5}) {  // 0, 9, 15 px of motion since the last frame
+    const Pose pose{10 + dx, 20 - dx, 0.1};
+    const cv::Mat clean = render_frame(cfg, pose, 2);
+    // Recompute the windows the next tracked measurement will use, then spoil everything else.
+    MeasureState probe = st;
+    const Measurement ref = measure_frame(clean, model, probe, true);
+    cv::Mat dirty(clean.size(), CV_8U);
+    cv::RNG(3).fill(dirty, cv::RNG::UNIFORM, 0, 256);
+    for (const auto& w : probe.windows) clean(w).copyTo(dirty(w));
+    MeasureState probe2 = st;
+    const Measurement got = measure_frame(dirty, model, probe2, true);
+    ASSERT_TRUE(ref.tracked) << dx;
+    ASSERT_TRUE(got.tracked) << dx;
+    for (size_t k = 0; k < 3; ++k) EXPECT_EQ(got.marker[k].p_image_px, ref.marker[k].p_image_px) << dx;
+    EXPECT_NEAR(got.X_stage_platform.x_mm, pose.x_mm, 2e-3);
+  }
+  // 25 px of motion: the spot still lies in its window, but its fit and background ring would
+  // reach past the edge, so tracking declines and the whole frame is searched instead.
+  const Pose far{12.5, 20, 0.1};
+  const cv::Mat clean = render_frame(cfg, far, 4);
+  MeasureState probe = st;
+  const Measurement m = measure_frame(clean, model, probe, true);
+  EXPECT_EQ(m.status_text(), "ok");
+  EXPECT_FALSE(m.tracked);
+  EXPECT_NEAR(m.X_stage_platform.x_mm, far.x_mm, 2e-3);
 }
 
 }  // namespace
