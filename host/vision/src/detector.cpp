@@ -61,6 +61,41 @@ int first_above(const std::uint16_t* row, int n, int thr) {
 template <typename T>
 void estimate_background(const cv::Mat& f, DetectScratch& s, double& median, double& noise,
                          double& saturated_fraction) {
+  if constexpr (sizeof(T) == 1) {
+    // 8-bit: the same statistics from a 256-bin histogram (no sort, no passes over samples).
+    std::uint32_t hist[256] = {};
+    std::uint32_t n = 0;
+    for (int y = 8; y < f.rows; y += 16) {
+      const T* row = f.ptr<T>(y);
+      for (int x = 8; x < f.cols; x += 16) ++hist[row[x]];
+      n += static_cast<std::uint32_t>((f.cols - 8 + 15) / 16);
+    }
+    if (n == 0) {
+      median = noise = saturated_fraction = 0;
+      return;
+    }
+    saturated_fraction = double(hist[255]) / double(n);
+    std::uint32_t acc = 0;
+    int med = 0;
+    while (med < 255 && (acc += hist[med]) <= n / 2) ++med;
+    median = med;
+    double lo = median - 6, hi = median + 6;
+    for (int pass = 0; pass < 3; ++pass) {
+      double m = 0, s1 = 0, s2 = 0;
+      for (int v = std::max(0, int(std::ceil(lo))); v <= std::min(255, int(std::floor(hi))); ++v) {
+        m += hist[v];
+        s1 += double(hist[v]) * v;
+        s2 += double(hist[v]) * v * v;
+      }
+      const double mean = m > 0 ? s1 / m : median;
+      noise = m > 1 ? std::sqrt(std::max(0.0, s2 / m - mean * mean)) : 0;
+      const double half = std::max(5 * noise, 3.0);
+      lo = median - half;
+      hi = median + half;
+    }
+    noise = std::max(noise, 0.3);
+    return;
+  }
   s.samples.clear();
   for (int y = 8; y < f.rows; y += 16) {
     const T* row = f.ptr<T>(y);
