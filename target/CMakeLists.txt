@@ -51,10 +51,12 @@ if(CMAKE_CROSSCOMPILING)
                       -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_image.map)
   set_target_properties(rrr_mcu_image PROPERTIES LINK_DEPENDS
                         ${CMAKE_CURRENT_SOURCE_DIR}/mcu/mps2_an386.ld)
-  add_custom_command(TARGET rrr_mcu_image POST_BUILD
+  # Printed by every build (not only on relink): flash, RAM, largest -fstack-usage frame.
+  add_custom_target(rrr_mcu_footprint_report ALL
     COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DIMAGE=$<TARGET_FILE:rrr_mcu_image>
             -DCORE_LIB=$<TARGET_FILE:rrr_core> -DSU_DIR=${CMAKE_CURRENT_BINARY_DIR}
             -P ${CMAKE_CURRENT_LIST_DIR}/../cmake/RrrFootprint.cmake
+    DEPENDS rrr_mcu_image
     VERBATIM)
 else()
   add_executable(rrr_golden_host golden/host_main.cpp)
