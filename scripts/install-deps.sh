@@ -10,7 +10,7 @@ packages=(
   # host and shared libraries
   libeigen3-dev libopencv-dev libyaml-cpp-dev libcli11-dev
   # messages: library, lcm-gen, the Java jar for lcm-spy, and a JDK to build the types' jar
-  liblcm-dev liblcm-bin liblcm-java default-jdk-headless
+  liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # pictures (matplotlib from Debian, driven by scripts/plot_*.py)

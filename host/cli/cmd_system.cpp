@@ -45,7 +45,9 @@ const char* reason_name(int8_t r) {
     case S::REASON_MEASUREMENT_STALE: return "measurement stale";
     case S::REASON_NO_POSE: return "no measurement";
     case S::REASON_ABORTED: return "aborted";
-    case S::REASON_FEEDBACK_LOST: return "drive feedback lost or not following";
+    case S::REASON_FEEDBACK_LOST: return "drive feedback lost";
+    case S::REASON_FOLLOWING_ERROR: return "a drive did not follow its setpoint";
+    case S::REASON_SETTLE_TIMEOUT: return "the drives did not settle in time";
     case S::REASON_BAD_REQUEST: return "request refused";
   }
   return "?";

@@ -21,3 +21,23 @@ add_test(NAME loopback.real_clock_move_and_latency
                  --gtest_filter=Loopback.RealClockMoveAndMeasurementLatency)
 set_tests_properties(loopback.lockstep_across_processes_equals_one_process
                      loopback.real_clock_move_and_latency PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+
+# Logs: lcm-logger / lcm-logplayer and decoding every event with the Java types.
+find_package(Java COMPONENTS Development)
+find_program(LCM_LOGGER lcm-logger)
+if(Java_FOUND AND RRR_LCM_JAR AND LCM_LOGGER)
+  set(decoder_dir ${CMAKE_CURRENT_BINARY_DIR}/decoder)
+  add_custom_command(
+    OUTPUT ${decoder_dir}/DecodeLog.class
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${decoder_dir}
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${RRR_LCM_JAR_FILE}:${RRR_LCM_JAR} -d ${decoder_dir}
+            ${CMAKE_CURRENT_SOURCE_DIR}/DecodeLog.java
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/DecodeLog.java rrr_lcmtypes_java
+    VERBATIM)
+  add_custom_target(rrr_decode_log ALL DEPENDS ${decoder_dir}/DecodeLog.class)
+  add_test(NAME lcm_log.record_replay_decode
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_log.sh
+                   $<TARGET_FILE_DIR:rrr-stage> $<TARGET_FILE:rrr> ${RRR_LCM_JAR} ${RRR_LCM_JAR_FILE}
+                   ${decoder_dir})
+  set_tests_properties(lcm_log.record_replay_decode PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+endif()

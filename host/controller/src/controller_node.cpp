@@ -60,8 +60,8 @@ int8_t reason_code(core::Reason r) {
     case R::move_too_long:
     case R::invalid_params:
     case R::no_model: return S::REASON_BAD_REQUEST;
-    case R::settle_timeout:
-    case R::following_error: return S::REASON_FEEDBACK_LOST;
+    case R::settle_timeout: return S::REASON_SETTLE_TIMEOUT;
+    case R::following_error: return S::REASON_FOLLOWING_ERROR;
   }
   return S::REASON_BAD_REQUEST;
 }
