@@ -1,6 +1,7 @@
 #include "rrr/vision/camera_model.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -51,6 +52,8 @@ Eigen::Vector2d undistort_pixel(const CameraCalibration& cam, const Eigen::Vecto
 }
 
 CameraCalibration load_camera_calibration(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such file");
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 #include <sstream>
+#include <filesystem>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -297,6 +298,8 @@ Measurement measure_frame(const cv::Mat& frame, const VisionModel& model, Measur
 // ---- stage calibration file ----
 
 StageCalibration load_stage_calibration(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such file");
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
