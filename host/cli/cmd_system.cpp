@@ -1,5 +1,6 @@
 // rrr move | experiment: the running system from the host's side.
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -188,6 +189,12 @@ void run_experiment(const ExperimentOpts& o) {
   const auto records = system::run_experiment(p, [&](int done, int total, const system::ExperimentRecord& r) {
     // Rows as they finish, so an interrupted run keeps what it did (in the .partial file).
     rows << system::results_csv_row(r) << "\n" << std::flush;
+    if (!isatty(2)) {  // a log, not a terminal: a line every tenth of the way
+      if (done * 10 / total != (done - 1) * 10 / total || done == total) {
+        std::fprintf(stderr, "  %3d/%d runs done\n", done, total);
+      }
+      return;
+    }
     const int width = 40, fill = done * width / total;
     std::fprintf(stderr, "\r  [%s%s] %3d/%d  %-8s %-11s point %2d: %2d adjustments%s", std::string(fill, '#').c_str(),
                  std::string(width - fill, '.').c_str(), done, total, r.run.controller.c_str(),

@@ -1,7 +1,7 @@
 add_executable(rrr_test_system test_world.cpp)
 target_link_libraries(rrr_test_system PRIVATE rrr::system GTest::gtest_main)
 rrr_strict(rrr_test_system)
-gtest_discover_tests(rrr_test_system DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(rrr_test_system DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Loopback tests: the real processes, each in its own OS process, inside a private network
 # namespace that the test creates (in_netns.sh). Not discovered per test: the namespace wraps
@@ -14,10 +14,10 @@ target_compile_definitions(rrr_test_loopback PRIVATE
 add_dependencies(rrr_test_loopback rrr-stage rrr-vision rrr-controller)
 rrr_strict(rrr_test_loopback)
 add_test(NAME loopback.lockstep_across_processes_equals_one_process
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
                  --gtest_filter=Loopback.LockstepAcrossProcessesEqualsOneProcess)
 add_test(NAME loopback.real_clock_move_and_latency
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
                  --gtest_filter=Loopback.RealClockMoveAndMeasurementLatency)
 set_tests_properties(loopback.lockstep_across_processes_equals_one_process
                      loopback.real_clock_move_and_latency PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
@@ -36,7 +36,7 @@ if(Java_FOUND AND RRR_LCM_JAR AND LCM_LOGGER)
     VERBATIM)
   add_custom_target(rrr_decode_log ALL DEPENDS ${decoder_dir}/DecodeLog.class)
   add_test(NAME lcm_log.record_replay_decode
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_log.sh
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_log.sh
                    $<TARGET_FILE_DIR:rrr-stage> $<TARGET_FILE:rrr> ${RRR_LCM_JAR} ${RRR_LCM_JAR_FILE}
                    ${decoder_dir})
   set_tests_properties(lcm_log.record_replay_decode PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)

@@ -1,5 +1,5 @@
 // The three processes as separate OS processes over LCM udpm (ttl=0) inside a private network
-// namespace (in_netns.sh), pinned to the machine's two cores: lockstep moves that must give the
+// namespace (scripts/in_netns.sh), pinned to the machine's two cores: lockstep moves that must give the
 // same result as the same scenario in one process over memq://, and a real-clock run that
 // measures the latency from a frame's capture stamp to the first servo setpoint that uses it.
 #include <signal.h>
@@ -119,7 +119,7 @@ MoveJob job_to(double x, double y) {
 class Loopback : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!in_private_netns()) GTEST_SKIP() << "not inside a private network namespace (run via in_netns.sh)";
+    if (!in_private_netns()) GTEST_SKIP() << "not inside a private network namespace (run via scripts/in_netns.sh)";
   }
 };
 

@@ -29,3 +29,51 @@ TEST(World, FuzzyPiReachesAPaperPoint) {
 
 }  // namespace
 }  // namespace rrr::system
+
+#include "rrr/system/experiment.hpp"
+
+namespace rrr::system {
+namespace {
+
+TEST(World, SameScenarioGivesTheSameResultEveryRun) {
+  MoveJob job;
+  job.target = Pose{-60, 30, 0};
+  job.model = load_model("modified-4");
+  job.controller = rrr_msgs::move_request_t::CONTROLLER_PI;
+  World a(WorldParams{}), b(WorldParams{});
+  const MoveResult ra = a.run(job), rb = b.run(job);
+  EXPECT_EQ(ra.adjustments, rb.adjustments);
+  EXPECT_EQ(ra.final_error_x_um, rb.final_error_x_um);
+  EXPECT_EQ(ra.final_error_y_um, rb.final_error_y_um);
+  EXPECT_EQ(ra.sim_time_s, rb.sim_time_s);
+}
+
+// The paper's experiment, all 240 runs: fuzzy-PI reaches |e_x|, |e_y| < 10 um by the
+// simulator's truth at every point with every model in at most 3 adjustments; the
+// conventional PI is reported as it comes out (it must at least finish every run).
+TEST(Experiment, PapersProtocolWithEveryModelAndController) {
+  ExperimentParams p;
+  const auto records = run_experiment(p);
+  ASSERT_EQ(records.size(), 240u);
+  int fuzzy = 0, pi = 0, two = 0;
+  for (const ExperimentRecord& r : records) {
+    const std::string what = r.run.controller + " " + r.run.model + " point " + std::to_string(r.run.point.number);
+    ASSERT_TRUE(r.result.finished) << what;
+    if (r.run.controller == "fuzzy-pi") {
+      ++fuzzy;
+      EXPECT_TRUE(r.result.converged) << what;
+      EXPECT_LE(r.result.adjustments, 3) << what;
+      EXPECT_LT(std::abs(r.result.final_error_x_um), 10.0) << what;
+      EXPECT_LT(std::abs(r.result.final_error_y_um), 10.0) << what;
+      two += r.result.adjustments <= 2;
+    } else {
+      ++pi;
+    }
+  }
+  EXPECT_EQ(fuzzy, 120);
+  EXPECT_EQ(pi, 120);
+  std::printf("fuzzy-PI: %d of 120 runs within 2 adjustments\n", two);
+}
+
+}  // namespace
+}  // namespace rrr::system
