@@ -247,6 +247,7 @@ TEST(StageCalibration, ControlModelErrorDoesNotLeakIn) {
   }
   StageCalibration naive = r.stage;
   naive.pixel_to_stage = X.colPivHouseholderQr().solve(Y).transpose();
+  naive.has_homography = false;
   double naive_um = 0;
   for (int v = 0; v <= 2048; v += 512)
     for (int u = 0; u <= 2048; u += 512)
@@ -259,6 +260,38 @@ TEST(StageCalibration, ControlModelErrorDoesNotLeakIn) {
   EXPECT_LT(worst_measure_um, 2.0);       // single frames: noise ~0.35 um per axis
   EXPECT_GT(naive_um, 100.0);             // and the naive method would have absorbed it
   EXPECT_LT(r.stage.layout_residual_rms_mm, 1e-3);
+}
+
+}  // namespace
+}  // namespace rrr::vision
+
+namespace rrr::vision {
+namespace {
+
+// A camera tilted 0.3 deg from the stage normal: eq. 11's affine map is off by tens of
+// micrometres at the edge of the square; the plate's homography keeps the pose within 1 um.
+TEST(StageCalibration, TiltedCameraIsTakenUpByTheHomography) {
+  RenderConfig cfg = default_render_config();
+  cfg.mount.tilt_x_rad = 0.3 * 3.14159265358979 / 180;
+  cfg.mount.tilt_y_rad = -0.2 * 3.14159265358979 / 180;
+  DotPlate dp;
+  std::vector<cv::Mat> plate{render_dot_plate(cfg, dp, 1), render_dot_plate(cfg, dp, 2)};
+  std::vector<cv::Mat> home;
+  for (int k = 0; k < 4; ++k) home.push_back(render_frame(cfg, {0.2, 0.1, 0}, 10 + std::uint64_t(k)));
+  DetectorConfig det;
+  det.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
+  const StageCalibrationResult r = calibrate_stage(true_camera_calibration(cfg), PlateSpec{}, plate, home, {}, det, false);
+  VisionModel model{true_camera_calibration(cfg), r.stage, MeasureConfig{}};
+  model.config.detector.gain_e_per_dn = det.gain_e_per_dn;
+  ASSERT_TRUE(r.stage.has_homography);
+  const double with_h = worst_pose_error_um(cfg, model);
+  model.stage.has_homography = false;  // the 2x3 pixel_to_stage alone
+  const double affine = worst_pose_error_um(cfg, model);
+  std::printf("tilted camera (0.3, -0.2 deg): plate residual RMS %.3f um; worst pose error %.3f um with the "
+              "homography, %.1f um with the affine pixel_to_stage alone\n",
+              r.stage.plate_residual_rms_mm * 1e3, with_h, affine);
+  EXPECT_LE(with_h, 1.0);
+  EXPECT_GT(affine, 10.0);
 }
 
 }  // namespace

@@ -178,51 +178,72 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
   Eigen::MatrixXd Y(n_dots, 2);
   for (int slot = 0; slot < n_dots; ++slot)
     Y.row(slot) << double(slot % plate.cols - hc) * plate.pitch_mm, double(slot / plate.cols - hr) * plate.pitch_mm;
-  // Least-squares affine map from the undistorted dots to the nominal grid.
-  auto affine_fit = [&](const CameraCalibration& cam, Eigen::MatrixXd& Xc, Eigen::Matrix<double, 3, 2>& Mt) {
-    for (size_t i = 0; i < raw.size(); ++i) {
-      const Eigen::Vector2d q = undistort_pixel(cam, raw[i]);
-      Xc.row(long(i)) << q.x(), q.y(), 1;
+  // The plane map from the undistorted dots to the nominal grid: a homography (the affine
+  // map of eq. 11 when the camera is not tilted), and its best affine approximation for the
+  // 2x3 pixel_to_stage key. Returns the homography's residuals, all x then all y, mm.
+  std::vector<Eigen::Vector2d> grid(static_cast<size_t>(n_dots)), und(static_cast<size_t>(n_dots));
+  for (int i = 0; i < n_dots; ++i) grid[size_t(i)] = Y.row(i).transpose();
+  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
+  auto plane_fit = [&](const CameraCalibration& cam, Eigen::Matrix3d& Hout) {
+    for (size_t i = 0; i < raw.size(); ++i) und[i] = undistort_pixel(cam, raw[i]);
+    Hout = fit_homography(und, grid);
+    Eigen::VectorXd r(2 * n_dots);
+    for (int i = 0; i < n_dots; ++i) {
+      const Eigen::Vector3d q = Hout * Eigen::Vector3d(und[size_t(i)].x(), und[size_t(i)].y(), 1);
+      r(i) = q.x() / q.z() - grid[size_t(i)].x();
+      r(i + n_dots) = q.y() / q.z() - grid[size_t(i)].y();
     }
-    Mt = Xc.colPivHouseholderQr().solve(Y);
-    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>((Xc * Mt - Y).eval().data(), 2 * Xc.rows()));
+    return r;
   };
-  Eigen::Matrix<double, 3, 2> Mt;
-  Eigen::VectorXd r = affine_fit(camera, X, Mt);
-  res.plate_residual_rms_before_mm = std::sqrt(r.squaredNorm() / double(X.rows()));
+  // Residuals of the best affine map (eq. 11), for the distortion refinement.
+  auto affine_residual = [&](const CameraCalibration& cam) {
+    Eigen::MatrixXd Xc(n_dots, 3);
+    for (int i = 0; i < n_dots; ++i) {
+      const Eigen::Vector2d q = undistort_pixel(cam, raw[size_t(i)]);
+      Xc.row(i) << q.x(), q.y(), 1;
+    }
+    const Eigen::MatrixXd Mt = Xc.colPivHouseholderQr().solve(Y);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>((Xc * Mt - Y).eval().data(), 2 * n_dots));
+  };
+  Eigen::VectorXd r = plane_fit(camera, H);
+  res.plate_residual_rms_before_mm = std::sqrt(r.squaredNorm() / double(n_dots));
   if (refine_distortion) {
-    // Gauss-Newton on (k1, k2, p1, p2) with the affine map solved in closed form inside
-    // (variable projection); numeric Jacobian, steps scaled to each coefficient's effect.
+    // Gauss-Newton on k1, k2, p1, p2 with the affine map solved linearly inside (variable
+    // projection), numeric Jacobian; the homography is fitted after, on the refined camera.
+    // (Refining against the homography instead lets its two tilt terms trade off against the
+    // distortion: 1.7 um instead of 0.4 um worst pose error on the synthetic scene.)
     CameraCalibration cam = camera;
-    const int idx[4] = {0, 1, 2, 3};
     const double h[4] = {1e-6, 1e-6, 1e-7, 1e-7};
+    Eigen::VectorXd ra = affine_residual(cam);
     for (int it = 0; it < 15; ++it) {
-      Eigen::MatrixXd J(r.size(), 4);
+      Eigen::MatrixXd J(ra.size(), 4);
       for (int k = 0; k < 4; ++k) {
         CameraCalibration c2 = cam;
-        c2.dist[size_t(idx[k])] += h[k];
-        Eigen::MatrixXd X2 = X;
-        Eigen::Matrix<double, 3, 2> M2;
-        J.col(k) = (affine_fit(c2, X2, M2) - r) / h[k];
+        c2.dist[size_t(k)] += h[k];
+        J.col(k) = (affine_residual(c2) - ra) / h[k];
       }
-      const Eigen::Vector4d step = J.colPivHouseholderQr().solve(-r);
-      for (int k = 0; k < 4; ++k) cam.dist[size_t(idx[k])] += step[k];
-      const double before = r.squaredNorm();
-      r = affine_fit(cam, X, Mt);
-      if (std::abs(before - r.squaredNorm()) < 1e-12 * before) break;
+      const Eigen::Vector4d step = J.colPivHouseholderQr().solve(-ra);
+      for (int k = 0; k < 4; ++k) cam.dist[size_t(k)] += step[k];
+      const double before = ra.squaredNorm();
+      ra = affine_residual(cam);
+      if (std::abs(before - ra.squaredNorm()) < 1e-12 * before) break;
     }
     res.camera = cam;
+    r = plane_fit(cam, H);
   }
+  for (int i = 0; i < n_dots; ++i) X.row(i) << und[size_t(i)].x(), und[size_t(i)].y(), 1;
   StageCalibration& st = res.stage;
-  st.pixel_to_stage = Mt.transpose();
+  st.pixel_to_stage = X.colPivHouseholderQr().solve(Y).transpose();
+  st.homography = H;
+  st.has_homography = true;
   double ss = 0;
-  for (long i = 0; i < X.rows(); ++i) {
-    const double e = std::hypot(r[i], r[i + X.rows()]);  // column-major: all x, then all y
+  for (long i = 0; i < n_dots; ++i) {
+    const double e = std::hypot(r[i], r[i + n_dots]);
     res.plate_residual_mm.push_back(e);
     res.plate_residual_max_mm = std::max(res.plate_residual_max_mm, e);
     ss += e * e;
   }
-  st.plate_residual_rms_mm = std::sqrt(ss / double(X.rows()));
+  st.plate_residual_rms_mm = std::sqrt(ss / double(n_dots));
   st.plate_dots = n_dots;
   st.reference = "dot plate " + std::to_string(plate.cols) + "x" + std::to_string(plate.rows) + " pitch " +
                  std::to_string(plate.pitch_mm) + " mm: origin its centre dot, +x its rows";

@@ -34,7 +34,45 @@ double mm_per_px(const StageCalibration& stage) {
 }
 
 Eigen::Vector2d pixel_to_stage(const StageCalibration& stage, const Eigen::Vector2d& p) {
+  if (stage.has_homography) {
+    const Eigen::Vector3d q = stage.homography * Eigen::Vector3d(p.x(), p.y(), 1);
+    return {q.x() / q.z(), q.y() / q.z()};
+  }
   return stage.pixel_to_stage * Eigen::Vector3d(p.x(), p.y(), 1);
+}
+
+Eigen::Matrix3d fit_homography(const std::vector<Eigen::Vector2d>& pu, const std::vector<Eigen::Vector2d>& ps) {
+  const size_t n = pu.size();
+  if (n < 4 || ps.size() != n) throw std::invalid_argument("fit_homography needs n >= 4 pairs");
+  // Normalise both sides (centroid, RMS scale) for conditioning.
+  auto norm = [](const std::vector<Eigen::Vector2d>& p) {
+    Eigen::Vector2d c(0, 0);
+    for (const auto& q : p) c += q;
+    c /= double(p.size());
+    double r = 0;
+    for (const auto& q : p) r += (q - c).squaredNorm();
+    const double s = std::sqrt(2.0 * double(p.size()) / std::max(r, 1e-30));
+    Eigen::Matrix3d T;
+    T << s, 0, -s * c.x(), 0, s, -s * c.y(), 0, 0, 1;
+    return T;
+  };
+  const Eigen::Matrix3d Tu = norm(pu), Ts = norm(ps);
+  Eigen::MatrixXd A(2 * long(n), 8);
+  Eigen::VectorXd b(2 * long(n));
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d u = Tu * Eigen::Vector3d(pu[i].x(), pu[i].y(), 1);
+    const Eigen::Vector3d x = Ts * Eigen::Vector3d(ps[i].x(), ps[i].y(), 1);
+    const long r = 2 * long(i);
+    A.row(r) << u.x(), u.y(), 1, 0, 0, 0, -x.x() * u.x(), -x.x() * u.y();
+    A.row(r + 1) << 0, 0, 0, u.x(), u.y(), 1, -x.y() * u.x(), -x.y() * u.y();
+    b(r) = x.x();
+    b(r + 1) = x.y();
+  }
+  const Eigen::VectorXd h = A.colPivHouseholderQr().solve(b);
+  Eigen::Matrix3d Hn;
+  Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), 1;
+  Eigen::Matrix3d H = Ts.inverse() * Hn * Tu;
+  return H / H(2, 2);
 }
 
 Pose fit_rigid(const std::vector<Eigen::Vector2d>& l, const std::vector<Eigen::Vector2d>& p,
@@ -322,6 +360,15 @@ StageCalibration load_stage_calibration(const std::string& path) {
   for (int r = 0; r < L.rows; ++r) st.marker_layout_mm.emplace_back(L.at<double>(r, 0), L.at<double>(r, 1));
   if (!(std::abs(st.pixel_to_stage.leftCols<2>().determinant()) > 0))
     throw std::runtime_error(path + ": pixel_to_stage is singular");
+  if (!fs["stage_homography"].empty()) {
+    cv::Mat H;
+    fs["stage_homography"] >> H;
+    if (H.rows != 3 || H.cols != 3) throw std::runtime_error(path + ": stage_homography is not 3x3");
+    H.convertTo(H, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) st.homography(r, c) = H.at<double>(r, c);
+    st.has_homography = true;
+  }
   if (!fs["reference"].empty()) st.reference = static_cast<std::string>(fs["reference"]);
   if (!fs["plate_residual_rms_mm"].empty()) st.plate_residual_rms_mm = static_cast<double>(fs["plate_residual_rms_mm"]);
   if (!fs["layout_residual_rms_mm"].empty()) st.layout_residual_rms_mm = static_cast<double>(fs["layout_residual_rms_mm"]);
@@ -344,6 +391,13 @@ void save_stage_calibration(const StageCalibration& st, const std::string& path)
   fs << "pixel_to_stage" << M;
   fs.writeComment("LEDs in the platform frame, mm, in measurement order");
   fs << "marker_layout" << L;
+  if (st.has_homography) {
+    cv::Mat H(3, 3, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) H.at<double>(r, c) = st.homography(r, c);
+    fs.writeComment("[x y w]^T = stage_homography [u v 1]^T: used instead of pixel_to_stage (camera tilt)");
+    fs << "stage_homography" << H;
+  }
   fs << "mm_per_px" << mm_per_px(st);
   fs << "reference" << st.reference;
   fs << "plate_residual_rms_mm" << st.plate_residual_rms_mm;

@@ -254,7 +254,8 @@ CameraCalibration true_camera_calibration(const RenderConfig& cfg) {
 
 StageCalibration true_stage_calibration(const RenderConfig& cfg) {
   // Undistorted pixel -> ray -> marker plane. Affine (and a similarity for fx = fy) when the
-  // camera is not tilted; with tilt it is the tangent map at the principal point.
+  // camera is not tilted; with tilt pixel_to_stage is the tangent map at the principal point
+  // and the homography is exact.
   const Eigen::Matrix3d Rt = R_cam_stage(cfg.mount).transpose();
   const Eigen::Vector3d C(cfg.mount.x_mm, cfg.mount.y_mm, cfg.mount.height_mm);
   auto plane = [&](double u, double v) {
@@ -269,6 +270,15 @@ StageCalibration true_stage_calibration(const RenderConfig& cfg) {
   st.pixel_to_stage.col(0) = pu;
   st.pixel_to_stage.col(1) = pv;
   st.pixel_to_stage.col(2) = p0 - pu * u - pv * v;
+  // Exact with tilt too: the plane homography through the corners and centre of the frame.
+  std::vector<Eigen::Vector2d> q_px, q_mm;
+  for (double a : {0.0, 0.5, 1.0})
+    for (double b : {0.0, 0.5, 1.0}) {
+      q_px.emplace_back(a * cfg.camera.image_width, b * cfg.camera.image_height);
+      q_mm.push_back(plane(q_px.back().x(), q_px.back().y()));
+    }
+  st.homography = fit_homography(q_px, q_mm);
+  st.has_homography = true;
   st.marker_layout_mm = cfg.scene.marker_layout_mm;
   st.reference = "synthetic camera: exact";
   return st;

@@ -66,8 +66,9 @@ struct StageCalibrationResult {
 //     layout: LED positions relative to their centroid, axes of the platform frame = stage axes
 //     at home, markers in canonical order (canonical_marker_order);
 //  3. optional check frames at other poses give the rigid-fit residual (layout consistency).
-// With refine_distortion, step 1 also refits k1, k2, p1, p2 (fx, fy, cx, cy and k3 kept) by
-// Gauss-Newton on the plate: the plate lies in the very plane the markers move in and its 289
+// Step 1 also fits the plate's homography (StageCalibration::homography), which takes up a
+// tilt of the camera that the affine map cannot. With refine_distortion, step 1 first refits
+// k1, k2, p1, p2 (fx, fy, cx, cy and k3 kept) by Gauss-Newton on the plate: the plate lies in the very plane the markers move in and its 289
 // dots are centred to ~0.006 px, where Zhang's board corners (~0.05 px, other planes) leave
 // errors of several micrometres at the corners of the square. Use the returned camera with
 // the returned stage calibration.

@@ -97,9 +97,6 @@ Measurement measure_frame(const cv::Mat& frame, const VisionModel& model, Measur
 Pose fit_rigid(const std::vector<Eigen::Vector2d>& layout_mm,
                const std::vector<Eigen::Vector2d>& observed_stage_mm, double* residual_rms_mm);
 
-// Undistorted pixel -> stage frame through pixel_to_stage.
-Eigen::Vector2d pixel_to_stage(const StageCalibration& stage, const Eigen::Vector2d& p_undist_px);
-
 // Canonical order of a three-LED plate: marker k is the vertex opposite the k-th longest side
 // (the layout's side lengths must differ). Returns the permutation of the three inputs.
 std::vector<int> canonical_marker_order(const std::vector<Eigen::Vector2d>& p);

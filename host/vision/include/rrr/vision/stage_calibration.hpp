@@ -17,6 +17,12 @@ namespace rrr::vision {
 struct StageCalibration {
   // [x_mm y_mm]^T = pixel_to_stage * [u_px v_px 1]^T for an undistorted pixel, marker plane.
   Eigen::Matrix<double, 2, 3> pixel_to_stage = Eigen::Matrix<double, 2, 3>::Zero();
+  // The same map as a plane homography, [x y w]^T = H [u v 1]^T, used instead of
+  // pixel_to_stage when present (key stage_homography). eq. 11's similarity holds only with the
+  // optical axis exactly normal to the stage; a tilt of 0.02 deg already bends the affine map by
+  // ~8 um at the edge of the square, and the homography takes it up exactly.
+  bool has_homography = false;
+  Eigen::Matrix3d homography = Eigen::Matrix3d::Identity();
   // LED positions in the platform frame, mm, in the order the measurement reports them.
   std::vector<Eigen::Vector2d> marker_layout_mm;
   // Provenance and quality, written by the calibration and carried along.
@@ -30,8 +36,17 @@ struct StageCalibration {
 // Scale of pixel_to_stage: sqrt(|det|) of its 2x2 part, mm per undistorted pixel.
 double mm_per_px(const StageCalibration& stage);
 
-// OpenCV FileStorage YAML: pixel_to_stage (2x3), marker_layout (Nx2, mm) and the provenance
-// fields above. Throws std::runtime_error naming the file and the key on a malformed file.
+// Undistorted pixel -> stage frame (marker plane): the homography if present, else
+// pixel_to_stage.
+Eigen::Vector2d pixel_to_stage(const StageCalibration& stage, const Eigen::Vector2d& p_undist_px);
+
+// Least-squares plane homography (h33 = 1, linear in the other eight, on centred and scaled
+// coordinates) from undistorted pixels to stage points; n >= 4.
+Eigen::Matrix3d fit_homography(const std::vector<Eigen::Vector2d>& p_undist_px,
+                               const std::vector<Eigen::Vector2d>& p_stage_mm);
+
+// OpenCV FileStorage YAML: pixel_to_stage (2x3), marker_layout (Nx2, mm), the optional
+// stage_homography (3x3) and the provenance fields above. Throws std::runtime_error naming the file and the key on a malformed file.
 StageCalibration load_stage_calibration(const std::string& path);
 void save_stage_calibration(const StageCalibration& stage, const std::string& path);
 
