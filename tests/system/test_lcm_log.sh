@@ -30,7 +30,7 @@ done
 
 lcm-logger --lcm-url="$url" -f "$work/replay.lcmlog" >/dev/null 2>&1 & pids+=($!)
 sleep 0.3
-lcm-logplayer --lcm-url="$url" --speed=4 "$work/run.lcmlog"
+lcm-logplayer --lcm-url="$url" --speed=1 "$work/run.lcmlog"
 sleep 0.5
 kill "${pids[0]}"; wait "${pids[0]}" 2>/dev/null || true
 pids=()
