@@ -16,6 +16,9 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A number for CSV output: 15 significant digits, the shortest form.
+std::string fmt(double v);
+
 // Splits a CSV line on commas (no quoted fields on input: the stage's CSV is numbers).
 std::vector<std::string> split_csv(const std::string& line);
 // Quotes a field if it holds a comma, a quote or a line break.

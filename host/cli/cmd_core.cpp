@@ -15,12 +15,6 @@
 namespace rrr::cli {
 namespace {
 
-std::string fmt(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.15g", v);
-  return buf;
-}
-
 int32_t to_q16_domain(double v) {
   const double c = std::fmax(-4.0, std::fmin(4.0, v));  // the core clamps too; this keeps int32
   return static_cast<int32_t>(std::nearbyint(c * 65536.0));

@@ -14,12 +14,6 @@
 namespace rrr::cli {
 namespace {
 
-std::string fmt(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.15g", v);
-  return buf;
-}
-
 std::string ik_status_text(const IkResult& r) {
   switch (r.status) {
     case IkStatus::ok: return "ok";
