@@ -80,13 +80,6 @@ int wait_exit(Proc& p, int timeout_ms) {
 
 struct Processes {
   std::vector<Proc> procs;
-  explicit Processes(const std::vector<std::string>& extra) {
-    procs.push_back(spawn({RRR_STAGE_BIN, "--lcm-url", kUrl, "--cpu", "0"}));
-    procs.push_back(spawn({RRR_VISION_BIN, "--lcm-url", kUrl, "--cpu", "1"}));
-    procs.push_back(spawn({RRR_CONTROLLER_BIN, "--lcm-url", kUrl, "--cpu", "1"}));
-    for (auto& p : procs) (void)p;
-    (void)extra;
-  }
   Processes(const std::vector<std::string>& stage, const std::vector<std::string>& vision,
             const std::vector<std::string>& controller) {
     for (const auto* args : {&stage, &vision, &controller}) procs.push_back(spawn(*args));

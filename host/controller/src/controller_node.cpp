@@ -198,7 +198,6 @@ void ControllerNode::tick(int64_t t_us) {
     in.command.kind = core::CommandKind::move_to;
     in.command.target = core::PoseFx{m.x_nm, m.y_nm, bam_from_nrad(m.phi_nrad)};
     request_id_ = m.request_id;
-    controller_kind_ = m.controller;
     have_first_error_ = false;
   });
 

@@ -73,7 +73,6 @@ class ControllerNode : public runtime::Node {
   int64_t last_pose_capture_us_ = INT64_MIN;
   int64_t last_used_capture_us_ = 0;
   int32_t request_id_ = 0;
-  int8_t controller_kind_ = rrr_msgs::move_request_t::CONTROLLER_FUZZY_PI;
   int64_t seq_ = 0, status_seq_ = 0;
   int64_t next_status_us_ = 0;
   int32_t rejected_ = 0, dropped_ = 0;
