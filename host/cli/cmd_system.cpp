@@ -99,6 +99,8 @@ void run_move(const MoveOpts& o) {
   if (!o.model.empty()) job.model = load_model(o.model);
   job.max_adjustments = static_cast<int16_t>(o.max_adjustments);
   job.timeout_us = static_cast<int64_t>(o.timeout_s * 1e6);
+  // A fresh id per request, so the status of an earlier move is never taken for this one.
+  job.request_id = static_cast<int32_t>((runtime::wall_clock_us() / 1000) % 2000000000) + 1;
   const IkResult ik = inverse_kinematics(job.model ? *job.model : load_model("theoretical"), job.target);
   if (ik.status == IkStatus::unreachable) {
     throw UsageError("target is outside the workspace: chain " + std::to_string(ik.chain) + " cannot reach it");

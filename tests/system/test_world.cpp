@@ -77,3 +77,37 @@ TEST(Experiment, PapersProtocolWithEveryModelAndController) {
 
 }  // namespace
 }  // namespace rrr::system
+
+namespace rrr::system {
+namespace {
+
+// Successive moves with their own request ids each get their own result (the controller must
+// not take a new request for a repeat of the last one).
+TEST(World, SuccessiveMovesEachRunTheirOwnCycle) {
+  World w(WorldParams{});
+  MoveJob a;
+  a.target = Pose{30, 60, 0};
+  a.model = load_model("modified-1");
+  a.request_id = 7;
+  const MoveResult ra = w.run(a);
+  MoveJob b = a;
+  b.target = Pose{-30, 0, 0.05};
+  b.request_id = 8;
+  const MoveResult rb = w.run(b);
+  ASSERT_TRUE(ra.converged);
+  ASSERT_TRUE(rb.converged);
+  EXPECT_LT(std::abs(rb.final_error_x_um), 10.0);
+  EXPECT_LT(std::abs(rb.final_error_y_um), 10.0);
+  EXPECT_NE(ra.final_error_x_um, rb.final_error_x_um);
+  // The same id again after that move ended is a new request, not a repeat.
+  MoveJob c = b;
+  c.target = Pose{0, -60, 0};
+  const MoveResult rc = w.run(c);
+  ASSERT_TRUE(rc.converged);
+  EXPECT_GE(rc.adjustments, 1);
+  EXPECT_LT(std::abs(rc.final_error_x_um), 10.0);
+  EXPECT_LT(std::abs(rc.final_error_y_um), 10.0);
+}
+
+}  // namespace
+}  // namespace rrr::system

@@ -179,7 +179,7 @@ void ControllerNode::tick(int64_t t_us) {
       return;
     }
     // A repeat of the request being served (the sender retries over UDP) changes nothing.
-    if (m.request_id != 0 && m.request_id == request_id_ && st_.phase != core::Phase::idle) return;
+    if (m.request_id != 0 && m.request_id == request_id_ && busy()) return;
     pending_params_ = m.controller == M::CONTROLLER_PI ? p_.pi_params : p_.fuzzy_params;
     if (m.tolerance_xy_nm > 0) {
       pending_params_.threshold_x_nm = m.tolerance_xy_nm;

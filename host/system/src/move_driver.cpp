@@ -53,6 +53,7 @@ void MoveDriver::send_move(int64_t t_us) {
   m.tolerance_phi_nrad = static_cast<int32_t>(nrad(job_.tolerance_phi_rad));
   m.max_adjustments = job_.max_adjustments;
   lcm_.publish(channels::kMove, &m);
+  if (!move_sent_) first_sent_us_ = t_us;
   move_sent_ = true;
   sent_us_ = t_us;
 }
@@ -68,7 +69,8 @@ void MoveDriver::tick(int64_t t_us) {
     }
   });
   status_.take_before(t_us, [&](const rrr_msgs::controller_status_t& s) {
-    if (done() || !move_sent_ || s.request_id != job_.request_id) return;
+    // Only statuses published after the request: an earlier move with the same id is not this one.
+    if (done() || !move_sent_ || s.request_id != job_.request_id || s.utime <= first_sent_us_) return;
     using S = rrr_msgs::controller_status_t;
     acknowledged_ = true;
     result_.last_status = s;
@@ -92,7 +94,7 @@ void MoveDriver::tick(int64_t t_us) {
       result_.adjustments = s.adjustments;
       result_.measured_error_x_um = s.error_x_nm * 1e-3;
       result_.measured_error_y_um = s.error_y_nm * 1e-3;
-      result_.sim_time_s = (s.utime - sent_us_) * 1e-6;
+      result_.sim_time_s = (s.utime - first_sent_us_) * 1e-6;
       if (have_truth_) {
         result_.final_error_x_um = 1e3 * (last_truth_.x_mm - job_.target.x_mm);
         result_.final_error_y_um = 1e3 * (last_truth_.y_mm - job_.target.y_mm);
@@ -109,9 +111,9 @@ void MoveDriver::tick(int64_t t_us) {
   if (!move_sent_ && t_us >= job_.start_us) send_move(t_us);
   // The request travels over UDP: repeat it until the controller shows it is serving it.
   if (move_sent_ && !acknowledged_ && t_us - sent_us_ >= 200000) send_move(t_us);
-  if (move_sent_ && t_us - sent_us_ > job_.timeout_us) {
+  if (move_sent_ && t_us - first_sent_us_ > job_.timeout_us) {
     result_.timed_out = true;
-    result_.sim_time_s = (t_us - sent_us_) * 1e-6;
+    result_.sim_time_s = (t_us - first_sent_us_) * 1e-6;
   }
 }
 

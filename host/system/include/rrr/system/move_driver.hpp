@@ -70,7 +70,7 @@ class MoveDriver : public runtime::Node {
   runtime::Inbox<rrr_msgs::stage_truth_t> truth_;
   MoveResult result_;
   bool model_sent_ = false, move_sent_ = false, acknowledged_ = false;
-  int64_t sent_us_ = 0, last_sample_us_ = INT64_MIN / 2;
+  int64_t sent_us_ = 0, first_sent_us_ = 0, last_sample_us_ = INT64_MIN / 2;
   int64_t seq_ = 0;
   int8_t prev_state_ = -1;
   rrr_msgs::stage_truth_t last_truth_{};
