@@ -19,8 +19,12 @@ add_test(NAME loopback.lockstep_across_processes_equals_one_process
 add_test(NAME loopback.real_clock_move_and_latency
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
                  --gtest_filter=Loopback.RealClockMoveAndMeasurementLatency)
+add_test(NAME loopback.fault_malformed_traffic_dropped_counted
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
+                 --gtest_filter=Loopback.MalformedTrafficIsDroppedCountedAndNeverMoves)
 set_tests_properties(loopback.lockstep_across_processes_equals_one_process
-                     loopback.real_clock_move_and_latency PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+                     loopback.real_clock_move_and_latency loopback.fault_malformed_traffic_dropped_counted
+                     PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 
 # Logs: lcm-logger / lcm-logplayer and decoding every event with the Java types.
 find_package(Java COMPONENTS Development)

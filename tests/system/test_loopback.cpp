@@ -25,6 +25,9 @@
 #include "rrr_msgs/move_request_t.hpp"
 #include "rrr_msgs/servo_setpoint_t.hpp"
 #include "rrr_msgs/sim_ack_t.hpp"
+#include "rrr_msgs/controller_status_t.hpp"
+#include "rrr_msgs/pose_measurement_t.hpp"
+#include <random>
 
 extern char** environ;
 
@@ -160,6 +163,108 @@ TEST_F(Loopback, LockstepAcrossProcessesEqualsOneProcess) {
   }
   master.stop();
   for (auto& pr : p.procs) EXPECT_EQ(wait_exit(pr, 5000), 0);
+}
+
+
+// Fault row "malformed traffic on every channel": while a move runs, the test publishes on every
+// channel random bytes, truncated messages, messages of a foreign type, a valid pose metres
+// away and a valid move request to a target 5 m away. All of it is dropped or refused and
+// counted; no process crashes; the move in flight still converges.
+TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
+  Processes p(args(RRR_STAGE_BIN, {"--lockstep", "--cpu", "0"}),
+              args(RRR_VISION_BIN, {"--lockstep", "--cpu", "1"}),
+              args(RRR_CONTROLLER_BIN, {"--lockstep", "--cpu", "0"}));
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  using A = rrr_msgs::sim_ack_t;
+  runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+  ASSERT_TRUE(master.roll_call(15000)) << master.missing();
+  MoveJob job = job_to(30, 60);
+  job.request_id = 42;
+  MoveDriver driver(lcm, job);
+  struct StatusProbe {
+    rrr_msgs::controller_status_t last{};
+    void on(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::controller_status_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last = m;
+    }
+  } probe;
+  lcm.subscribe(channels::kStatus, &StatusProbe::on, &probe);
+  const char* chans[] = {channels::kPose, channels::kMove, channels::kEncoder, channels::kModel,
+                         channels::kSimScene, channels::kServo, channels::kSimTick, channels::kStatus};
+  std::mt19937 rng(7);
+  int64_t t = 0;
+  int junk = 0;
+  while (!driver.done() && t < 30000000) {
+    t += runtime::kBasePeriodUs;
+    if ((t / 1000) % 5 == 0) {
+      const char* ch = chans[junk % 8];
+      std::vector<uint8_t> buf;
+      switch (junk % 3) {
+        case 0: {  // random bytes
+          buf.resize(rng() % 200);
+          for (auto& b : buf) b = static_cast<uint8_t>(rng());
+          break;
+        }
+        case 1: {  // a truncated valid message
+          rrr_msgs::pose_measurement_t m{};
+          m.utime = t;
+          buf.resize(m.getEncodedSize());
+          m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+          buf.resize(buf.size() / 2);
+          break;
+        }
+        case 2: {  // a valid message of a foreign type
+          rrr_msgs::sim_ack_t m{};
+          m.utime = t;
+          buf.resize(m.getEncodedSize());
+          m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+          break;
+        }
+      }
+      lcm.publish(ch, buf.data(), static_cast<unsigned>(buf.size()));
+      ++junk;
+    }
+    if ((t / 1000) % 97 == 0) {  // a valid pose metres away
+      rrr_msgs::pose_measurement_t m{};
+      m.utime = t - 500;
+      m.seq = 1000000 + t;
+      m.x_nm = 2000000000;
+      m.markers = 3;
+      lcm.publish(channels::kPose, &m);
+    }
+    if (t == 300000) {  // a valid request to a target 5 m away
+      rrr_msgs::move_request_t m{};
+      m.utime = t;
+      m.seq = 1;
+      m.request_id = 99;
+      m.command = rrr_msgs::move_request_t::COMMAND_MOVE;
+      m.x_nm = 2000000000;
+      m.y_nm = 2000000000;
+      lcm.publish(channels::kMove, &m);
+    }
+    ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
+  }
+  // A few more ticks so the last status arrives.
+  for (int k = 0; k < 30; ++k) {
+    t += runtime::kBasePeriodUs;
+    ASSERT_TRUE(master.tick(t, {}));
+  }
+  const MoveResult& r = driver.result();
+  std::printf("junk messages %d; move %s after %d adjustments, truth error (%.3f, %.3f) um; controller: "
+              "%d dropped, %d rejected, refused request %d (reason %d)\n",
+              junk, r.converged ? "converged" : "not converged", r.adjustments, r.final_error_x_um,
+              r.final_error_y_um, probe.last.messages_dropped, probe.last.measurements_rejected,
+              probe.last.refused_request_id, probe.last.refused_reason);
+  ASSERT_TRUE(r.finished);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
+  EXPECT_LT(std::abs(r.final_error_y_um), 10.0);
+  EXPECT_GT(probe.last.messages_dropped, 0);
+  EXPECT_EQ(probe.last.refused_request_id, 99);
+  EXPECT_EQ(probe.last.refused_reason, rrr_msgs::controller_status_t::REASON_UNREACHABLE);
+  master.stop();
+  for (auto& pr : p.procs) EXPECT_EQ(wait_exit(pr, 5000), 0) << "a process did not exit cleanly";
 }
 
 // Real clock: latency from capture stamp to the first setpoint that uses the measurement.

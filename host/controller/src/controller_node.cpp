@@ -12,6 +12,9 @@ namespace {
 
 using core::Bam32;
 
+constexpr int64_t kMaxPoseNm = 500000000;     // 0.5 m
+constexpr int64_t kMaxPhiNrad = 1600000000;   // 1.6 rad
+
 // nrad -> bam with integer arithmetic only (the MCU shell does the same): bam = nrad * 2^32 /
 // (2 pi 1e9), with 2^32 / (2 pi) = kBamPerRad rounded; |nrad| <= 1e10 keeps the product in int64.
 int32_t bam_from_nrad(int64_t nrad) {
@@ -180,6 +183,17 @@ void ControllerNode::tick(int64_t t_us) {
     }
     // A repeat of the request being served (the sender retries over UDP) changes nothing.
     if (m.request_id != 0 && m.request_id == request_id_ && busy()) return;
+    // A target the model cannot reach is refused here, before it can end the cycle in flight.
+    const core::PoseFx target{m.x_nm, m.y_nm, bam_from_nrad(m.phi_nrad)};
+    const core::IkFx ik = core::inverse_kinematics(st_.model, target);
+    if (ik.status != core::IkStatus::ok) {
+      refused_request_id_ = m.request_id;
+      refused_reason_ = rrr_msgs::controller_status_t::REASON_UNREACHABLE;
+      refused_chain_ = ik.chain;
+      ++rejected_;
+      force_status_ = true;
+      return;
+    }
     pending_params_ = m.controller == M::CONTROLLER_PI ? p_.pi_params : p_.fuzzy_params;
     if (m.tolerance_xy_nm > 0) {
       pending_params_.threshold_x_nm = m.tolerance_xy_nm;
@@ -196,7 +210,7 @@ void ControllerNode::tick(int64_t t_us) {
     }
     in.new_params = &pending_params_;
     in.command.kind = core::CommandKind::move_to;
-    in.command.target = core::PoseFx{m.x_nm, m.y_nm, bam_from_nrad(m.phi_nrad)};
+    in.command.target = target;
     request_id_ = m.request_id;
     have_first_error_ = false;
   });
@@ -204,6 +218,17 @@ void ControllerNode::tick(int64_t t_us) {
   // Measurements: newest first-class one; stale, repeated and out-of-order ones are refused.
   pose_.take_before(t_us, [&](const rrr_msgs::pose_measurement_t& m) {
     using P = rrr_msgs::pose_measurement_t;
+    // Absurd values are not a stage error but a bad or forged message: a pose outside any
+    // workspace (|x|, |y| > 0.5 m, |phi| > 1.6 rad), a negative uncertainty, a 3-marker pose
+    // from fewer markers.
+    const bool absurd = std::llabs(m.x_nm) > kMaxPoseNm || std::llabs(m.y_nm) > kMaxPoseNm ||
+                        std::llabs(m.phi_nrad) > kMaxPhiNrad || m.sigma_x_nm < 0 || m.sigma_y_nm < 0 ||
+                        m.sigma_phi_nrad < 0 || (m.status == P::STATUS_OK && m.markers < 3) ||
+                        (m.status == P::STATUS_TWO_MARKERS && m.markers < 2);
+    if (absurd) {
+      ++dropped_;
+      return;
+    }
     if (m.status == P::STATUS_NO_POSE || (m.status != P::STATUS_OK && m.status != P::STATUS_TWO_MARKERS) ||
         m.seq <= last_pose_seq_ || m.utime <= last_pose_capture_us_ || m.utime > t_us) {
       ++rejected_;
@@ -241,7 +266,8 @@ void ControllerNode::tick(int64_t t_us) {
   const int8_t reason = reason_code(out_.halted ? out_.halt_reason : out_.reason);
   const bool changed = out_.phase != last_phase_ || out_.adjustments != last_adjustments_ ||
                        reason != last_reason_;
-  if (changed || t_us >= next_status_us_) publish_status(t_us);
+  if (changed || force_status_ || t_us >= next_status_us_) publish_status(t_us);
+  force_status_ = false;
   last_phase_ = out_.phase;
   last_adjustments_ = out_.adjustments;
   last_reason_ = reason;
@@ -270,6 +296,9 @@ void ControllerNode::publish_status(int64_t t_us) {
   }
   s.last_measurement_utime = last_pose_capture_us_ == INT64_MIN ? 0 : last_pose_capture_us_;
   s.measurements_rejected = rejected_;
+  s.refused_request_id = refused_request_id_;
+  s.refused_reason = refused_reason_;
+  s.refused_chain = refused_chain_;
   s.messages_dropped = dropped_ + static_cast<int32_t>(enc_.undecodable() + pose_.undecodable() +
                                                        move_.undecodable() + model_.undecodable());
   lcm_.publish(channels::kStatus, &s);

@@ -69,9 +69,19 @@ void MoveDriver::tick(int64_t t_us) {
     }
   });
   status_.take_before(t_us, [&](const rrr_msgs::controller_status_t& s) {
-    // Only statuses published after the request: an earlier move with the same id is not this one.
-    if (done() || !move_sent_ || s.request_id != job_.request_id || s.utime <= first_sent_us_) return;
     using S = rrr_msgs::controller_status_t;
+    if (done() || !move_sent_ || s.utime <= first_sent_us_) return;
+    // Refused before any motion (a target no chain configuration reaches).
+    if (s.refused_request_id == job_.request_id && s.request_id != job_.request_id) {
+      result_.finished = true;
+      result_.state = S::STATE_FAILED;
+      result_.reason = s.refused_reason;
+      result_.last_status = s;
+      result_.sim_time_s = (s.utime - first_sent_us_) * 1e-6;
+      return;
+    }
+    // Only statuses published after the request: an earlier move with the same id is not this one.
+    if (s.request_id != job_.request_id) return;
     acknowledged_ = true;
     result_.last_status = s;
     // An evaluation happened where the controller leaves MEASURING: the truth then is the

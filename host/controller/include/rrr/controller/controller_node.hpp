@@ -83,6 +83,9 @@ class ControllerNode : public runtime::Node {
   core::ModelFx pending_model_{};
   core::ControllerParams pending_params_{};
   core::PoseFx first_error_{};
+  int32_t refused_request_id_ = 0;
+  int8_t refused_reason_ = 0, refused_chain_ = 0;
+  bool force_status_ = false;
   bool have_first_error_ = false;
 };
 
