@@ -267,6 +267,96 @@ TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
   for (auto& pr : p.procs) EXPECT_EQ(wait_exit(pr, 5000), 0) << "a process did not exit cleanly";
 }
 
+
+// Fault row "vision service killed in the middle of a correction": the controller stops motion
+// within 3 camera periods of the last measurement, holds, says why; the service comes back and
+// the move resumes from where it stopped, without a jump, and converges.
+TEST_F(Loopback, VisionKilledMidMoveHoldsThenResumesWithoutAJump) {
+  Processes p(args(RRR_STAGE_BIN, {"--lockstep", "--cpu", "0"}),
+              args(RRR_VISION_BIN, {"--lockstep", "--cpu", "1"}),
+              args(RRR_CONTROLLER_BIN, {"--lockstep", "--cpu", "0"}));
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  using A = rrr_msgs::sim_ack_t;
+  using S = rrr_msgs::controller_status_t;
+  runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+  ASSERT_TRUE(master.roll_call(15000)) << master.missing();
+  struct Probe {
+    rrr_msgs::controller_status_t last{};
+    std::vector<rrr_msgs::controller_status_t> holds;
+    int32_t prev[3] = {0, 0, 0};
+    bool have = false;
+    int64_t max_step = 0;
+    int64_t after_us = INT64_MAX;  // holds counted from the kill on
+    void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::controller_status_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) != static_cast<int>(rb->data_size)) return;
+      last = m;
+      if (m.state == S::STATE_HOLD && m.utime >= after_us) holds.push_back(m);
+    }
+    void on_servo(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::servo_setpoint_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) != static_cast<int>(rb->data_size)) return;
+      for (int i = 0; i < 3; ++i) {
+        if (have) max_step = std::max<int64_t>(max_step, std::llabs(static_cast<int64_t>(m.theta_counts[i]) - prev[i]));
+        prev[i] = m.theta_counts[i];
+      }
+      have = true;
+    }
+  } probe;
+  lcm.subscribe(channels::kStatus, &Probe::on_status, &probe);
+  lcm.subscribe(channels::kServo, &Probe::on_servo, &probe);
+  MoveJob job = job_to(60, -60);
+  job.request_id = 5;
+  MoveDriver driver(lcm, job);
+  int64_t t = 0;
+  const int64_t kill_at = job.start_us + 400000, back_at = kill_at + 600000;
+  int32_t held[3] = {0, 0, 0};
+  bool checked_hold = false;
+  while (!driver.done() && t < 30000000) {
+    t += runtime::kBasePeriodUs;
+    if (t == kill_at) {
+      probe.after_us = t;
+      kill(p.procs[1].pid, SIGKILL);
+      wait_exit(p.procs[1], 2000);
+      master.set_nodes({A::NODE_STAGE, A::NODE_CONTROLLER});
+    }
+    if (t == back_at - 100000) {  // well after the hold began: nothing may have moved since
+      ASSERT_FALSE(probe.holds.empty()) << "no hold after the vision service died";
+      for (int i = 0; i < 3; ++i) held[i] = probe.holds.front().theta_cmd_counts[i];
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(probe.last.theta_cmd_counts[i], held[i]) << "moved while holding";
+      checked_hold = true;
+    }
+    if (t == back_at) {
+      p.procs[1] = spawn(args(RRR_VISION_BIN, {"--lockstep", "--cpu", "1"}));
+      master.set_nodes({A::NODE_STAGE, A::NODE_CONTROLLER});
+      // Let it subscribe before it is expected to acknowledge.
+      const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(3000);
+      runtime::LockstepMaster probe_master(lcm, {A::NODE_VISION});
+      while (std::chrono::steady_clock::now() < until) lcm.handleTimeout(50);
+      master.set_nodes({A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+    }
+    ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
+  }
+  ASSERT_TRUE(checked_hold);
+  const auto& h = probe.holds.front();
+  const double stop_after_ms = (h.utime - h.last_measurement_utime) * 1e-3;
+  const MoveResult& r = driver.result();
+  std::printf("hold %.1f ms after the last measurement (reason %d); max setpoint step %lld counts per "
+              "sample; move %s after %d adjustments, truth error (%.3f, %.3f) um\n",
+              stop_after_ms, h.stop_reason, static_cast<long long>(probe.max_step),
+              r.converged ? "converged" : "not converged", r.adjustments, r.final_error_x_um, r.final_error_y_um);
+  EXPECT_LE(stop_after_ms, 3 * 33.4 + 1.0);
+  EXPECT_EQ(h.stop_reason, S::REASON_NO_POSE);
+  // The profile's speed limit (20 deg/s) is 932 counts per 1 ms sample: no jump on resuming.
+  EXPECT_LE(probe.max_step, 1000);
+  ASSERT_TRUE(r.finished);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
+  EXPECT_LT(std::abs(r.final_error_y_um), 10.0);
+  master.stop();
+}
+
 // Real clock: latency from capture stamp to the first setpoint that uses the measurement.
 TEST_F(Loopback, RealClockMoveAndMeasurementLatency) {
   Processes p(args(RRR_STAGE_BIN, {"--cpu", "0", "--rt-priority", "20"}),

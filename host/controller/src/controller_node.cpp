@@ -110,6 +110,9 @@ ControllerNodeParams default_node_params(const core::ModelFx& model) {
   }
   p.pi_params = core::default_params(pm);
   p.pi_params.mode = core::PiMode::conventional;
+  // Motion stops within three camera periods (30 fps) of the last fresh measurement: 90 ms
+  // after it arrived, i.e. two missed frames plus the capture-to-arrival latency.
+  for (core::ControllerParams* c : {&p.fuzzy_params, &p.pi_params}) c->meas_timeout_us = 90000;
   for (auto& a : p.pi_params.axis) {
     a.kp0 = core::Q16::from_int(1);
     a.ki0 = core::Q16::from_int(1);
@@ -230,7 +233,9 @@ void ControllerNode::tick(int64_t t_us) {
       return;
     }
     if (m.status == P::STATUS_NO_POSE || (m.status != P::STATUS_OK && m.status != P::STATUS_TWO_MARKERS) ||
-        m.seq <= last_pose_seq_ || m.utime <= last_pose_capture_us_ || m.utime > t_us) {
+        m.utime <= last_pose_capture_us_ || m.utime > t_us) {
+      // Order by capture stamp, not by sequence number: a restarted vision service counts
+      // from 1 again, but its frames are newer.
       ++rejected_;
       return;
     }

@@ -29,6 +29,8 @@ class LockstepMaster {
   // Local nodes (in this process) tick after the remote ones have acknowledged. Returns false
   // if an acknowledgement did not come within timeout_ms.
   bool tick(int64_t t_us, const std::vector<Node*>& local, int timeout_ms = 5000);
+  // Changes which nodes must acknowledge (a process stopped or restarted).
+  void set_nodes(std::vector<int8_t> nodes) { nodes_ = std::move(nodes); }
   // Waits until every expected node answers (processes starting up). Runs no tick.
   bool roll_call(int timeout_ms = 10000);
   // Tells the followers to exit.
