@@ -357,6 +357,61 @@ TEST_F(Loopback, VisionKilledMidMoveHoldsThenResumesWithoutAJump) {
   master.stop();
 }
 
+
+// Fault row "stage process restarted": the controller sees the feedback gap, stops the cycle
+// and says why; the drives (a restarted stage) get no enabled setpoint until a new move.
+TEST_F(Loopback, StageKilledControllerSeesTheFeedbackGapAndStops) {
+  Processes p(args(RRR_STAGE_BIN, {"--lockstep", "--cpu", "0"}),
+              args(RRR_VISION_BIN, {"--lockstep", "--cpu", "1"}),
+              args(RRR_CONTROLLER_BIN, {"--lockstep", "--cpu", "0"}));
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  using A = rrr_msgs::sim_ack_t;
+  using S = rrr_msgs::controller_status_t;
+  runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+  ASSERT_TRUE(master.roll_call(15000)) << master.missing();
+  struct Probe {
+    rrr_msgs::controller_status_t last{};
+    rrr_msgs::servo_setpoint_t last_sp{};
+    void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::controller_status_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last = m;
+    }
+    void on_servo(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::servo_setpoint_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last_sp = m;
+    }
+  } probe;
+  lcm.subscribe(channels::kStatus, &Probe::on_status, &probe);
+  lcm.subscribe(channels::kServo, &Probe::on_servo, &probe);
+  MoveJob job = job_to(-60, 60);
+  job.request_id = 11;
+  MoveDriver driver(lcm, job);
+  int64_t t = 0;
+  const int64_t kill_at = job.start_us + 300000;
+  for (; t < kill_at + 200000; ) {
+    t += runtime::kBasePeriodUs;
+    if (t == kill_at) {
+      kill(p.procs[0].pid, SIGKILL);
+      wait_exit(p.procs[0], 2000);
+      master.set_nodes({A::NODE_VISION, A::NODE_CONTROLLER});
+    }
+    ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
+    if (t == kill_at - 1000) {
+      EXPECT_EQ(probe.last.state, S::STATE_MOVING);
+    }
+  }
+  std::printf("after the stage died: state %d, reason %d, setpoint enabled %d; driver finished %d reason %d\n",
+              probe.last.state, probe.last.stop_reason, probe.last_sp.enabled, driver.result().finished,
+              driver.result().reason);
+  EXPECT_EQ(probe.last.stop_reason, S::REASON_FEEDBACK_LOST);
+  EXPECT_NE(probe.last.state, S::STATE_MOVING);
+  EXPECT_EQ(probe.last_sp.enabled, 0);
+  EXPECT_TRUE(driver.result().finished);
+  EXPECT_FALSE(driver.result().converged);
+  master.stop();
+}
+
 // Real clock: latency from capture stamp to the first setpoint that uses the measurement.
 TEST_F(Loopback, RealClockMoveAndMeasurementLatency) {
   Processes p(args(RRR_STAGE_BIN, {"--cpu", "0", "--rt-priority", "20"}),
