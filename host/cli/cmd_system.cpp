@@ -73,6 +73,7 @@ void print_progress(const rrr_msgs::controller_status_t& s, bool final) {
 void report(const system::MoveResult& r, bool sim) {
   const auto& s = r.last_status;
   if (r.timed_out) throw std::runtime_error("no end of the move reported before the time-out");
+  if (r.controller_restarted) std::cout << "result,controller restarted during the move\n";
   std::cout << "result," << (r.converged ? "converged" : "not converged") << "\n"
             << "reason," << reason_name(r.reason) << "\n"
             << "adjustments," << r.adjustments << "\n"

@@ -28,7 +28,11 @@ add_test(NAME loopback.fault_vision_killed_mid_move
 add_test(NAME loopback.fault_stage_killed_feedback_gap
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
                  --gtest_filter=Loopback.StageKilledControllerSeesTheFeedbackGapAndStops)
+add_test(NAME loopback.fault_controller_restarted
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
+                 --gtest_filter=Loopback.ControllerRestartedStartsFromTheEncodersAndWaits)
 set_tests_properties(loopback.fault_vision_killed_mid_move loopback.fault_stage_killed_feedback_gap
+                     loopback.fault_controller_restarted
                      PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 set_tests_properties(loopback.lockstep_across_processes_equals_one_process
                      loopback.real_clock_move_and_latency loopback.fault_malformed_traffic_dropped_counted

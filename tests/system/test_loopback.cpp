@@ -27,6 +27,7 @@
 #include "rrr_msgs/sim_ack_t.hpp"
 #include "rrr_msgs/controller_status_t.hpp"
 #include "rrr_msgs/pose_measurement_t.hpp"
+#include "rrr_msgs/stage_truth_t.hpp"
 #include <random>
 
 extern char** environ;
@@ -409,6 +410,67 @@ TEST_F(Loopback, StageKilledControllerSeesTheFeedbackGapAndStops) {
   EXPECT_EQ(probe.last_sp.enabled, 0);
   EXPECT_TRUE(driver.result().finished);
   EXPECT_FALSE(driver.result().converged);
+  master.stop();
+}
+
+
+// Fault row "controller process restarted during a move": the new controller starts from the
+// encoders, does not move until told, and the host sees the restart (a new boot id).
+TEST_F(Loopback, ControllerRestartedStartsFromTheEncodersAndWaits) {
+  Processes p(args(RRR_STAGE_BIN, {"--lockstep", "--cpu", "0"}),
+              args(RRR_VISION_BIN, {"--lockstep", "--cpu", "1"}),
+              args(RRR_CONTROLLER_BIN, {"--lockstep", "--cpu", "0", "--boot-id", "1"}));
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  using A = rrr_msgs::sim_ack_t;
+  using S = rrr_msgs::controller_status_t;
+  runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+  ASSERT_TRUE(master.roll_call(15000)) << master.missing();
+  struct Probe {
+    rrr_msgs::controller_status_t last{};
+    rrr_msgs::stage_truth_t truth{};
+    void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::controller_status_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last = m;
+    }
+    void on_truth(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::stage_truth_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) truth = m;
+    }
+  } probe;
+  lcm.subscribe(channels::kStatus, &Probe::on_status, &probe);
+  lcm.subscribe(channels::kSimTruth, &Probe::on_truth, &probe);
+  MoveJob job = job_to(60, 60);
+  job.request_id = 21;
+  MoveDriver driver(lcm, job);
+  int64_t t = 0;
+  const int64_t kill_at = job.start_us + 300000, back_at = kill_at + 200000;
+  rrr_msgs::stage_truth_t at_restart{};
+  for (; t < back_at + 500000;) {
+    t += runtime::kBasePeriodUs;
+    if (t == kill_at) {
+      kill(p.procs[2].pid, SIGKILL);
+      wait_exit(p.procs[2], 2000);
+      master.set_nodes({A::NODE_STAGE, A::NODE_VISION});
+    }
+    if (t == back_at) {
+      p.procs[2] = spawn(args(RRR_CONTROLLER_BIN, {"--lockstep", "--cpu", "0", "--boot-id", "2"}));
+      const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(3000);
+      while (std::chrono::steady_clock::now() < until) lcm.handleTimeout(50);
+      master.set_nodes({A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+      at_restart = probe.truth;
+    }
+    ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
+  }
+  const double moved_um = 1e3 * std::hypot(probe.truth.x_mm - at_restart.x_mm, probe.truth.y_mm - at_restart.y_mm);
+  std::printf("after the restart: boot id %lld, state %d; stage moved %.4f um in 0.5 s; host saw the restart: %d\n",
+              static_cast<long long>(probe.last.boot_id), probe.last.state, moved_um,
+              driver.result().controller_restarted);
+  EXPECT_EQ(probe.last.boot_id, 2);
+  EXPECT_EQ(probe.last.state, S::STATE_IDLE);
+  EXPECT_LT(moved_um, 0.1);  // the drives hold where they are: no motion until told
+  EXPECT_GT(std::hypot(at_restart.x_mm, at_restart.y_mm), 1.0);  // killed mid-way, not at home
+  EXPECT_TRUE(driver.result().controller_restarted);
   master.stop();
 }
 

@@ -70,7 +70,19 @@ void MoveDriver::tick(int64_t t_us) {
   });
   status_.take_before(t_us, [&](const rrr_msgs::controller_status_t& s) {
     using S = rrr_msgs::controller_status_t;
-    if (done() || !move_sent_ || s.utime <= first_sent_us_) return;
+    if (done() || !move_sent_) return;
+    // A controller that restarts forgets the move: say so rather than wait for it.
+    if (boot_id_ != 0 && s.boot_id != boot_id_) {
+      result_.finished = true;
+      result_.controller_restarted = true;
+      result_.state = s.state;
+      result_.reason = S::REASON_ABORTED;
+      result_.last_status = s;
+      result_.sim_time_s = (s.utime - first_sent_us_) * 1e-6;
+      return;
+    }
+    boot_id_ = s.boot_id;
+    if (s.utime <= first_sent_us_) return;
     // Refused before any motion (a target no chain configuration reaches).
     if (s.refused_request_id == job_.request_id && s.request_id != job_.request_id) {
       result_.finished = true;

@@ -41,6 +41,7 @@ struct MoveResult {
   bool finished = false;                 // the controller reported an end of the move
   bool timed_out = false;
   bool converged = false;
+  bool controller_restarted = false;     // its boot id changed during the move: the move is lost
   int8_t state = 0, reason = 0;          // controller_status_t codes at the end
   int adjustments = 0;
   double first_move_error_um = 0;        // |truth - target| at the first evaluation
@@ -73,6 +74,7 @@ class MoveDriver : public runtime::Node {
   int64_t sent_us_ = 0, first_sent_us_ = 0, last_sample_us_ = INT64_MIN / 2;
   int64_t seq_ = 0;
   int8_t prev_state_ = -1;
+  int64_t boot_id_ = 0;
   rrr_msgs::stage_truth_t last_truth_{};
   bool have_truth_ = false;
 };
