@@ -19,6 +19,8 @@ packages=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # loopback tests in a private network namespace
   iproute2 util-linux
+  # fuzz targets (tests/fuzz): clang and its libFuzzer and sanitizer runtimes
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -51,9 +53,17 @@ Eigen::Vector2d undistort_pixel(const CameraCalibration& cam, const Eigen::Vecto
   return {cam.fx_px * x.x() + cam.cx_px, cam.fy_px * x.y() + cam.cy_px};
 }
 
-CameraCalibration load_camera_calibration(const std::string& path) {
+namespace {
+CameraCalibration read_camera_calibration(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such file");
+  {
+    // OpenCV 4.6's YAML parser never returns on some files with a NUL byte; a calibration file
+    // is text and never has one.
+    std::ifstream in(path, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.find('\0') != std::string::npos) throw std::runtime_error(path + ": not a text file (NUL byte)");
+  }
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
@@ -69,9 +79,18 @@ CameraCalibration load_camera_calibration(const std::string& path) {
   CameraCalibration cam;
   cam.image_width = static_cast<int>(need("image_width"));
   cam.image_height = static_cast<int>(need("image_height"));
+  // A matrix's declared size is checked before OpenCV allocates it: rows: 2000000000 would
+  // otherwise ask for gigabytes before the data count is compared.
+  auto need_matrix = [&](const char* key) {
+    cv::FileNode n = need(key);
+    if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || static_cast<int>(n["rows"]) < 0 ||
+        static_cast<int>(n["rows"]) > 1024 || static_cast<int>(n["cols"]) < 0 || static_cast<int>(n["cols"]) > 1024)
+      throw std::runtime_error(path + ": '" + key + "' is not a matrix of at most 1024 x 1024");
+    return n;
+  };
   cv::Mat K, D;
-  need("camera_matrix") >> K;
-  need("distortion_coefficients") >> D;
+  need_matrix("camera_matrix") >> K;
+  need_matrix("distortion_coefficients") >> D;
   if (K.rows != 3 || K.cols != 3) throw std::runtime_error(path + ": camera_matrix is not 3x3");
   if (D.total() < 4 || D.total() > 5 || (D.rows != 1 && D.cols != 1))
     throw std::runtime_error(path + ": distortion_coefficients must have 4 or 5 entries");
@@ -89,6 +108,22 @@ CameraCalibration load_camera_calibration(const std::string& path) {
   if (cam.image_width <= 0 || cam.image_height <= 0 || !(cam.fx_px > 0) || !(cam.fy_px > 0))
     throw std::runtime_error(path + ": image size and focal lengths must be positive");
   return cam;
+}
+}  // namespace
+
+CameraCalibration load_camera_calibration(const std::string& path) {
+  // OpenCV's parser throws cv::Exception on a node of the wrong shape (a matrix whose data does
+  // not match rows x cols, ...) and std::length_error on some malformed text: reported as every
+  // other malformed entry, naming the file.
+  try {
+    return read_camera_calibration(path);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": malformed camera calibration: " + e.err);
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": malformed camera calibration: " + e.what());
+  }
 }
 
 void save_camera_calibration(const CameraCalibration& cam, const std::string& path) {

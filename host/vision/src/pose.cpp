@@ -5,6 +5,8 @@
 #include <numeric>
 #include <sstream>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -335,9 +337,17 @@ Measurement measure_frame(const cv::Mat& frame, const VisionModel& model, Measur
 
 // ---- stage calibration file ----
 
-StageCalibration load_stage_calibration(const std::string& path) {
+namespace {
+StageCalibration read_stage_calibration(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such file");
+  {
+    // OpenCV 4.6's YAML parser never returns on some files with a NUL byte; a calibration file
+    // is text and never has one.
+    std::ifstream in(path, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.find('\0') != std::string::npos) throw std::runtime_error(path + ": not a text file (NUL byte)");
+  }
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
@@ -348,6 +358,15 @@ StageCalibration load_stage_calibration(const std::string& path) {
   cv::Mat M, L;
   if (fs["pixel_to_stage"].empty()) throw std::runtime_error(path + ": missing key 'pixel_to_stage'");
   if (fs["marker_layout"].empty()) throw std::runtime_error(path + ": missing key 'marker_layout'");
+  // A matrix's declared size is checked before OpenCV allocates it: rows: 2000000000 would
+  // otherwise ask for gigabytes before the data count is compared.
+  for (const char* key : {"pixel_to_stage", "marker_layout", "stage_homography"}) {
+    cv::FileNode n = fs[key];
+    if (n.empty()) continue;
+    if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || static_cast<int>(n["rows"]) < 0 ||
+        static_cast<int>(n["rows"]) > 1024 || static_cast<int>(n["cols"]) < 0 || static_cast<int>(n["cols"]) > 1024)
+      throw std::runtime_error(path + ": '" + key + "' is not a matrix of at most 1024 x 1024");
+  }
   fs["pixel_to_stage"] >> M;
   fs["marker_layout"] >> L;
   if (M.rows != 2 || M.cols != 3) throw std::runtime_error(path + ": pixel_to_stage is not 2x3");
@@ -375,6 +394,22 @@ StageCalibration load_stage_calibration(const std::string& path) {
   if (!fs["plate_dots"].empty()) st.plate_dots = static_cast<int>(fs["plate_dots"]);
   if (!fs["layout_frames"].empty()) st.layout_frames = static_cast<int>(fs["layout_frames"]);
   return st;
+}
+}  // namespace
+
+StageCalibration load_stage_calibration(const std::string& path) {
+  // OpenCV's parser throws cv::Exception on a node of the wrong shape (a matrix whose data does
+  // not match rows x cols, ...) and std::length_error on some malformed text: reported as every
+  // other malformed entry, naming the file.
+  try {
+    return read_stage_calibration(path);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": malformed stage calibration: " + e.err);
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": malformed stage calibration: " + e.what());
+  }
 }
 
 void save_stage_calibration(const StageCalibration& st, const std::string& path) {

@@ -1,0 +1,132 @@
+# libFuzzer targets (issue 6, input hardening): every decode path of the controller and the
+# vision service, the model / camera / stage file loaders, and the marker detector on arbitrary
+# frames. libFuzzer needs clang, and the project builds with g++, so this directory is two things:
+#  - inside the project (add_subdirectory from tests/): probes clang++ for -fsanitize=fuzzer and,
+#    when it works, builds this same directory as a clang sub-build (ExternalProject) and adds
+#    one ctest per target that fuzzes it for a bounded time over its seed corpus (corpus/<t>/);
+#    without clang or libFuzzer it says so and adds nothing;
+#  - configured on its own with clang++ (the sub-build): the fuzz executables, compiled with
+#    -fsanitize=fuzzer,address,undefined from only the sources each one needs.
+# scripts/fuzz.sh runs the same executables for longer.
+cmake_minimum_required(VERSION 3.25)
+
+set(RRR_FUZZ_TARGETS fuzz_lcm_decode fuzz_controller_node fuzz_model_yaml fuzz_vision_calibration
+    fuzz_measure_frame)
+
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  # ---- the clang sub-build ------------------------------------------------------------------
+  project(rrr_fuzz LANGUAGES C CXX)
+  set(CMAKE_CXX_STANDARD 20)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  set(CMAKE_CXX_EXTENSIONS OFF)
+  if(NOT RRR_ROOT OR NOT RRR_LCM_GEN_INCLUDE)
+    message(FATAL_ERROR "configure with -DRRR_ROOT=<source tree> -DRRR_LCM_GEN_INCLUDE=<build>/lcmtypes/include")
+  endif()
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  find_package(yaml-cpp REQUIRED)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+  find_library(LCM_LIBRARY lcm REQUIRED)
+  find_path(LCM_INCLUDE_DIR lcm/lcm-cpp.hpp REQUIRED)
+
+  # Everything instrumented for coverage and sanitizers; any UB report aborts (a finding).
+  set(_san -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_compile_options(-O1 -gline-tables-only ${_san} -fsanitize=fuzzer-no-link)
+  add_link_options(${_san})
+
+  # The fixed-point core and the controller's LCM shell (its inboxes are header-only).
+  file(GLOB _core_src CONFIGURE_DEPENDS ${RRR_ROOT}/target/src/*.cpp)
+  add_library(fz_controller STATIC ${_core_src} ${RRR_ROOT}/host/controller/src/controller_node.cpp
+              ${RRR_ROOT}/target/golden/builtin_models.cpp)
+  target_include_directories(fz_controller PUBLIC ${RRR_ROOT}/target/include ${RRR_ROOT}/target/golden
+                             ${RRR_ROOT}/host/runtime/include ${RRR_ROOT}/host/controller/include)
+  target_include_directories(fz_controller SYSTEM PUBLIC ${RRR_LCM_GEN_INCLUDE} ${LCM_INCLUDE_DIR})
+  target_link_libraries(fz_controller PUBLIC ${LCM_LIBRARY})
+
+  # Shared kinematics and the model loader.
+  add_library(fz_common STATIC ${RRR_ROOT}/common/src/stage_model.cpp
+              ${RRR_ROOT}/common/src/kinematics.cpp ${RRR_ROOT}/common/src/workspace.cpp)
+  target_include_directories(fz_common PUBLIC ${RRR_ROOT}/common/include)
+  target_link_libraries(fz_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
+  target_compile_definitions(fz_common PRIVATE RRR_MODELS_DIR="${RRR_ROOT}/common/models")
+
+  # The vision layer.
+  file(GLOB _vision_src CONFIGURE_DEPENDS ${RRR_ROOT}/host/vision/src/*.cpp)
+  add_library(fz_vision STATIC ${_vision_src})
+  target_include_directories(fz_vision PUBLIC ${RRR_ROOT}/host/vision/include)
+  target_include_directories(fz_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(fz_vision PUBLIC fz_common ${OpenCV_LIBS})
+
+  foreach(t ${RRR_FUZZ_TARGETS})
+    add_executable(${t} ${t}.cpp)
+    target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  target_include_directories(fuzz_lcm_decode SYSTEM PRIVATE ${RRR_LCM_GEN_INCLUDE} ${LCM_INCLUDE_DIR})
+  target_link_libraries(fuzz_controller_node PRIVATE fz_controller)
+  target_link_libraries(fuzz_model_yaml PRIVATE fz_common)
+  target_link_libraries(fuzz_vision_calibration PRIVATE fz_vision)
+  target_link_libraries(fuzz_measure_frame PRIVATE fz_vision)
+
+  # The canary: proves that the ctest runner fails on a crash (its test is WILL_FAIL).
+  add_executable(fuzz_canary fuzz_canary.cpp)
+  target_link_options(fuzz_canary PRIVATE -fsanitize=fuzzer)
+  return()
+endif()
+
+# ---- inside the project: probe clang, add the sub-build and the tests -------------------------
+option(RRR_BUILD_FUZZ "Build the libFuzzer targets with clang when it is installed" ON)
+# Parallel jobs of the sub-build: it runs as one job of the outer build, so 1 keeps the total at
+# the outer -j.
+set(RRR_FUZZ_JOBS 1 CACHE STRING "Parallel compile jobs of the fuzz sub-build")
+set(RRR_FUZZ_SECONDS 10 CACHE STRING "Seconds each fuzz target runs under ctest")
+if(NOT RRR_BUILD_FUZZ)
+  return()
+endif()
+find_program(RRR_CLANGXX NAMES clang++-14 clang++)
+find_program(RRR_CLANG NAMES clang-14 clang)
+if(NOT RRR_CLANGXX OR NOT RRR_CLANG)
+  message(STATUS "fuzz: no clang/clang++: the libFuzzer targets are not built")
+  return()
+endif()
+set(_probe_dir ${CMAKE_CURRENT_BINARY_DIR}/probe)
+file(MAKE_DIRECTORY ${_probe_dir})
+file(WRITE ${_probe_dir}/probe.cpp
+     "#include <cstddef>\n#include <cstdint>\n"
+     "extern \"C\" int LLVMFuzzerTestOneInput(const uint8_t*, size_t) { return 0; }\n")
+execute_process(
+  COMMAND ${RRR_CLANGXX} -fsanitize=fuzzer,address,undefined ${_probe_dir}/probe.cpp -o ${_probe_dir}/probe
+  RESULT_VARIABLE _probe_rc OUTPUT_QUIET ERROR_QUIET)
+if(NOT _probe_rc EQUAL 0)
+  message(STATUS "fuzz: ${RRR_CLANGXX} cannot link -fsanitize=fuzzer,address,undefined "
+                 "(libclang-rt-*-dev missing?): the libFuzzer targets are not built")
+  return()
+endif()
+message(STATUS "fuzz: libFuzzer targets built with ${RRR_CLANGXX}")
+
+include(ExternalProject)
+set(_fuzz_bin ${CMAKE_CURRENT_BINARY_DIR}/build)
+ExternalProject_Add(rrr_fuzz
+  SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
+  BINARY_DIR ${_fuzz_bin}
+  CMAKE_ARGS -DCMAKE_CXX_COMPILER=${RRR_CLANGXX} -DCMAKE_C_COMPILER=${RRR_CLANG}
+             -DCMAKE_BUILD_TYPE=RelWithDebInfo
+             -DRRR_ROOT=${PROJECT_SOURCE_DIR}
+             -DRRR_LCM_GEN_INCLUDE=${PROJECT_BINARY_DIR}/lcmtypes/include
+  BUILD_COMMAND ${CMAKE_COMMAND} --build ${_fuzz_bin} -j ${RRR_FUZZ_JOBS}
+  BUILD_ALWAYS ON
+  INSTALL_COMMAND ""
+  DEPENDS rrr_lcmtypes_cpp
+  USES_TERMINAL_BUILD ON)
+set_property(GLOBAL PROPERTY RRR_FUZZ_BIN_DIR ${_fuzz_bin})
+
+set(_runner ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh)
+foreach(t ${RRR_FUZZ_TARGETS})
+  add_test(NAME rrr_fuzz_${t}
+    COMMAND bash ${_runner} ${_fuzz_bin}/${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}
+            ${RRR_FUZZ_SECONDS} ${CMAKE_CURRENT_BINARY_DIR}/run/${t})
+  set_tests_properties(rrr_fuzz_${t} PROPERTIES LABELS fuzz TIMEOUT 120)
+endforeach()
+# The runner must be able to fail: the canary crashes on its seed.
+add_test(NAME rrr_fuzz_runner_detects_crash
+  COMMAND bash ${_runner} ${_fuzz_bin}/fuzz_canary ${CMAKE_CURRENT_SOURCE_DIR}/corpus/fuzz_canary
+          5 ${CMAKE_CURRENT_BINARY_DIR}/run/fuzz_canary)
+set_tests_properties(rrr_fuzz_runner_detects_crash PROPERTIES LABELS fuzz TIMEOUT 60 WILL_FAIL TRUE)
