@@ -34,7 +34,7 @@ for t in $targets; do
   log=$work/fuzz.log
   execs=$(sed -nE 's/^stat::number_of_executed_units: *([0-9]+).*/\1/p' "$log")
   cov=$(grep -oE "cov: [0-9]+ ft: [0-9]+" "$log" | tail -n 1)
-  corp=$(grep -oE "corp: [0-9]+/[0-9]+[kMb]*" "$log" | tail -n 1)
+  corp=$(grep -oE "corp: [0-9]+/[0-9]+[kKMb]*" "$log" | tail -n 1)
   summary+=("$(printf '%-26s %6ss %12s execs  %-22s %-16s %s' "$t" "$(( $(date +%s) - start ))" "${execs:-?}" "${cov:-cov: ?}" "${corp:-}" "$result")")
 done
 echo
