@@ -20,8 +20,10 @@
 namespace rrr::controller {
 
 // A measurement is published when its processing is done, not when its frame was captured.
+// Saturating: a forged stamp near INT64_MAX must not overflow.
 inline int64_t pose_published_at(const rrr_msgs::pose_measurement_t& m) {
-  return m.utime + (m.processing_us > 0 ? m.processing_us : 0);
+  const int64_t p = m.processing_us > 0 ? m.processing_us : 0;
+  return m.utime > INT64_MAX - p ? INT64_MAX : m.utime + p;
 }
 
 struct ControllerNodeParams {
