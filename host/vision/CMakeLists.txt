@@ -4,6 +4,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d
 
 add_library(rrr_vision
   src/camera_model.cpp
+  src/calibration_file.cpp
   src/renderer.cpp
   src/detector.cpp
   src/pose.cpp

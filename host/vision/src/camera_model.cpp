@@ -1,5 +1,7 @@
 #include "rrr/vision/camera_model.hpp"
 
+#include "calibration_file.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -55,22 +57,7 @@ Eigen::Vector2d undistort_pixel(const CameraCalibration& cam, const Eigen::Vecto
 
 namespace {
 CameraCalibration read_camera_calibration(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such file");
-  {
-    // OpenCV 4.6's YAML parser never returns on some files with a NUL byte; a calibration file
-    // is text and never has one.
-    std::ifstream in(path, std::ios::binary);
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (text.find('\0') != std::string::npos) throw std::runtime_error(path + ": not a text file (NUL byte)");
-  }
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-    throw std::runtime_error(path + ": not an OpenCV YAML camera calibration");
-  }
-  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot open camera calibration");
+  cv::FileStorage fs = detail::open_calibration_file(path, "camera calibration");
   auto need = [&](const char* key) {
     cv::FileNode n = fs[key];
     if (n.empty()) throw std::runtime_error(path + ": missing key '" + key + "'");
@@ -79,13 +66,9 @@ CameraCalibration read_camera_calibration(const std::string& path) {
   CameraCalibration cam;
   cam.image_width = static_cast<int>(need("image_width"));
   cam.image_height = static_cast<int>(need("image_height"));
-  // A matrix's declared size is checked before OpenCV allocates it: rows: 2000000000 would
-  // otherwise ask for gigabytes before the data count is compared.
   auto need_matrix = [&](const char* key) {
     cv::FileNode n = need(key);
-    if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || static_cast<int>(n["rows"]) < 0 ||
-        static_cast<int>(n["rows"]) > 1024 || static_cast<int>(n["cols"]) < 0 || static_cast<int>(n["cols"]) > 1024)
-      throw std::runtime_error(path + ": '" + key + "' is not a matrix of at most 1024 x 1024");
+    detail::check_matrix_node(n, path, key);
     return n;
   };
   cv::Mat K, D;
@@ -112,18 +95,9 @@ CameraCalibration read_camera_calibration(const std::string& path) {
 }  // namespace
 
 CameraCalibration load_camera_calibration(const std::string& path) {
-  // OpenCV's parser throws cv::Exception on a node of the wrong shape (a matrix whose data does
-  // not match rows x cols, ...) and std::length_error on some malformed text: reported as every
-  // other malformed entry, naming the file.
-  try {
-    return read_camera_calibration(path);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": malformed camera calibration: " + e.err);
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": malformed camera calibration: " + e.what());
-  }
+  CameraCalibration cam;
+  detail::report_malformed(path, "camera calibration", [&] { cam = read_camera_calibration(path); });
+  return cam;
 }
 
 void save_camera_calibration(const CameraCalibration& cam, const std::string& path) {

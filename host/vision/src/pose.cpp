@@ -1,5 +1,7 @@
 #include "rrr/vision/pose.hpp"
 
+#include "calibration_file.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -339,33 +341,12 @@ Measurement measure_frame(const cv::Mat& frame, const VisionModel& model, Measur
 
 namespace {
 StageCalibration read_stage_calibration(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such file");
-  {
-    // OpenCV 4.6's YAML parser never returns on some files with a NUL byte; a calibration file
-    // is text and never has one.
-    std::ifstream in(path, std::ios::binary);
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (text.find('\0') != std::string::npos) throw std::runtime_error(path + ": not a text file (NUL byte)");
-  }
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception&) {
-    throw std::runtime_error(path + ": not an OpenCV YAML stage calibration");
-  }
-  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot open stage calibration");
+  cv::FileStorage fs = detail::open_calibration_file(path, "stage calibration");
   cv::Mat M, L;
   if (fs["pixel_to_stage"].empty()) throw std::runtime_error(path + ": missing key 'pixel_to_stage'");
   if (fs["marker_layout"].empty()) throw std::runtime_error(path + ": missing key 'marker_layout'");
-  // A matrix's declared size is checked before OpenCV allocates it: rows: 2000000000 would
-  // otherwise ask for gigabytes before the data count is compared.
   for (const char* key : {"pixel_to_stage", "marker_layout", "stage_homography"}) {
-    cv::FileNode n = fs[key];
-    if (n.empty()) continue;
-    if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || static_cast<int>(n["rows"]) < 0 ||
-        static_cast<int>(n["rows"]) > 1024 || static_cast<int>(n["cols"]) < 0 || static_cast<int>(n["cols"]) > 1024)
-      throw std::runtime_error(path + ": '" + key + "' is not a matrix of at most 1024 x 1024");
+    if (!fs[key].empty()) detail::check_matrix_node(fs[key], path, key);
   }
   fs["pixel_to_stage"] >> M;
   fs["marker_layout"] >> L;
@@ -398,18 +379,9 @@ StageCalibration read_stage_calibration(const std::string& path) {
 }  // namespace
 
 StageCalibration load_stage_calibration(const std::string& path) {
-  // OpenCV's parser throws cv::Exception on a node of the wrong shape (a matrix whose data does
-  // not match rows x cols, ...) and std::length_error on some malformed text: reported as every
-  // other malformed entry, naming the file.
-  try {
-    return read_stage_calibration(path);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": malformed stage calibration: " + e.err);
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": malformed stage calibration: " + e.what());
-  }
+  StageCalibration st;
+  detail::report_malformed(path, "stage calibration", [&] { st = read_stage_calibration(path); });
+  return st;
 }
 
 void save_stage_calibration(const StageCalibration& st, const std::string& path) {
