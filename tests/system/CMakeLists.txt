@@ -13,30 +13,21 @@ target_compile_definitions(rrr_test_loopback PRIVATE
   RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>")
 add_dependencies(rrr_test_loopback rrr-stage rrr-vision rrr-controller)
 rrr_strict(rrr_test_loopback)
-add_test(NAME loopback.lockstep_across_processes_equals_one_process
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
-                 --gtest_filter=Loopback.LockstepAcrossProcessesEqualsOneProcess)
-add_test(NAME loopback.real_clock_move_and_latency
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
-                 --gtest_filter=Loopback.RealClockMoveAndMeasurementLatency)
-add_test(NAME loopback.fault_malformed_traffic_dropped_counted
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
-                 --gtest_filter=Loopback.MalformedTrafficIsDroppedCountedAndNeverMoves)
-add_test(NAME loopback.fault_vision_killed_mid_move
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
-                 --gtest_filter=Loopback.VisionKilledMidMoveHoldsThenResumesWithoutAJump)
-add_test(NAME loopback.fault_stage_killed_feedback_gap
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
-                 --gtest_filter=Loopback.StageKilledControllerSeesTheFeedbackGapAndStops)
-add_test(NAME loopback.fault_controller_restarted
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
-                 --gtest_filter=Loopback.ControllerRestartedStartsFromTheEncodersAndWaits)
-set_tests_properties(loopback.fault_vision_killed_mid_move loopback.fault_stage_killed_feedback_gap
-                     loopback.fault_controller_restarted
-                     PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
-set_tests_properties(loopback.lockstep_across_processes_equals_one_process
-                     loopback.real_clock_move_and_latency loopback.fault_malformed_traffic_dropped_counted
-                     PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+# ctest name -> gtest name. Each runs alone (RUN_SERIAL): the processes are pinned to both cores.
+set(loopback_tests
+  lockstep_across_processes_equals_one_process LockstepAcrossProcessesEqualsOneProcess
+  real_clock_move_and_latency RealClockMoveAndMeasurementLatency
+  fault_malformed_traffic_dropped_counted MalformedTrafficIsDroppedCountedAndNeverMoves
+  fault_vision_killed_mid_move VisionKilledMidMoveHoldsThenResumesWithoutAJump
+  fault_stage_killed_feedback_gap StageKilledControllerSeesTheFeedbackGapAndStops
+  fault_controller_restarted ControllerRestartedStartsFromTheEncodersAndWaits)
+while(loopback_tests)
+  list(POP_FRONT loopback_tests name gtest)
+  add_test(NAME loopback.${name}
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
+                   --gtest_filter=Loopback.${gtest})
+  set_tests_properties(loopback.${name} PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+endwhile()
 
 # Logs: lcm-logger / lcm-logplayer and decoding every event with the Java types.
 find_package(Java COMPONENTS Development)
