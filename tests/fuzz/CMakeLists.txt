@@ -123,7 +123,7 @@ foreach(t ${RRR_FUZZ_TARGETS})
   add_test(NAME rrr_fuzz_${t}
     COMMAND bash ${_runner} ${_fuzz_bin}/${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}
             ${RRR_FUZZ_SECONDS} ${CMAKE_CURRENT_BINARY_DIR}/run/${t})
-  set_tests_properties(rrr_fuzz_${t} PROPERTIES LABELS fuzz TIMEOUT 120)
+  set_tests_properties(rrr_fuzz_${t} PROPERTIES LABELS fuzz TIMEOUT 120 ENVIRONMENT RUN_FUZZ_SEED=1)
 endforeach()
 # The runner must be able to fail: the canary crashes on its seed.
 add_test(NAME rrr_fuzz_runner_detects_crash

@@ -16,7 +16,11 @@ fi
 mkdir -p "$work/new" "$work/artifacts"
 log=$work/fuzz.log
 # -timeout: one input taking longer is a hang (a finding). -rss_limit_mb: a leak or blow-up.
-"$fuzzer" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 \
+# RUN_FUZZ_SEED fixes the input sequence (ctest: the same run on every CI machine); unset, each
+# run explores afresh (scripts/fuzz.sh).
+seed_flag=()
+[ -n "${RUN_FUZZ_SEED:-}" ] && seed_flag=(-seed="$RUN_FUZZ_SEED")
+"$fuzzer" "${seed_flag[@]}" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 \
   -artifact_prefix="$work/artifacts/" "$work/new" "$seeds" >"$log" 2>&1
 rc=$?
 tail -n 25 "$log"
