@@ -48,3 +48,8 @@ if(Java_FOUND AND RRR_LCM_JAR AND LCM_LOGGER)
                    ${decoder_dir})
   set_tests_properties(lcm_log.record_replay_decode PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 endif()
+
+# Further system tests, each in its own file: atomic records of the experiment and the demo,
+# and the load test at twice the normal rates.
+include(${CMAKE_CURRENT_SOURCE_DIR}/atomic_writes.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/load_test.cmake OPTIONAL)
