@@ -121,6 +121,7 @@ void init(ControllerState& s, const PreparedModel& model, const ControllerParams
   s.setpoint = s.goal = Joints{};
   s.profile = Profile{};
   s.t_move_start_us = s.t_settle_start_us = s.t_settled_us = s.t_last_fresh_us = s.t_prev_us = 0;
+  s.t_halted_us = 0;
   for (AxisState& a : s.axis) pi_reset(a);
   s.adjustments = 0;
 }
@@ -219,9 +220,10 @@ void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept 
   start_move(s, ik.theta, t);  // step 2: the first movement
 }
 
-void halt(ControllerState& s, Reason why) noexcept {
+void halt(ControllerState& s, Reason why, uint64_t t) noexcept {
   s.halted = true;
   s.halt_reason = why;
+  s.t_halted_us = t;
 }
 
 // A fresh measurement after a halt: resume. A move is re-planned from the frozen setpoint to its
@@ -289,7 +291,7 @@ Outputs step(ControllerState& s, const Inputs& in) noexcept {
     if (fresh) {
       s.t_last_fresh_us = t;
     } else if (cycle_active(s.phase) && !s.halted) {
-      halt(s, Reason::stale_measurement);
+      halt(s, Reason::stale_measurement, t);
     }
   }
   if (cycle_active(s.phase)) {
@@ -297,7 +299,10 @@ Outputs step(ControllerState& s, const Inputs& in) noexcept {
       resume(s, t);
     } else if (!s.halted && P.meas_timeout_us != 0 &&
                elapsed(t, s.t_last_fresh_us) > P.meas_timeout_us) {
-      halt(s, Reason::no_measurement);
+      halt(s, Reason::no_measurement, t);
+    } else if (s.halted && P.hold_give_up_us != 0 && elapsed(t, s.t_halted_us) > P.hold_give_up_us) {
+      // No measurement came back: the cycle ends where the stage stands, saying why.
+      finish(s, Phase::failed, s.halt_reason);
     }
   }
 

@@ -249,6 +249,34 @@ TEST(Controller, WatchdogStopsMotionAndResumesOnFreshFrame) {
   EXPECT_EQ(out.halt_reason, core::Reason::stale_measurement);
 }
 
+TEST(Controller, GivesUpAfterHoldingTooLongWithoutAMeasurement) {
+  Rig r;
+  core::Inputs go;
+  go.command = {core::CommandKind::move_to, {30000000, 60000000, 0}};
+  r.tick(go);
+  for (int k = 0; k < 100; ++k) r.tick(k % 30 == 0 ? Rig::frame({}, r.t) : core::Inputs{});
+  core::Outputs out;
+  for (int k = 0; k < 1000 && !out.halted; ++k) out = r.tick();
+  ASSERT_TRUE(out.halted);
+  const uint64_t halted_at = r.t - 1000;  // the step that halted ran at the previous r.t
+  const core::Joints frozen = out.setpoint;
+  // Held, not given up, until hold_give_up_us has passed; then failed with the halt's reason.
+  while (r.t - halted_at <= r.params.hold_give_up_us) {
+    out = r.tick();
+    ASSERT_TRUE(out.halted) << "gave up early, " << (r.t - halted_at) << " us into the hold";
+    ASSERT_EQ(out.setpoint, frozen);
+  }
+  for (int k = 0; k < 5 && out.phase != core::Phase::failed; ++k) out = r.tick();
+  EXPECT_EQ(out.phase, core::Phase::failed);
+  EXPECT_EQ(out.reason, core::Reason::no_measurement);
+  EXPECT_FALSE(out.halted);
+  EXPECT_EQ(out.setpoint, frozen);  // ends where the stage stands
+  // A late measurement does not bring the cycle back.
+  out = r.tick(Rig::frame({}, r.t));
+  EXPECT_EQ(out.phase, core::Phase::failed);
+  EXPECT_EQ(out.setpoint, frozen);
+}
+
 TEST(Controller, ModelAndParamsReplacedOnlyBetweenCycles) {
   Rig r;
   const core::ModelFx other = host::to_fixed(rrr::load_model("modified-1"));

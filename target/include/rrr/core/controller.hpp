@@ -71,6 +71,9 @@ struct ControllerParams {
   // while a cycle is active stops motion. Zero disables the respective check.
   uint32_t meas_max_age_us = 100000;
   uint32_t meas_timeout_us = 250000;
+  // Halted this long without a fresh measurement: give up the cycle (failed, with the halt's
+  // reason) instead of holding for ever. Zero: hold until a measurement or a command.
+  uint32_t hold_give_up_us = 2000000;
 };
 
 enum class ParamStatus : uint8_t { ok, bad_profile_limits, bad_threshold, bad_limit, bad_period };
@@ -165,6 +168,7 @@ struct ControllerState {
   uint64_t t_settle_start_us = 0;
   uint64_t t_settled_us = 0;
   uint64_t t_last_fresh_us = 0;
+  uint64_t t_halted_us = 0;          // when the current halt began
   uint64_t t_prev_us = 0;
   std::array<AxisState, 3> axis{};
   uint16_t adjustments = 0;
