@@ -1,5 +1,5 @@
-// What the three processes share: the LCM URL, the clock (real or lockstep), CPU pinning, and
-// one-line errors.
+// What the three processes share: the LCM URL, the clock (real or lockstep, and the real clock's
+// period), CPU pinning, and one-line errors.
 #pragma once
 
 #include <functional>
@@ -24,7 +24,14 @@ struct CommonOptions {
   double duration_s = 0;
   int idle_timeout_ms = 10000;
   int rt_priority = 0;
+  // Real clock only: the tick period. Lockstep follows the clock master's ticks instead.
+  int64_t period_us = runtime::kBasePeriodUs;
 };
+
+// Bounds of --period-us: below 100 us a general-purpose kernel cannot keep the period at all;
+// above 10 ms the stage's setpoint watchdog (20 ms) would see a silent controller.
+inline constexpr int64_t kMinPeriodUs = 100;
+inline constexpr int64_t kMaxPeriodUs = 10000;
 
 inline void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_option("--lcm-url", o.lcm_url, "LCM provider URL (keep ttl=0: host only)")->capture_default_str();
@@ -32,6 +39,10 @@ inline void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_option("--cpu", o.cpu, "Pin the process to this CPU");
   app.add_option("--duration", o.duration_s, "Stop after this many seconds (real clock; 0: run until signalled)");
   app.add_option("--rt-priority", o.rt_priority, "Run under SCHED_FIFO at this priority (1-99; needs the right)");
+  app.add_option("--period-us", o.period_us,
+                 "Real clock: tick period in us (the servo rate; 500 = twice the normal 1 kHz)")
+      ->capture_default_str()
+      ->check(CLI::Range(kMinPeriodUs, kMaxPeriodUs));
   app.add_option("--idle-timeout-ms", o.idle_timeout_ms, "Lockstep: exit when no tick arrives for this long")
       ->capture_default_str();
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
@@ -45,6 +56,11 @@ int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, Make&&
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  if (o.lockstep && o.period_us != runtime::kBasePeriodUs) {
+    std::cerr << app.get_name() << ": error: --period-us applies to the real clock only; lockstep "
+              << "follows the clock master's " << runtime::kBasePeriodUs << " us ticks\n";
+    return 1;
   }
   try {
     if (o.lcm_url.find("udpm://") == 0 && o.lcm_url.find("ttl=0") == std::string::npos) {
@@ -65,8 +81,11 @@ int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, Make&&
     auto node = make(lcm);
     runtime::install_stop_handlers();
     if (o.lockstep) return runtime::follow_lockstep(lcm, *node, o.idle_timeout_ms);
-    const int64_t late = runtime::run_realtime(lcm, *node, static_cast<int64_t>(o.duration_s * 1e6));
-    if (late > 0) std::cerr << app.get_name() << ": " << late << " ticks started late\n";
+    runtime::RealtimeOptions ro;
+    ro.period_us = o.period_us;
+    ro.duration_us = static_cast<int64_t>(o.duration_s * 1e6);
+    const runtime::RealtimeStats st = runtime::run_realtime(lcm, *node, ro);
+    std::cerr << app.get_name() << ": " << runtime::format_stats(st) << "\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << app.get_name() << ": error: " << e.what() << "\n";

@@ -1,4 +1,8 @@
 // rrr-controller: the control core of target/ (the MCU image's sources) as an x86 process.
+// --period-us changes the servo rate safely: the core samples its profile, settling and
+// watchdogs by the time it is given, not by counting steps, and its PI period T
+// (pi_period_ms) is a tuning constant applied once per evaluation of a measurement, not per
+// servo step, so the correction loop is the same at 1 kHz and at 2 kHz.
 #include <iostream>
 
 #include <CLI/CLI.hpp>

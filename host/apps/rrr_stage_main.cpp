@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   app.add_option("--camera-period-us", p.camera_period_us, "Camera frame period")->capture_default_str();
   app.add_option("--boot-id", p.boot_id, "Identifies this start in the feedback")->capture_default_str();
   return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) {
+    // The plant advances one tick period per tick: at --period-us 500 it integrates 0.5 ms steps,
+    // so simulated time keeps pace with the wall clock at any servo rate.
+    p.plant.servo_period_s = static_cast<double>(common.period_us) * 1e-6;
     return std::make_unique<rrr::sim::StageNode>(lcm, p);
   });
 }

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 
 namespace rrr::runtime {
 namespace {
@@ -26,15 +27,18 @@ void install_stop_handlers() {
 
 bool stop_requested() { return g_stop.load(); }
 
-int64_t run_realtime(lcm::LCM& lcm, Node& node, int64_t duration_us) {
+RealtimeStats run_realtime(lcm::LCM& lcm, Node& node, const RealtimeOptions& o) {
+  const int64_t period = o.period_us > 0 ? o.period_us : kBasePeriodUs;
+  RealtimeStats st;
+  st.period_us = period;
   const int fd = lcm.getFileno();
   const int64_t t0 = wall_clock_us();
-  int64_t next = t0 + kBasePeriodUs;
-  int64_t late = 0;
+  int64_t next = t0 + period;
+  int64_t now = t0;
   while (!stop_requested()) {
     // Handle traffic until the next tick is due.
     while (true) {
-      const int64_t now = wall_clock_us();
+      now = wall_clock_us();
       if (now >= next) break;
       fd_set fds;
       FD_ZERO(&fds);
@@ -42,19 +46,45 @@ int64_t run_realtime(lcm::LCM& lcm, Node& node, int64_t duration_us) {
       timeval tv{0, static_cast<suseconds_t>(next - now)};
       if (select(fd + 1, &fds, nullptr, nullptr, &tv) > 0) {
         lcm.handle();
-        if (node.wants_tick()) node.tick(wall_clock_us());
+        if (node.wants_tick()) {
+          node.tick(wall_clock_us());
+          ++st.extra_ticks;
+        }
       }
     }
-    const int64_t now = wall_clock_us();
-    if (now - next > kBasePeriodUs) {
-      ++late;
+    now = wall_clock_us();
+    const int64_t late_us = now - next;
+    if (late_us > st.max_late_us) st.max_late_us = late_us;
+    if (late_us > period) {
+      ++st.late;
+      st.missed_periods += late_us / period;
       next = now;  // skip missed ticks rather than bursting
     }
     node.tick(next);
-    next += kBasePeriodUs;
-    if (duration_us > 0 && now - t0 >= duration_us) break;
+    ++st.ticks;
+    next += period;
+    if (o.duration_us > 0 && now - t0 >= o.duration_us) break;
   }
-  return late;
+  st.run_us = now - t0;
+  return st;
+}
+
+int64_t run_realtime(lcm::LCM& lcm, Node& node, int64_t duration_us) {
+  RealtimeOptions o;
+  o.duration_us = duration_us;
+  return run_realtime(lcm, node, o).late;
+}
+
+std::string format_stats(const RealtimeStats& s) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "realtime: period_us=%lld ticks=%lld extra_ticks=%lld late=%lld missed_periods=%lld "
+                "max_late_us=%lld run_s=%.1f",
+                static_cast<long long>(s.period_us), static_cast<long long>(s.ticks),
+                static_cast<long long>(s.extra_ticks), static_cast<long long>(s.late),
+                static_cast<long long>(s.missed_periods), static_cast<long long>(s.max_late_us),
+                static_cast<double>(s.run_us) * 1e-6);
+  return buf;
 }
 
 bool pin_to_cpu(int cpu) {

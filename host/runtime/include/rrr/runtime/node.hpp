@@ -1,6 +1,7 @@
 // A process of the running system as a node: it subscribes its inboxes on an LCM instance it is
 // given, and does all its work in tick(t), called at the base rate (1 kHz) by a clock it does
-// not own: the real clock in a process, or a lockstep clock in tests and experiments.
+// not own: the real clock in a process (whose period may be changed, see RealtimeOptions), or
+// a lockstep clock in tests and experiments. A node measures time by t, never by counting ticks.
 // A node never sleeps, never reads a clock, and publishes only from tick().
 #pragma once
 
@@ -11,7 +12,7 @@
 
 namespace rrr::runtime {
 
-inline constexpr int64_t kBasePeriodUs = 1000;  // the servo rate: every node ticks at 1 kHz
+inline constexpr int64_t kBasePeriodUs = 1000;  // the normal servo rate: every node ticks at 1 kHz
 
 class Node {
  public:
