@@ -5,11 +5,19 @@ trajectory files beside it:
   fig18_modified.png           adjustments per point, modified models, both controllers
   fig19_fuzzy_pi_trajectory.png / fig20_pi_trajectory.png
                                the trajectory to (30, 60) with control model 1: whole, local,
-                               terminal (simulator's truth)."""
+                               terminal (simulator's truth).
+
+Atomic: every figure is drawn to NAME.partial.png beside its final name, and only when all of
+them are drawn are they renamed into place, so a failure or a kill part-way leaves the previous
+figures as they were. If DIR/PARTIAL exists (a later `rrr experiment` did not finish) the
+figures still come from DIR/results.csv, the last complete run, and the script says so;
+--partial draws the unfinished run's rows (DIR/results.csv.partial) instead, into
+partial_fig17_theoretical.png and partial_fig18_modified.png, stamped PARTIAL."""
 import argparse
 import csv
 import glob
 import os
+import sys
 
 import matplotlib
 matplotlib.use("Agg")
@@ -18,16 +26,81 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+COLUMNS = ["controller", "model", "point", "x_mm", "y_mm", "first_move_error_um", "adjustments",
+           "final_error_x_um", "final_error_y_um", "final_error_phi_urad", "measured_error_x_um",
+           "measured_error_y_um", "converged", "sim_time_s"]
+
+# Figures drawn so far, as (temporary, final) paths: renamed together by commit().
+PENDING = []
+
+
 def save(fig, path):
     tmp = path + ".partial.png"
-    fig.savefig(tmp)
+    PENDING.append((tmp, path))
+    fig.savefig(tmp, format="png")
     plt.close(fig)
-    os.replace(tmp, path)
 
 
-def load_results(d):
-    with open(os.path.join(d, "results.csv"), newline="") as f:
-        return list(csv.DictReader(f))
+def commit():
+    for tmp, path in PENDING:
+        os.replace(tmp, path)
+    PENDING.clear()
+
+
+def discard():
+    for tmp, _ in PENDING:
+        try:
+            os.remove(tmp)
+        except FileNotFoundError:
+            pass
+    PENDING.clear()
+
+
+def fail(msg):
+    sys.exit(f"plot_experiment: {msg}")
+
+
+def load_results(path):
+    """Every row of a results CSV, checked whole before anything is drawn: a truncated or
+    foreign file stops the script with the line that is wrong."""
+    try:
+        with open(path, newline="") as f:
+            text = f.read()
+    except OSError as e:
+        fail(f"cannot read {path}: {e.strerror}")
+    if text and not text.endswith("\n"):
+        fail(f"{path}: the last line is incomplete (no line end): not a finished file")
+    reader = csv.reader(text.splitlines())
+    header = next(reader, None)
+    if header != COLUMNS:
+        fail(f"{path}: header is not the results header ({','.join(COLUMNS)})")
+    rows = []
+    for n, fields in enumerate(reader, start=2):
+        try:
+            if len(fields) != len(COLUMNS):
+                raise ValueError(f"{len(fields)} fields, expected {len(COLUMNS)}")
+            int(fields[2]), int(fields[6]), int(fields[12])
+            for k in (3, 4, 5, 7, 8, 9, 10, 11, 13):
+                float(fields[k])
+        except ValueError as e:
+            fail(f"{path}: line {n} is not a complete row ({e})")
+        rows.append(dict(zip(COLUMNS, fields)))
+    return rows
+
+
+def read_marker(d):
+    """DIR/PARTIAL as a dict (key,value lines), or None when there is none."""
+    path = os.path.join(d, "PARTIAL")
+    if not os.path.exists(path):
+        return None
+    out = {}
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#") or "," not in line:
+                continue
+            k, v = line.rstrip("\n").split(",", 1)
+            out[k] = v
+    return out
 
 
 def bars(ax, rows, controllers, model, title):
@@ -107,18 +180,39 @@ def trajectory(d, controller, point, model, out, label):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dir", required=True)
+    ap.add_argument("--partial", action="store_true",
+                    help="draw the unfinished run's rows (results.csv.partial), marked PARTIAL")
     a = ap.parse_args()
-    rows = load_results(a.dir)
+    marker = read_marker(a.dir)
+    prefix, stamp = "", ""
+    if a.partial:
+        if marker is None:
+            fail(f"no unfinished run in {a.dir} (no PARTIAL marker): nothing for --partial")
+        rows = load_results(os.path.join(a.dir, "results.csv.partial"))
+        planned = marker.get("runs_planned", "?")
+        prefix, stamp = "partial_", f"PARTIAL: {len(rows)} of {planned} runs (run did not finish) - "
+        print(f"plot_experiment: drawing the unfinished run: {len(rows)} of {planned} runs, "
+              f"into {prefix}fig*.png, marked PARTIAL", file=sys.stderr)
+    else:
+        results = os.path.join(a.dir, "results.csv")
+        if marker is not None:
+            if not os.path.exists(results):
+                fail(f"no complete results in {a.dir}: a run did not finish (see {a.dir}/PARTIAL; "
+                     "--partial draws its rows, marked PARTIAL)")
+            print(f"plot_experiment: {a.dir}/PARTIAL: a later run did not finish "
+                  f"({marker.get('runs_done', '?')} of {marker.get('runs_planned', '?')} runs); "
+                  f"drawing the last complete run, {results}", file=sys.stderr)
+        rows = load_results(results)
     controllers = [c for c in ("fuzzy-pi", "pi") if any(r["controller"] == c for r in rows)]
 
     fig, ax = plt.subplots(figsize=(10, 3.8), dpi=110)
-    bars(ax, rows, controllers, "theoretical", "Adjustments per test point, theoretical control model")
+    bars(ax, rows, controllers, "theoretical", stamp + "Adjustments per test point, theoretical control model")
     ax.set_xlabel("test point")
     ax.legend()
     fig.tight_layout()
-    save(fig, os.path.join(a.dir, "fig17_theoretical.png"))
+    save(fig, os.path.join(a.dir, prefix + "fig17_theoretical.png"))
 
     mods = [m for m in ("modified-1", "modified-2", "modified-3", "modified-4")
             if any(r["model"] == m for r in rows)]
@@ -128,17 +222,22 @@ def main():
         for ax, m in zip(axs, mods):
             note = " (identical to model 3 in Table 5)" if m == "modified-2" else (
                 " (identical to model 2 in Table 5)" if m == "modified-3" else "")
-            bars(ax, rows, controllers, m, f"group {m[-1]}: control model {m}{note}")
+            bars(ax, rows, controllers, m, f"{stamp}group {m[-1]}: control model {m}{note}")
         axs[0].legend(fontsize=8, loc="upper left", ncol=2)
         axs[-1].set_xlabel("test point")
         fig.tight_layout()
-        save(fig, os.path.join(a.dir, "fig18_modified.png"))
+        save(fig, os.path.join(a.dir, prefix + "fig18_modified.png"))
 
-    trajectory(a.dir, "fuzzy-pi", 4, "modified-1", os.path.join(a.dir, "fig19_fuzzy_pi_trajectory.png"),
-               "fuzzy-adaptive PI")
-    trajectory(a.dir, "pi", 4, "modified-1", os.path.join(a.dir, "fig20_pi_trajectory.png"),
-               "conventional PI (Kp = Ki = 1)")
+    if not a.partial:  # an unfinished run has written no trajectory files yet
+        trajectory(a.dir, "fuzzy-pi", 4, "modified-1", os.path.join(a.dir, "fig19_fuzzy_pi_trajectory.png"),
+                   "fuzzy-adaptive PI")
+        trajectory(a.dir, "pi", 4, "modified-1", os.path.join(a.dir, "fig20_pi_trajectory.png"),
+                   "conventional PI (Kp = Ki = 1)")
+    commit()
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    finally:
+        discard()  # after a failure: the temporaries go, the previous figures stay

@@ -2,11 +2,15 @@
 """Draws the stage's workspace at one orientation (like Fig. 12 of the paper): the reachable
 region coloured by the condition number of the homogeneous Jacobian, singular cells, the
 inscribed circle about home and the 150 mm test square. Input: the grid CSV `rrr workspace`
-writes (x_mm,y_mm,status,condition)."""
+writes (x_mm,y_mm,status,condition).
+
+Atomic: the picture is drawn to OUT.partial.EXT beside OUT and renamed into place only when
+complete; a grid that is incomplete or foreign stops the script before anything is written."""
 import argparse
 import csv
 import math
 import os
+import sys
 
 import matplotlib
 matplotlib.use("Agg")
@@ -27,12 +31,28 @@ def main():
     a = ap.parse_args()
 
     xs, ys, st, cond = [], [], [], []
-    with open(a.grid, newline="") as f:
-        for row in csv.DictReader(f):
-            xs.append(float(row["x_mm"]))
-            ys.append(float(row["y_mm"]))
-            st.append(row["status"])
-            cond.append(float(row["condition"]))
+    try:
+        with open(a.grid, newline="") as f:
+            text = f.read()
+    except OSError as e:
+        sys.exit(f"plot_workspace: cannot read {a.grid}: {e.strerror}")
+    if not text.endswith("\n"):
+        sys.exit(f"plot_workspace: {a.grid}: the last line is incomplete: not a finished grid")
+    reader = csv.reader(text.splitlines())
+    if next(reader, None) != ["x_mm", "y_mm", "status", "condition"]:
+        sys.exit(f"plot_workspace: {a.grid}: header is not x_mm,y_mm,status,condition")
+    for n, row in enumerate(reader, start=2):
+        try:
+            if len(row) != 4:
+                raise ValueError(f"{len(row)} fields, expected 4")
+            xs.append(float(row[0]))
+            ys.append(float(row[1]))
+            st.append(row[2])
+            cond.append(float(row[3]))
+        except ValueError as e:
+            sys.exit(f"plot_workspace: {a.grid}: line {n} is not a complete row ({e})")
+    if not xs:
+        sys.exit(f"plot_workspace: {a.grid}: no cells")
     ux, uy = sorted(set(xs)), sorted(set(ys))
     ix = {v: i for i, v in enumerate(ux)}
     iy = {v: i for i, v in enumerate(uy)}
@@ -73,10 +93,16 @@ def main():
     ax.legend(loc="lower right", fontsize=8, framealpha=0.85)
     fig.tight_layout()
     # Written beside the target and renamed, so a killed run never leaves half a picture.
-    tmp = a.out + ".partial.png"
-    fig.savefig(tmp)
-    plt.close(fig)
-    os.replace(tmp, a.out)
+    root, ext = os.path.splitext(a.out)
+    fmt = ext[1:].lower() or "png"
+    tmp = f"{root}.partial.{fmt}"
+    try:
+        fig.savefig(tmp, format=fmt)
+        plt.close(fig)
+        os.replace(tmp, a.out)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
 
 
 if __name__ == "__main__":

@@ -45,7 +45,11 @@ class Input {
 // array (no shell). Throws std::runtime_error if it cannot start or exits non-zero.
 void run_plot_script(const std::string& script, const std::vector<std::string>& args);
 
-// Writes `text` to `path` atomically: a temporary file beside it, then rename.
+// Writes `text` to `path` atomically: the whole text to `path + ".partial"` beside it, fsync,
+// then rename over `path`. Killed at any point, `path` is the old file or the new one, never
+// half of one; a leftover `.partial` is what a killed writer had done.
 void write_file_atomic(const std::string& path, const std::string& text);
+// rename(2) with the error in the exception: atomic within one file system.
+void rename_file(const std::string& from, const std::string& to);
 
 }  // namespace rrr::cli

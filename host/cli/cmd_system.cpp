@@ -1,13 +1,17 @@
 // rrr move | experiment: the running system from the host's side.
-#include <sys/stat.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 
 #include "cli_common.hpp"
@@ -150,18 +154,146 @@ struct ExperimentOpts {
   bool plots = true;
 };
 
-void mkdirs(const std::string& dir) {
-  std::string cur;
-  std::stringstream ss(dir);
-  std::string part;
-  if (!dir.empty() && dir[0] == '/') cur = "/";
-  while (std::getline(ss, part, '/')) {
-    if (part.empty()) continue;
-    cur += part + "/";
-    if (mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST) {
-      throw std::runtime_error("cannot create directory '" + cur + "'");
+namespace fs = std::filesystem;
+
+// The files of one complete run in DIR: the set that a finished run replaces as a whole.
+// Temporaries (any name holding ".partial") and the marker are not in it.
+bool is_result_file(const std::string& name) {
+  auto starts = [&](const std::string& p) { return name.rfind(p, 0) == 0; };
+  auto ends = [&](const std::string& e) {
+    return name.size() >= e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0;
+  };
+  if (name.find(".partial") != std::string::npos) return false;
+  return name == "results.csv" || name == "summary.txt" || (starts("trajectory_") && ends(".csv")) ||
+         ((starts("fig") || starts("partial_fig")) && ends(".png"));
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// DIR/PARTIAL: present from the start of a run until every file of the run is in place, so an
+// unfinished run (killed, interrupted, failed) is marked as such. key,value lines; rewritten
+// atomically after every finished run with the count so far.
+class PartialMarker {
+ public:
+  PartialMarker(std::string dir, std::string command, std::size_t planned)
+      : path_(std::move(dir) + "/PARTIAL"), command_(std::move(command)), started_(utc_now()),
+        planned_(planned) {}
+
+  void update(const std::string& state, std::size_t done, const std::string& note = "") const {
+    std::string missing;
+    if (state == "committing") {
+      missing = "none: the files of this run are being renamed into place, this directory may "
+                "hold files of both runs until PARTIAL is gone";
+    } else {
+      missing = std::to_string(planned_ - done) + " of " + std::to_string(planned_) +
+                " runs; this run's results.csv, summary.txt, trajectory_*.csv and fig*.png";
+    }
+    std::string t =
+        "# rrr experiment: an unfinished run. Its rows so far are in results.csv.partial (in the\n"
+        "# order they finished); results.csv, summary.txt, trajectory_*.csv and fig*.png beside it\n"
+        "# are those of the last complete run, if there was one.\n";
+    t += "state," + state + "\n";
+    t += "command," + csv_field(command_) + "\n";
+    t += "started_utc," + started_ + "\n";
+    t += "pid," + std::to_string(::getpid()) + "\n";
+    t += "runs_planned," + std::to_string(planned_) + "\n";
+    t += "runs_done," + std::to_string(done) + "\n";
+    t += "rows_so_far,results.csv.partial\n";
+    t += "missing," + csv_field(missing) + "\n";
+    if (!note.empty()) t += "error," + csv_field(note) + "\n";
+    write_file_atomic(path_, t);
+  }
+  void remove() const { std::remove(path_.c_str()); }
+
+ private:
+  std::string path_, command_, started_;
+  std::size_t planned_;
+};
+
+// One writer per output directory: an advisory lock on the directory itself, released by the
+// kernel when the process ends however it ends.
+class DirLock {
+ public:
+  explicit DirLock(const std::string& dir) : fd_(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)) {
+    if (fd_ < 0) throw std::runtime_error("cannot open directory '" + dir + "'");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw UsageError("another rrr experiment is writing to '" + dir + "'");
     }
   }
+  ~DirLock() { ::close(fd_); }
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+ private:
+  int fd_;
+};
+
+std::string summary_text(const std::vector<system::ExperimentRecord>& records) {
+  struct Agg { int n = 0, conv = 0, max_adj = 0; double sum_adj = 0, sum_first = 0, max_final = 0; };
+  std::map<std::pair<std::string, std::string>, Agg> agg;
+  for (const auto& r : records) {
+    Agg& a = agg[{r.run.controller, r.run.model}];
+    ++a.n;
+    a.conv += r.result.converged;
+    a.max_adj = std::max(a.max_adj, r.result.adjustments);
+    a.sum_adj += r.result.adjustments;
+    a.sum_first += r.result.first_move_error_um;
+    a.max_final = std::max({a.max_final, std::abs(r.result.final_error_x_um), std::abs(r.result.final_error_y_um)});
+  }
+  auto paper = [](const std::string& c, const std::string& m) -> std::string {
+    if (m == "theoretical") return "< 2 (Fig. 17)";
+    if (c == "fuzzy-pi") return "< 3 (Fig. 18)";
+    return ">= 12, up to 41 (Fig. 18)";
+  };
+  std::string out;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%-9s %-12s %5s %9s %9s %8s %14s %14s  %s\n", "controller", "model", "runs",
+                "converged", "mean adj", "max adj", "first move um", "max |final| um", "paper: adjustments");
+  out += buf;
+  for (const auto& [k, a] : agg) {
+    std::snprintf(buf, sizeof buf, "%-9s %-12s %5d %9d %9.2f %8d %14.1f %14.2f  %s\n", k.first.c_str(),
+                  k.second.c_str(), a.n, a.conv, a.sum_adj / a.n, a.max_adj, a.sum_first / a.n, a.max_final,
+                  paper(k.first, k.second).c_str());
+    out += buf;
+  }
+  out += "(control models 2 and 3 are identical, as Table 5 prints them; 'final' is the "
+         "simulator's truth when the controller reported the end)\n";
+  return out;
+}
+
+std::string trajectory_csv(const std::vector<system::TruthSample>& samples) {
+  std::string t = "t_s,x_mm,y_mm,phi_rad\n";
+  char buf[128];
+  for (const auto& s : samples) {
+    std::snprintf(buf, sizeof buf, "%.4f,%.7f,%.7f,%.9f\n", s.t_us * 1e-6, s.x_mm, s.y_mm, s.phi_rad);
+    t += buf;
+  }
+  return t;
+}
+
+// Every file of a run is first complete in DIR/staged.partial/ (CSVs, summary, pictures); the
+// commit renames each into DIR, removes the last run's files this run did not make (a run of
+// fewer models makes fewer pictures), then the rows file and last the marker.
+void commit_staged(const fs::path& stage, const fs::path& dir) {
+  std::set<std::string> fresh;
+  for (const auto& e : fs::directory_iterator(stage)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && is_result_file(name)) fresh.insert(name);
+  }
+  for (const auto& name : fresh) rename_file((stage / name).string(), (dir / name).string());
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && is_result_file(name) && fresh.count(name) == 0) fs::remove(e.path());
+  }
+  fs::remove_all(stage);
 }
 
 void run_experiment(const ExperimentOpts& o) {
@@ -182,86 +314,86 @@ void run_experiment(const ExperimentOpts& o) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
-  mkdirs(o.out);
+  if (o.out.empty()) throw UsageError("--out must name a directory");
+  const fs::path dir(o.out), stage = dir / "staged.partial";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create directory '" + o.out + "': " + ec.message());
+  const DirLock lock(o.out);
+  fs::remove_all(stage);  // what an earlier run killed while committing had staged
+
+  std::string command = "rrr experiment --controller " + o.controller + " --model " + o.model +
+                        " --points " + o.points + " --out " + o.out + " --threads " +
+                        std::to_string(o.threads) + " --max-adjustments " + std::to_string(o.max_adjustments);
+  if (!o.plots) command += " --no-plots";
+  const PartialMarker marker(o.out, command, plan.size());
+  marker.update("running", 0);
   const std::string partial = o.out + "/results.csv.partial";
   std::ofstream rows(partial, std::ios::trunc);
   if (!rows) throw std::runtime_error("cannot write " + partial);
-  rows << system::results_csv_header() << "\n";
+  rows << system::results_csv_header() << "\n" << std::flush;
   std::fprintf(stderr, "experiment: %zu runs (%s x %s x %s points), %d threads\n", plan.size(),
                o.controller.c_str(), o.model.c_str(), o.points.c_str(), p.threads);
-  const auto records = system::run_experiment(p, [&](int done, int total, const system::ExperimentRecord& r) {
-    // Rows as they finish, so an interrupted run keeps what it did (in the .partial file).
-    rows << system::results_csv_row(r) << "\n" << std::flush;
-    if (!isatty(2)) {  // a log, not a terminal: a line every tenth of the way
-      if (done * 10 / total != (done - 1) * 10 / total || done == total) {
-        std::fprintf(stderr, "  %3d/%d runs done\n", done, total);
+  std::fprintf(stderr, "experiment: rows in %s as they finish; %s/PARTIAL marks the run unfinished "
+               "until its files are in place\n", partial.c_str(), o.out.c_str());
+  std::size_t finished = 0;
+  std::vector<system::ExperimentRecord> records;
+  try {
+    records = system::run_experiment(p, [&](int done, int total, const system::ExperimentRecord& r) {
+      // Rows as they finish, so an interrupted run keeps what it did (in the .partial file).
+      rows << system::results_csv_row(r) << "\n" << std::flush;
+      if (!rows) throw std::runtime_error("write failed for " + partial);
+      finished = static_cast<std::size_t>(done);
+      marker.update("running", finished);
+      if (!isatty(2)) {  // a log, not a terminal: a line every tenth of the way
+        if (done * 10 / total != (done - 1) * 10 / total || done == total) {
+          std::fprintf(stderr, "  %3d/%d runs done\n", done, total);
+        }
+        return;
       }
-      return;
-    }
-    const int width = 40, fill = done * width / total;
-    std::fprintf(stderr, "\r  [%s%s] %3d/%d  %-8s %-11s point %2d: %2d adjustments%s", std::string(fill, '#').c_str(),
-                 std::string(width - fill, '.').c_str(), done, total, r.run.controller.c_str(),
-                 r.run.model.c_str(), r.run.point.number, r.result.adjustments,
-                 r.result.converged ? "          " : " (failed) ");
-  });
-  std::fprintf(stderr, "\n");
-  rows.close();
-  // The final file, in plan order, replaces any earlier one in one step.
-  std::string csv = system::results_csv_header() + "\n";
-  for (const auto& r : records) csv += system::results_csv_row(r) + "\n";
-  write_file_atomic(o.out + "/results.csv", csv);
-  std::remove(partial.c_str());
+      const int width = 40, fill = done * width / total;
+      std::fprintf(stderr, "\r  [%s%s] %3d/%d  %-8s %-11s point %2d: %2d adjustments%s", std::string(fill, '#').c_str(),
+                   std::string(width - fill, '.').c_str(), done, total, r.run.controller.c_str(),
+                   r.run.model.c_str(), r.run.point.number, r.result.adjustments,
+                   r.result.converged ? "          " : " (failed) ");
+    });
+    std::fprintf(stderr, "\n");
+    rows.close();
 
-  for (const auto& r : records) {
-    if (r.result.trajectory.empty()) continue;
-    std::string t = "t_s,x_mm,y_mm,phi_rad\n";
-    char buf[128];
-    for (const auto& s : r.result.trajectory) {
-      std::snprintf(buf, sizeof buf, "%.4f,%.7f,%.7f,%.9f\n", s.t_us * 1e-6, s.x_mm, s.y_mm, s.phi_rad);
-      t += buf;
+    // Every file of this run, complete, in the staging directory first.
+    marker.update("writing", finished);
+    fs::create_directory(stage);
+    std::string csv = system::results_csv_header() + "\n";  // in plan order
+    for (const auto& r : records) csv += system::results_csv_row(r) + "\n";
+    write_file_atomic((stage / "results.csv").string(), csv);
+    for (const auto& r : records) {
+      if (r.result.trajectory.empty()) continue;
+      const std::string base = "trajectory_" + r.run.controller + "_" + r.run.model + "_point" +
+                               std::to_string(r.run.point.number);
+      write_file_atomic((stage / (base + ".csv")).string(), trajectory_csv(r.result.trajectory));
+      write_file_atomic((stage / (base + "_evaluations.csv")).string(), trajectory_csv(r.result.evaluations));
     }
-    std::string e = "t_s,x_mm,y_mm,phi_rad\n";
-    for (const auto& s : r.result.evaluations) {
-      std::snprintf(buf, sizeof buf, "%.4f,%.7f,%.7f,%.9f\n", s.t_us * 1e-6, s.x_mm, s.y_mm, s.phi_rad);
-      e += buf;
-    }
-    const std::string base = o.out + "/trajectory_" + r.run.controller + "_" + r.run.model + "_point" +
-                             std::to_string(r.run.point.number);
-    write_file_atomic(base + ".csv", t);
-    write_file_atomic(base + "_evaluations.csv", e);
-  }
+    // Summary, with the paper's figures beside this run's.
+    const std::string summary = summary_text(records);
+    std::fputs(summary.c_str(), stdout);
+    std::fflush(stdout);
+    write_file_atomic((stage / "summary.txt").string(), summary);
+    if (o.plots) run_plot_script("plot_experiment.py", {"--dir", stage.string()});
 
-  // Summary, with the paper's figures beside this run's.
-  struct Agg { int n = 0, conv = 0, max_adj = 0; double sum_adj = 0, sum_first = 0, max_final = 0; };
-  std::map<std::pair<std::string, std::string>, Agg> agg;
-  for (const auto& r : records) {
-    Agg& a = agg[{r.run.controller, r.run.model}];
-    ++a.n;
-    a.conv += r.result.converged;
-    a.max_adj = std::max(a.max_adj, r.result.adjustments);
-    a.sum_adj += r.result.adjustments;
-    a.sum_first += r.result.first_move_error_um;
-    a.max_final = std::max({a.max_final, std::abs(r.result.final_error_x_um), std::abs(r.result.final_error_y_um)});
+    marker.update("committing", finished);
+    commit_staged(stage, dir);
+    std::remove(partial.c_str());
+    marker.remove();
+  } catch (const std::exception& e) {
+    marker.update("failed", finished, e.what());
+    throw;
   }
-  auto paper = [](const std::string& c, const std::string& m) -> std::string {
-    if (m == "theoretical") return "< 2 (Fig. 17)";
-    if (c == "fuzzy-pi") return "< 3 (Fig. 18)";
-    return ">= 12, up to 41 (Fig. 18)";
-  };
-  std::printf("%-9s %-12s %5s %9s %9s %8s %14s %14s  %s\n", "controller", "model", "runs", "converged",
-              "mean adj", "max adj", "first move um", "max |final| um", "paper: adjustments");
-  for (const auto& [k, a] : agg) {
-    std::printf("%-9s %-12s %5d %9d %9.2f %8d %14.1f %14.2f  %s\n", k.first.c_str(), k.second.c_str(), a.n,
-                a.conv, a.sum_adj / a.n, a.max_adj, a.sum_first / a.n, a.max_final,
-                paper(k.first, k.second).c_str());
-  }
-  std::printf("(control models 2 and 3 are identical, as Table 5 prints them; 'final' is the "
-              "simulator's truth when the controller reported the end)\n");
   if (o.plots) {
-    run_plot_script("plot_experiment.py", {"--dir", o.out});
-    std::fprintf(stderr, "experiment: results in %s/results.csv, pictures %s/fig17_theoretical.png, "
+    std::fprintf(stderr, "experiment: results in %s/results.csv and summary.txt, pictures %s/fig17_theoretical.png, "
                  "fig18_modified.png, fig19_fuzzy_pi_trajectory.png, fig20_pi_trajectory.png\n",
                  o.out.c_str(), o.out.c_str());
+  } else {
+    std::fprintf(stderr, "experiment: results in %s/results.csv and summary.txt\n", o.out.c_str());
   }
 }
 
