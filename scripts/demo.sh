@@ -2,7 +2,8 @@
 # The main job: install what is missing, build, then run the positioning system: the three
 # processes (simulated stage, vision service, controller) over LCM udpm with ttl=0 inside a
 # private network namespace, moves to a few test points with live progress, the paper's
-# experiment, and the pictures.
+# experiment, and the pictures. Its records are written atomically (scripts/demo_run.sh says
+# how): a demo killed at any point leaves the previous ones and marks its own OUT/PARTIAL.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh

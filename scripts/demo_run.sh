@@ -1,36 +1,87 @@
 #!/usr/bin/env bash
 # The demo itself (scripts/demo.sh runs it in a private network namespace).
+#
+# Every record it leaves is written atomically: to NAME.partial beside NAME, renamed into place
+# only when the step that writes it finished cleanly. While the demo runs, OUT/PARTIAL says so
+# and names the steps still missing; it goes when the last step is done. A demo killed at any
+# point leaves the previous records as they were, its own unfinished ones as *.partial and the
+# OUT/PARTIAL marker. The experiment keeps its own marker, OUT/experiment/PARTIAL.
+#   OUT/workspace.png, workspace.csv      rrr workspace (atomic in rrr and plot_workspace.py)
+#   OUT/logs/rrr-{stage,vision,controller}.log, lcm.lcmlog, moves.txt
+#                                         the live part: process output, every LCM message, moves
+#   OUT/experiment/                       rrr experiment
+# RRR_BUILD (default build) and RRR_OUT (default out) move the build and the records;
+# RRR_DEMO_EXPERIMENT (default: the whole experiment) gives rrr experiment other options.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=out
-mkdir -p "$out"
-bin=build/host/apps
-rrr=build/host/cli/rrr
+out=${RRR_OUT:-out}
+build=${RRR_BUILD:-build}
+logs=$out/logs
+mkdir -p "$out" "$logs"
+bin=$build/host/apps
+rrr=$build/host/cli/rrr
 url='udpm://239.255.76.67:7667?ttl=0'
+started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
 
+# OUT/PARTIAL, rewritten (atomically) as the steps finish: key,value lines like the tools'.
+marker() {
+  {
+    echo "# scripts/demo_run.sh: an unfinished demo. Records it has not finished are NAME.partial;"
+    echo "# the files without .partial are complete (this demo's or an earlier one's)."
+    echo "state,$1"
+    echo "started_utc,$started"
+    echo "pid,$$"
+    echo "missing,$2"
+  } > "$out/PARTIAL.partial"
+  mv -f "$out/PARTIAL.partial" "$out/PARTIAL"
+}
+# Renames NAME.partial to NAME: only for a step that finished cleanly.
+publish() { for f in "$@"; do mv -f "$f.partial" "$f"; done; }
+
+marker running "workspace, live moves (logs/), experiment"
 echo "== the stage: workspace of the theoretical model"
 "$rrr" workspace --model theoretical --phi 0 --out "$out/workspace.png" | grep -E 'inscribed|square_condition'
 
-echo "== starting rrr-stage, rrr-vision, rrr-controller on $url"
+marker running "live moves (logs/), experiment"
+echo "== starting rrr-stage, rrr-vision, rrr-controller on $url (logs in $logs/)"
+names=(lcm rrr-stage rrr-vision rrr-controller)
+files=("$logs/lcm.lcmlog" "$logs/rrr-stage.log" "$logs/rrr-vision.log" "$logs/rrr-controller.log")
 pids=()
-stop() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
-trap stop EXIT
-"$bin/rrr-stage" --lcm-url "$url" --cpu 0 & pids+=($!)
-"$bin/rrr-vision" --lcm-url "$url" --cpu 1 & pids+=($!)
-"$bin/rrr-controller" --lcm-url "$url" --cpu 0 & pids+=($!)
+# SIGTERM to each process, then its exit status: 0 is a clean stop (each flushes and closes).
+stop() {
+  local i rc=0
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  for i in "${!pids[@]}"; do
+    if wait "${pids[$i]}"; then :; else echo "demo: ${names[$i]} did not stop cleanly" >&2; rc=1; fi
+  done
+  pids=()
+  return $rc
+}
+trap 'stop || true' EXIT
+lcm-logger -q --lcm-url="$url" -f "${files[0]}.partial" & pids+=($!)
+"$bin/rrr-stage" --lcm-url "$url" --cpu 0 > "${files[1]}.partial" 2>&1 & pids+=($!)
+"$bin/rrr-vision" --lcm-url "$url" --cpu 1 > "${files[2]}.partial" 2>&1 & pids+=($!)
+"$bin/rrr-controller" --lcm-url "$url" --cpu 0 > "${files[3]}.partial" 2>&1 & pids+=($!)
 sleep 1
 
+: > "$logs/moves.txt.partial"
 for target in "30 60 0" "60 -60 0" "-30 0 0.05"; do
   echo "== rrr move $target (control model modified-1, fuzzy-adaptive PI)"
+  echo "# rrr move $target --model modified-1" >> "$logs/moves.txt.partial"
   # shellcheck disable=SC2086
-  "$rrr" move $target --model modified-1 --lcm-url "$url" --timeout 20 | tr '\n' ' '
+  "$rrr" move $target --model modified-1 --lcm-url "$url" --timeout 20 | tee -a "$logs/moves.txt.partial" | tr '\n' ' '
   echo
 done
+publish "$logs/moves.txt"
 stop
 trap - EXIT
+publish "${files[@]}"
 
+marker running "experiment (see $out/experiment/PARTIAL while it runs)"
 echo "== the paper's experiment: 24 points x 5 control models x 2 controllers, in lockstep"
-"$rrr" experiment --controller both --model all --points paper --out "$out/experiment"
+# shellcheck disable=SC2086
+"$rrr" experiment ${RRR_DEMO_EXPERIMENT:---controller both --model all --points paper} --out "$out/experiment"
+rm -f "$out/PARTIAL"
 echo "demo: pictures in $out/workspace.png and $out/experiment/fig17_theoretical.png,"
 echo "      fig18_modified.png, fig19_fuzzy_pi_trajectory.png, fig20_pi_trajectory.png;"
-echo "      results in $out/experiment/results.csv"
+echo "      results in $out/experiment/results.csv, summary.txt; logs of the live part in $logs/"

@@ -282,7 +282,8 @@ std::string trajectory_csv(const std::vector<system::TruthSample>& samples) {
 // Every file of a run is first complete in DIR/staged.partial/ (CSVs, summary, pictures); the
 // commit renames each into DIR, removes the last run's files this run did not make (a run of
 // fewer models makes fewer pictures), then the rows file and last the marker.
-void commit_staged(const fs::path& stage, const fs::path& dir) {
+// Returns the names put in place.
+std::set<std::string> commit_staged(const fs::path& stage, const fs::path& dir) {
   std::set<std::string> fresh;
   for (const auto& e : fs::directory_iterator(stage)) {
     const std::string name = e.path().filename().string();
@@ -294,6 +295,7 @@ void commit_staged(const fs::path& stage, const fs::path& dir) {
     if (e.is_regular_file() && is_result_file(name) && fresh.count(name) == 0) fs::remove(e.path());
   }
   fs::remove_all(stage);
+  return fresh;
 }
 
 void run_experiment(const ExperimentOpts& o) {
@@ -338,6 +340,7 @@ void run_experiment(const ExperimentOpts& o) {
                "until its files are in place\n", partial.c_str(), o.out.c_str());
   std::size_t finished = 0;
   std::vector<system::ExperimentRecord> records;
+  std::string pictures;
   try {
     records = system::run_experiment(p, [&](int done, int total, const system::ExperimentRecord& r) {
       // Rows as they finish, so an interrupted run keeps what it did (in the .partial file).
@@ -381,20 +384,19 @@ void run_experiment(const ExperimentOpts& o) {
     if (o.plots) run_plot_script("plot_experiment.py", {"--dir", stage.string()});
 
     marker.update("committing", finished);
-    commit_staged(stage, dir);
+    for (const auto& name : commit_staged(stage, dir)) {
+      if (name.size() > 4 && name.compare(name.size() - 4, 4, ".png") == 0) {
+        pictures += (pictures.empty() ? "" : ", ") + name;
+      }
+    }
     std::remove(partial.c_str());
     marker.remove();
   } catch (const std::exception& e) {
     marker.update("failed", finished, e.what());
     throw;
   }
-  if (o.plots) {
-    std::fprintf(stderr, "experiment: results in %s/results.csv and summary.txt, pictures %s/fig17_theoretical.png, "
-                 "fig18_modified.png, fig19_fuzzy_pi_trajectory.png, fig20_pi_trajectory.png\n",
-                 o.out.c_str(), o.out.c_str());
-  } else {
-    std::fprintf(stderr, "experiment: results in %s/results.csv and summary.txt\n", o.out.c_str());
-  }
+  std::fprintf(stderr, "experiment: results in %s/results.csv and summary.txt%s%s\n", o.out.c_str(),
+               pictures.empty() ? "" : ", pictures in it: ", pictures.c_str());
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #     redraw removed, so the directory holds one run's files.
 # Arguments: RRR (the rrr binary).
 set -euo pipefail
+export LC_ALL=C
 rrr=$1
 work=$(mktemp -d)
 dir=$work/ex

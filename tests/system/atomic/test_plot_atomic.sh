@@ -9,6 +9,7 @@
 # draws the unfinished rows into partial_fig*.png only.
 # Arguments: SCRIPTS_DIR. RRR_PYTHON overrides /usr/bin/python3 (it needs matplotlib).
 set -euo pipefail
+export LC_ALL=C
 scripts=$1
 here=$(cd "$(dirname "$0")" && pwd)
 py=${RRR_PYTHON:-/usr/bin/python3}
