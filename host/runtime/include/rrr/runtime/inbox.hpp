@@ -25,8 +25,13 @@ template <class Msg, int64_t (*Stamp)(const Msg&) = published_at<Msg>>
 class Inbox {
  public:
   Inbox(lcm::LCM& lcm, const std::string& channel, std::size_t capacity = 256)
-      : capacity_(capacity) {
+      : lcm_(lcm), capacity_(capacity) {
     sub_ = lcm.subscribe(channel, &Inbox::on_raw, this);
+  }
+  // Unsubscribes: an inbox that goes away before its LCM (a move driver per move) must not be
+  // called for the next message.
+  ~Inbox() {
+    if (sub_ != nullptr) lcm_.unsubscribe(sub_);
   }
   Inbox(const Inbox&) = delete;
   Inbox& operator=(const Inbox&) = delete;
@@ -76,6 +81,7 @@ class Inbox {
     }
   }
 
+  lcm::LCM& lcm_;
   lcm::Subscription* sub_ = nullptr;
   std::size_t capacity_;
   std::deque<Msg> q_;
