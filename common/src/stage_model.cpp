@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
@@ -49,6 +50,21 @@ double read_length(const YAML::Node& parent, const std::string& key, const std::
   return v;
 }
 
+// A misspelt key is refused, not ignored, and so is a key given twice (yaml-cpp keeps the first
+// silently, so the file would not mean what one of its lines says).
+void check_keys(const YAML::Node& map, std::initializer_list<const char*> known, const std::string& source,
+                const std::string& path) {
+  std::set<std::string> seen;
+  for (const auto& kv : map) {
+    if (!kv.first.IsScalar()) fail(source, path + "?", "a field name is not a plain name");
+    const std::string& k = kv.first.Scalar();
+    if (!seen.insert(k).second) fail(source, path + k, "given twice");
+    bool ok = false;
+    for (const char* n : known) ok = ok || k == n;
+    if (!ok) fail(source, path + k, "unknown field");
+  }
+}
+
 }  // namespace
 
 double StageModel::characteristic_length_mm() const {
@@ -93,11 +109,15 @@ StageModel parse_model_yaml(const std::string& yaml_text, const std::string& sou
     throw ModelError("model '" + source + "': not valid YAML: " + e.what());
   }
   if (!root.IsMap()) throw ModelError("model '" + source + "': not a YAML mapping");
+  check_keys(root, {"name", "description", "chains"}, source, "");
   StageModel m;
   const YAML::Node name = root["name"];
   if (!name || !name.IsScalar() || name.Scalar().empty()) fail(source, "name", "missing");
   m.name = name.Scalar();
-  if (const YAML::Node d = root["description"]; d && d.IsScalar()) m.description = d.Scalar();
+  if (const YAML::Node d = root["description"]; d) {
+    if (!d.IsScalar()) fail(source, "description", "not a text");
+    m.description = d.Scalar();
+  }
   const YAML::Node chains = root["chains"];
   if (!chains) fail(source, "chains", "missing");
   if (!chains.IsSequence() || chains.size() != 3) {
@@ -107,6 +127,8 @@ StageModel parse_model_yaml(const std::string& yaml_text, const std::string& sou
     const YAML::Node c = chains[i];
     const std::string path = "chains[" + std::to_string(i + 1) + "].";
     if (!c.IsMap()) fail(source, "chains[" + std::to_string(i + 1) + "]", "not a mapping");
+    check_keys(c, {"a_mm", "b_mm", "h_mm", "d_mm", "alpha_deg", "beta_deg", "zero_offset_deg", "elbow"}, source,
+               path);
     Chain& ch = m.chains[i];
     ch.a_mm = read_length(c, "a_mm", source, path);
     ch.b_mm = read_length(c, "b_mm", source, path);

@@ -1,6 +1,7 @@
 add_executable(rrr_test_common
   test_kinematics.cpp
   test_stage_model.cpp
+  test_model_file_faults.cpp
   test_workspace.cpp
 )
 target_link_libraries(rrr_test_common PRIVATE rrr::common GTest::gtest_main)

@@ -124,13 +124,6 @@ foreach(t ${RRR_FUZZ_TARGETS})
     COMMAND bash ${_runner} ${_fuzz_bin}/${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}
             ${RRR_FUZZ_SECONDS} ${CMAKE_CURRENT_BINARY_DIR}/run/${t})
   set_tests_properties(rrr_fuzz_${t} PROPERTIES LABELS fuzz TIMEOUT 120 ENVIRONMENT RUN_FUZZ_SEED=1)
-  # Open finding, not fixed: OpenCV 4.6's YAML parser never returns on some malformed texts
-  # (no NUL byte needed) that reach it through load_*_calibration; this target finds one within
-  # seconds on most runs. Disabled in ctest (reported as such) until the loaders guard the
-  # parser; scripts/fuzz.sh still runs it.
-  if(t STREQUAL "fuzz_vision_calibration")
-    set_tests_properties(rrr_fuzz_${t} PROPERTIES DISABLED TRUE)
-  endif()
 endforeach()
 # The runner must be able to fail: the canary crashes on its seed.
 add_test(NAME rrr_fuzz_runner_detects_crash

@@ -1,7 +1,9 @@
 // The camera and stage calibration loaders of host/vision on arbitrary files. The first byte
 // picks the loader, the rest is the file (written to a private temporary file, since the loaders
-// take a path). Each loader must return or throw std::runtime_error naming the file; any other
-// exception (an OpenCV one escaping), crash, hang or sanitizer report is a finding.
+// take a path). Each loader must return a calibration that holds what the loaders promise (finite
+// numbers, positive focal lengths, the documented matrix sizes) or throw std::runtime_error naming
+// the file; any other exception, crash, hang or sanitizer report is a finding. (The loaders read
+// with yaml-cpp: OpenCV 4.6's YAML parser hung on texts this target found; see the regress_* seeds.)
 #include <unistd.h>
 
 #include <cmath>
@@ -12,6 +14,8 @@
 #include <exception>
 #include <stdexcept>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "rrr/vision/camera_model.hpp"
 #include "rrr/vision/stage_calibration.hpp"
@@ -43,13 +47,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     if (camera) {
       const rrr::vision::CameraCalibration c = rrr::vision::load_camera_calibration(path);
-      // The loader's documented check.
       if (c.image_width <= 0 || c.image_height <= 0 || !(c.fx_px > 0) || !(c.fy_px > 0)) {
         finding("load_camera_calibration accepted", "a non-positive image size or focal length");
       }
+      bool finite = std::isfinite(c.fx_px) && std::isfinite(c.fy_px) && std::isfinite(c.cx_px) &&
+                    std::isfinite(c.cy_px) && std::isfinite(c.avg_reprojection_error_px) &&
+                    std::isfinite(c.gain_e_per_dn);
+      for (double d : c.dist) finite = finite && std::isfinite(d);
+      if (!finite) finding("load_camera_calibration accepted", "a number that is not finite");
     } else {
       const rrr::vision::StageCalibration s = rrr::vision::load_stage_calibration(path);
-      (void)s;
+      if (!s.pixel_to_stage.allFinite() || !s.homography.allFinite())
+        finding("load_stage_calibration accepted", "a transform that is not finite");
+      if (s.marker_layout_mm.size() < 2) finding("load_stage_calibration accepted", "fewer than 2 markers");
+      for (const auto& m : s.marker_layout_mm)
+        if (!m.allFinite()) finding("load_stage_calibration accepted", "a marker that is not finite");
     }
   } catch (const std::runtime_error& e) {
     if (std::string(e.what()).find(path) == std::string::npos) {

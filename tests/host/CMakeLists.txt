@@ -6,3 +6,16 @@ target_compile_definitions(rrr_test_cli PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
 add_dependencies(rrr_test_cli rrr)
 rrr_strict(rrr_test_cli)
 gtest_discover_tests(rrr_test_cli DISCOVERY_TIMEOUT 30)
+
+# The processes refuse bad model and calibration files at start-up (exit non-zero, the file and
+# the field named): rrr-controller, rrr-vision and the `rrr` commands that read these files.
+if(TARGET rrr-controller AND TARGET rrr-vision)
+  add_executable(rrr_test_bad_files test_bad_files.cpp)
+  target_link_libraries(rrr_test_bad_files PRIVATE GTest::gtest_main)
+  target_compile_definitions(rrr_test_bad_files PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
+                                                        RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>"
+                                                        RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>")
+  add_dependencies(rrr_test_bad_files rrr rrr-controller rrr-vision)
+  rrr_strict(rrr_test_bad_files)
+  gtest_discover_tests(rrr_test_bad_files DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180)
+endif()

@@ -6,8 +6,12 @@ add_executable(rrr_test_vision
   test_bad_frames.cpp
   test_calibration.cpp
   test_frame_source.cpp
+  test_calibration_files.cpp
 )
 target_link_libraries(rrr_test_vision PRIVATE rrr::vision rrr::common GTest::gtest_main)
+# The calibration-file tests also replay the fuzz target's seeds (regressions included).
+target_compile_definitions(rrr_test_vision PRIVATE
+  RRR_FUZZ_CALIBRATION_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_vision_calibration")
 rrr_strict(rrr_test_vision)
 gtest_discover_tests(rrr_test_vision DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
