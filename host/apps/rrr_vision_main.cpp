@@ -14,17 +14,22 @@ int main(int argc, char** argv) {
   std::string camera_file, stage_file, source = "synthetic";
   std::vector<std::string> images;
   bool no_track = false;
+  std::string scene_channel = rrr::channels::kSimScene, pose_channel = rrr::channels::kPose;
   app.add_option("--camera", camera_file, "Camera calibration (OpenCV YAML); default: the synthetic camera's");
   app.add_option("--stage", stage_file, "Stage calibration (OpenCV YAML); default: the synthetic scene's");
   app.add_option("--source", source, "synthetic | video:PATH | device:/dev/videoN | files")
       ->capture_default_str();
   app.add_option("--images", images, "Image files, with --source files");
   app.add_flag("--no-track", no_track, "Measure every frame over the whole frame");
+  app.add_option("--scene-channel", scene_channel, "Channel of the synthetic camera's scenes")->capture_default_str();
+  app.add_option("--pose-channel", pose_channel, "Channel the poses are published on")->capture_default_str();
   return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
     auto p = rrr::vision_service::default_sim_params();
     if (!camera_file.empty()) p.model.camera = rrr::vision::load_camera_calibration(camera_file);
     if (!stage_file.empty()) p.model.stage = rrr::vision::load_stage_calibration(stage_file);
     p.track = !no_track;
+    p.scene_channel = scene_channel;
+    p.pose_channel = pose_channel;
     if (!common.lockstep) p.wall_clock_us = rrr::runtime::wall_clock_us;
     if (source == "synthetic") return std::make_unique<rrr::vision_service::VisionNode>(lcm, p);
     std::unique_ptr<rrr::vision::FrameSource> src;

@@ -2,5 +2,5 @@
 add_library(rrr_controller_node src/controller_node.cpp)
 add_library(rrr::controller_node ALIAS rrr_controller_node)
 target_include_directories(rrr_controller_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rrr_controller_node PUBLIC rrr::core rrr::runtime)
+target_link_libraries(rrr_controller_node PUBLIC rrr::core rrr::runtime rrr::common)
 rrr_strict(rrr_controller_node)

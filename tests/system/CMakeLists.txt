@@ -6,7 +6,7 @@ gtest_discover_tests(rrr_test_system DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
 # Loopback tests: the real processes, each in its own OS process, inside a private network
 # namespace that the test creates (in_netns.sh). Not discovered per test: the namespace wraps
 # the whole binary.
-add_executable(rrr_test_loopback test_loopback.cpp)
+add_executable(rrr_test_loopback test_loopback.cpp test_faults.cpp)
 target_link_libraries(rrr_test_loopback PRIVATE rrr::system GTest::gtest_main)
 target_compile_definitions(rrr_test_loopback PRIVATE
   RRR_STAGE_BIN="$<TARGET_FILE:rrr-stage>" RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
@@ -15,17 +15,21 @@ add_dependencies(rrr_test_loopback rrr-stage rrr-vision rrr-controller)
 rrr_strict(rrr_test_loopback)
 # ctest name -> gtest name. Each runs alone (RUN_SERIAL): the processes are pinned to both cores.
 set(loopback_tests
-  lockstep_across_processes_equals_one_process LockstepAcrossProcessesEqualsOneProcess
-  real_clock_move_and_latency RealClockMoveAndMeasurementLatency
-  fault_malformed_traffic_dropped_counted MalformedTrafficIsDroppedCountedAndNeverMoves
-  fault_vision_killed_mid_move VisionKilledMidMoveHoldsThenResumesWithoutAJump
-  fault_stage_killed_feedback_gap StageKilledControllerSeesTheFeedbackGapAndStops
-  fault_controller_restarted ControllerRestartedStartsFromTheEncodersAndWaits)
+  lockstep_across_processes_equals_one_process Loopback.LockstepAcrossProcessesEqualsOneProcess
+  real_clock_move_and_latency Loopback.RealClockMoveAndMeasurementLatency
+  fault_malformed_traffic_dropped_counted Loopback.MalformedTrafficIsDroppedCountedAndNeverMoves
+  fault_vision_killed_mid_move Loopback.VisionKilledMidMoveHoldsThenResumesWithoutAJump
+  fault_stage_killed_feedback_gap Loopback.StageKilledControllerSeesTheFeedbackGapAndStops
+  fault_controller_restarted Loopback.ControllerRestartedStartsFromTheEncodersAndWaits
+  fault_poses_dropped_delayed_duplicated_reordered Faults.DroppedDelayedDuplicatedReorderedPosesAreRefusedAndTheMoveConverges
+  fault_one_marker_hidden_stray_reflections Faults.OneMarkerHiddenAndStrayReflectionsGiveFlaggedPosesAndNoWrongOne
+  fault_markers_hidden_controller_gives_up Faults.TwoOrThreeMarkersHiddenTheControllerWaitsThenGivesUp
+  fault_requests_breaking_a_bound_refused Faults.RequestsBreakingABoundAreRefusedBeforeAnyMotion)
 while(loopback_tests)
   list(POP_FRONT loopback_tests name gtest)
   add_test(NAME loopback.${name}
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
-                   --gtest_filter=Loopback.${gtest})
+                   --gtest_filter=${gtest})
   set_tests_properties(loopback.${name} PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 endwhile()
 

@@ -1,8 +1,12 @@
 #include "rrr/controller/controller_node.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 
+#include "rrr/core/host_convert.hpp"
 #include "rrr/core/kinematics.hpp"
+#include "rrr/kinematics.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr_msgs/servo_setpoint_t.hpp"
 #include "rrr_msgs/sim_ack_t.hpp"
@@ -130,6 +134,69 @@ ControllerNode::ControllerNode(lcm::LCM& lcm, const ControllerNodeParams& p)
   core::PreparedModel pm;
   core::prepare_model(p.initial_model, pm);
   core::init(st_, pm, p.fuzzy_params);
+  model_double_ = core::host::to_double(p.initial_model);
+}
+
+void ControllerNode::note_refusal(int32_t request_id, int8_t reason, int8_t limit, int8_t chain, int32_t value) {
+  refused_request_id_ = request_id;
+  refused_reason_ = reason;
+  refused_limit_ = limit;
+  refused_chain_ = chain;
+  refused_value_ = value;
+  ++rejected_;
+  force_status_ = true;
+}
+
+bool ControllerNode::refuse(const rrr_msgs::move_request_t& m, const core::PoseFx& target) {
+  using S = rrr_msgs::controller_status_t;
+  using M = rrr_msgs::move_request_t;
+  if (m.command != M::COMMAND_MOVE || (m.controller != M::CONTROLLER_FUZZY_PI && m.controller != M::CONTROLLER_PI)) {
+    note_refusal(m.request_id, S::REASON_BAD_REQUEST, S::LIMIT_COMMAND, 0, m.command);
+    return true;
+  }
+  // Zero asks for the default; anything else must be a sane tolerance or limit.
+  if (m.tolerance_xy_nm < 0 || m.tolerance_xy_nm > p_.max_tolerance_xy_nm) {
+    note_refusal(m.request_id, S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE, 0, m.tolerance_xy_nm);
+    return true;
+  }
+  if (m.tolerance_phi_nrad < 0 || m.tolerance_phi_nrad > p_.max_tolerance_phi_nrad) {
+    note_refusal(m.request_id, S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE, 0, m.tolerance_phi_nrad);
+    return true;
+  }
+  if (m.max_adjustments < 0 || m.max_adjustments > p_.max_adjustments_limit) {
+    note_refusal(m.request_id, S::REASON_BAD_REQUEST, S::LIMIT_ADJUSTMENTS, 0, m.max_adjustments);
+    return true;
+  }
+  // Reach, in the core's own fixed-point IK: what the cycle would compute.
+  const core::IkFx ik = core::inverse_kinematics(st_.model, target);
+  if (ik.status != core::IkStatus::ok) {
+    note_refusal(m.request_id, S::REASON_UNREACHABLE, S::LIMIT_REACH, ik.chain, 0);
+    return true;
+  }
+  // Conditioning, with the same model in double: a chain nearly stretched or folded (serial
+  // singularity: the elbow sine), then the homogeneous Jacobian's condition number (either kind).
+  int worst = 0;
+  double worst_sine = 2;
+  for (int i = 0; i < 3; ++i) {
+    const double sine = std::abs(static_cast<double>(ik.elbow_nm[i])) / static_cast<double>(st_.model.chains[i].a_nm);
+    if (sine < worst_sine) {
+      worst_sine = sine;
+      worst = i + 1;
+    }
+  }
+  if (worst_sine < p_.min_elbow_sine) {
+    note_refusal(m.request_id, S::REASON_SINGULAR, S::LIMIT_ELBOW, static_cast<int8_t>(worst),
+                 static_cast<int32_t>(std::lround(worst_sine * 1000)));
+    return true;
+  }
+  const rrr::IkResult r = rrr::inverse_kinematics(model_double_, core::host::to_double(target));
+  const double cond = r.status == rrr::IkStatus::unreachable ? INFINITY : r.condition;
+  if (!(cond <= p_.max_condition)) {
+    note_refusal(m.request_id, S::REASON_SINGULAR, S::LIMIT_CONDITION, 0,
+                 std::isfinite(cond) ? static_cast<int32_t>(std::min(cond * 1000, 2.0e9)) : INT32_MAX);
+    return true;
+  }
+  return false;
 }
 
 int8_t ControllerNode::id() const { return rrr_msgs::sim_ack_t::NODE_CONTROLLER; }
@@ -179,24 +246,11 @@ void ControllerNode::tick(int64_t t_us) {
       in.command.kind = core::CommandKind::stop;
       return;
     }
-    if (m.command != M::COMMAND_MOVE ||
-        (m.controller != M::CONTROLLER_FUZZY_PI && m.controller != M::CONTROLLER_PI)) {
-      ++dropped_;
-      return;
-    }
     // A repeat of the request being served (the sender retries over UDP) changes nothing.
     if (m.request_id != 0 && m.request_id == request_id_ && busy()) return;
-    // A target the model cannot reach is refused here, before it can end the cycle in flight.
+    // A request that breaks a bound is refused here, before it can end the cycle in flight.
     const core::PoseFx target{m.x_nm, m.y_nm, bam_from_nrad(m.phi_nrad)};
-    const core::IkFx ik = core::inverse_kinematics(st_.model, target);
-    if (ik.status != core::IkStatus::ok) {
-      refused_request_id_ = m.request_id;
-      refused_reason_ = rrr_msgs::controller_status_t::REASON_UNREACHABLE;
-      refused_chain_ = ik.chain;
-      ++rejected_;
-      force_status_ = true;
-      return;
-    }
+    if (refuse(m, target)) return;
     pending_params_ = m.controller == M::CONTROLLER_PI ? p_.pi_params : p_.fuzzy_params;
     if (m.tolerance_xy_nm > 0) {
       pending_params_.threshold_x_nm = m.tolerance_xy_nm;
@@ -233,7 +287,7 @@ void ControllerNode::tick(int64_t t_us) {
       return;
     }
     if (m.status == P::STATUS_NO_POSE || (m.status != P::STATUS_OK && m.status != P::STATUS_TWO_MARKERS) ||
-        m.utime <= last_pose_capture_us_ || m.utime > t_us) {
+        m.utime <= last_pose_capture_us_ || m.utime > t_us || t_us - m.utime > p_.meas_max_age_us) {
       // Order by capture stamp, not by sequence number: a restarted vision service counts
       // from 1 again, but its frames are newer.
       ++rejected_;
@@ -252,6 +306,7 @@ void ControllerNode::tick(int64_t t_us) {
 
   const uint16_t adj_before = out_.adjustments;
   out_ = core::step(st_, in);
+  if (out_.model_update == core::ReplaceStatus::accepted) model_double_ = core::host::to_double(pending_model_);
   // Every accepted measurement enters the step (the watchdog's freshness, the evaluation when
   // one is due): this setpoint is the first computed with it.
   if (in.has_measurement) last_used_capture_us_ = static_cast<int64_t>(in.measurement.t_capture_us);
@@ -304,6 +359,8 @@ void ControllerNode::publish_status(int64_t t_us) {
   s.refused_request_id = refused_request_id_;
   s.refused_reason = refused_reason_;
   s.refused_chain = refused_chain_;
+  s.refused_limit = refused_limit_;
+  s.refused_value = refused_value_;
   s.messages_dropped = dropped_ + static_cast<int32_t>(enc_.undecodable() + pose_.undecodable() +
                                                        move_.undecodable() + model_.undecodable());
   lcm_.publish(channels::kStatus, &s);

@@ -1,5 +1,6 @@
 #include "rrr/vision_service/vision_node.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "rrr/runtime/channels.hpp"
@@ -51,7 +52,7 @@ rrr_msgs::pose_measurement_t to_message(const vision::Measurement& m, int64_t ca
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p)
     : lcm_(lcm),
       p_(std::move(p)),
-      scenes_(std::make_unique<runtime::Inbox<rrr_msgs::camera_scene_t>>(lcm, channels::kSimScene, 8)) {}
+      scenes_(std::make_unique<runtime::Inbox<rrr_msgs::camera_scene_t>>(lcm, p_.scene_channel, 8)) {}
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision::FrameSource> source)
     : lcm_(lcm), p_(std::move(p)), source_(std::move(source)) {}
@@ -90,6 +91,7 @@ void VisionNode::tick(int64_t t_us) {
 void VisionNode::measure_scene(const rrr_msgs::camera_scene_t& s, int64_t t_us) {
   const Pose truth{s.x_mm, s.y_mm, s.phi_rad};
   const auto seed = static_cast<uint64_t>(s.noise_seed);
+  apply_occlusions(s);
   const cv::Size size(p_.scene.camera.image_width, p_.scene.camera.image_height);
   const int type = p_.scene.sensor.bit_depth == 16 ? CV_16UC1 : CV_8UC1;
   if (frame_.size() != size || frame_.type() != type) frame_ = cv::Mat::zeros(size, type);
@@ -126,6 +128,32 @@ void VisionNode::measure_scene(const rrr_msgs::camera_scene_t& s, int64_t t_us) 
   publish(m, p_.wall_clock_us ? frame_ready_us : s.utime, t_us);
 }
 
+// What the scene says is in front of the camera besides the LEDs: occluded markers and stray
+// reflections, on top of those of the configuration (kept in base_hidden_ / base_strays_).
+void VisionNode::apply_occlusions(const rrr_msgs::camera_scene_t& s) {
+  if (!have_base_) {
+    base_hidden_ = p_.scene.scene.hidden_markers;
+    base_strays_ = p_.scene.scene.strays;
+    have_base_ = true;
+  }
+  vision::SceneModel& sc = p_.scene.scene;
+  sc.hidden_markers = base_hidden_;
+  sc.strays = base_strays_;
+  for (int i = 0; i < 7; ++i) {
+    if ((s.hidden_markers >> i) & 1) sc.hidden_markers.push_back(i);
+  }
+  const int n = std::clamp<int>(s.strays, 0, rrr_msgs::camera_scene_t::MAX_STRAYS);
+  for (int k = 0; k < n; ++k) {
+    if (!std::isfinite(s.stray_x_mm[k]) || !std::isfinite(s.stray_y_mm[k])) continue;
+    vision::StrayBlob b;
+    const Eigen::Vector2d uv = vision::stage_to_image(p_.scene, Eigen::Vector2d(s.stray_x_mm[k], s.stray_y_mm[k]));
+    b.u_px = uv.x();
+    b.v_px = uv.y();
+    b.angle_rad = 0.7 * k;
+    sc.strays.push_back(b);
+  }
+}
+
 void VisionNode::render_sparse(const Pose& truth, uint64_t seed) {
   const vision::SensorModel& sn = p_.scene.sensor;
   // The expected background level, quantised as the renderer does (no vignetting here).
@@ -147,7 +175,7 @@ void VisionNode::publish(const vision::Measurement& m, int64_t capture_us, int64
   last_ = m;
   const int64_t now = p_.wall_clock_us ? p_.wall_clock_us() : t_us;
   const auto msg = to_message(m, capture_us, ++seq_, now - capture_us);
-  lcm_.publish(channels::kPose, &msg);
+  lcm_.publish(p_.pose_channel, &msg);
 }
 
 }  // namespace rrr::vision_service

@@ -68,6 +68,25 @@ inline ModelFx to_fixed(const rrr::StageModel& m) {
   return f;
 }
 
+// Back to the double model (the host's checks of what the core will do, e.g. conditioning).
+inline rrr::StageModel to_double(const ModelFx& f) {
+  rrr::StageModel m;
+  m.name = "control model (fixed point)";
+  for (unsigned i = 0; i < 3; ++i) {
+    const ChainFx& c = f.chains[i];
+    rrr::Chain& o = m.chains[i];
+    o.a_mm = mm_from_nm(c.a_nm);
+    o.b_mm = mm_from_nm(c.b_nm);
+    o.h_mm = mm_from_nm(c.h_nm);
+    o.d_mm = mm_from_nm(c.d_nm);
+    o.alpha_rad = rad_from_bam(c.alpha);
+    o.beta_rad = rad_from_bam(c.beta);
+    o.zero_offset_rad = rad_from_bam(c.zero_offset);
+    o.elbow = c.elbow;
+  }
+  return m;
+}
+
 // Joint angle a - b in encoder counts (2^24 per turn), shortest way round. b is rounded to
 // bam first: that adds at most 0.5 bam = 0.002 count to the figure.
 inline double counts_between(Bam32 a, double b_rad) {

@@ -9,6 +9,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "rrr/core/controller.hpp"
+#include "rrr/stage_model.hpp"
 #include "rrr/runtime/inbox.hpp"
 #include "rrr/runtime/node.hpp"
 #include "rrr_msgs/control_model_t.hpp"
@@ -32,6 +33,15 @@ struct ControllerNodeParams {
   // No encoder feedback for this long: stop. 50 servo periods: a process on a general-purpose
   // kernel can be descheduled for tens of ms; an MCU shell would use 2-3 periods.
   int64_t feedback_timeout_us = 50000;
+  // Measurements captured longer ago than this when they arrive are stale and refused (a
+  // delayed frame); a gap in fresh ones is the core's watchdog's business.
+  int64_t meas_max_age_us = 70000;
+  // Bounds on a move request; outside them it is refused with the limit, never clipped.
+  double max_condition = 100.0;            // Jacobian conditioning at the target (kinematics.hpp)
+  double min_elbow_sine = 0.05;            // sin of each chain's elbow angle at the target
+  int32_t max_tolerance_xy_nm = 1000000;   // 1 mm
+  int32_t max_tolerance_phi_nrad = 10000000;  // 10 mrad
+  int16_t max_adjustments_limit = 100;
   core::ModelFx initial_model{};          // the model in the controller's flash
   // Gains for each controller; the move request picks one.
   core::ControllerParams fuzzy_params{};
@@ -55,6 +65,9 @@ class ControllerNode : public runtime::Node {
 
  private:
   void publish_status(int64_t t_us);
+  // Why a move request must be refused before it touches the cycle; false if it may run.
+  bool refuse(const rrr_msgs::move_request_t& m, const core::PoseFx& target);
+  void note_refusal(int32_t request_id, int8_t reason, int8_t limit, int8_t chain, int32_t value);
 
   lcm::LCM& lcm_;
   ControllerNodeParams p_;
@@ -86,7 +99,9 @@ class ControllerNode : public runtime::Node {
   core::ControllerParams pending_params_{};
   core::PoseFx first_error_{};
   int32_t refused_request_id_ = 0;
-  int8_t refused_reason_ = 0, refused_chain_ = 0;
+  int8_t refused_reason_ = 0, refused_chain_ = 0, refused_limit_ = 0;
+  int32_t refused_value_ = 0;
+  rrr::StageModel model_double_{};       // the core's model, for the conditioning check
   bool force_status_ = false;
   bool have_first_error_ = false;
 };

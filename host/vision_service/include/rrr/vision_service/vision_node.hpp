@@ -6,9 +6,12 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "rrr/runtime/channels.hpp"
 #include "rrr/runtime/inbox.hpp"
 #include "rrr/runtime/node.hpp"
 #include "rrr/vision/frame_source.hpp"
@@ -32,6 +35,10 @@ struct VisionNodeParams {
   // Wall clock for real-time runs (capture stamp when a frame arrives, processing time);
   // empty in lockstep, where both follow the simulated clock.
   std::function<int64_t()> wall_clock_us;
+  // Channels: the synthetic camera's scenes in, poses out. Renamed to put something between the
+  // service and the rest (a recorder, a fault-injection proxy in the tests).
+  std::string scene_channel = channels::kSimScene;
+  std::string pose_channel = channels::kPose;
 };
 
 // Default parameters for the simulated system: the synthetic camera of the paper's scene and
@@ -60,6 +67,7 @@ class VisionNode : public runtime::Node {
  private:
   void measure_scene(const rrr_msgs::camera_scene_t& s, int64_t t_us);
   void render_sparse(const Pose& truth, uint64_t seed);
+  void apply_occlusions(const rrr_msgs::camera_scene_t& s);
   void publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us);
 
   lcm::LCM& lcm_;
@@ -71,6 +79,9 @@ class VisionNode : public runtime::Node {
   cv::Mat frame_;
   int64_t seq_ = 0;
   uint64_t frames_ = 0, skipped_ = 0;
+  bool have_base_ = false;
+  std::vector<int> base_hidden_;
+  std::vector<vision::StrayBlob> base_strays_;
 };
 
 }  // namespace rrr::vision_service
