@@ -30,6 +30,8 @@
 #include "rrr_msgs/controller_status_t.hpp"
 #include "rrr_msgs/pose_measurement_t.hpp"
 #include "rrr_msgs/stage_truth_t.hpp"
+#include "rrr_msgs/camera_scene_t.hpp"
+#include <cmath>
 #include <random>
 
 namespace rrr::system {
@@ -120,6 +122,15 @@ TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
   std::mt19937 rng(7);
   int64_t t = 0;
   int junk = 0;
+  std::vector<int64_t> nan_scenes;
+  struct PoseProbe {
+    std::vector<rrr_msgs::pose_measurement_t> poses;
+    void on(const lcm::ReceiveBuffer* rb, const std::string&) {
+      rrr_msgs::pose_measurement_t m;
+      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) poses.push_back(m);
+    }
+  } poses;
+  lcm.subscribe(channels::kPose, &PoseProbe::on, &poses);
   while (!driver.done() && t < 30000000) {
     t += runtime::kBasePeriodUs;
     if ((t / 1000) % 5 == 0) {
@@ -158,6 +169,16 @@ TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
       m.markers = 3;
       lcm.publish(channels::kPose, &m);
     }
+    if ((t / 1000) % 89 == 0) {  // a scene (the only doubles on the bus) with NaN or Inf
+      rrr_msgs::camera_scene_t m{};
+      m.utime = t - 1;
+      m.seq = 2000000 + t;
+      m.x_mm = (t / 1000) % 2 ? std::nan("") : 0.0;
+      m.y_mm = (t / 1000) % 2 ? 0.0 : INFINITY;
+      m.phi_rad = std::nan("");
+      lcm.publish(channels::kSimScene, &m);
+      nan_scenes.push_back(m.utime);
+    }
     if (t == 300000) {  // a valid request to a target 5 m away
       rrr_msgs::move_request_t m{};
       m.utime = t;
@@ -186,6 +207,16 @@ TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
   EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
   EXPECT_LT(std::abs(r.final_error_y_um), 10.0);
   EXPECT_GT(probe.last.messages_dropped, 0);
+  // No pose came out of a NaN scene; the vision service measured on.
+  int from_nan = 0, measured = 0;
+  for (const auto& m : poses.poses) {
+    if (std::find(nan_scenes.begin(), nan_scenes.end(), m.utime) != nan_scenes.end()) ++from_nan;
+    if (m.seq < 1000000 && m.status == rrr_msgs::pose_measurement_t::STATUS_OK) ++measured;
+  }
+  std::printf("%zu NaN/Inf scenes sent: %d poses from them, %d poses measured\n", nan_scenes.size(), from_nan, measured);
+  EXPECT_GT(nan_scenes.size(), 10u);
+  EXPECT_EQ(from_nan, 0);
+  EXPECT_GT(measured, 20);
   EXPECT_EQ(probe.last.refused_request_id, 99);
   EXPECT_EQ(probe.last.refused_reason, rrr_msgs::controller_status_t::REASON_UNREACHABLE);
   master.stop();

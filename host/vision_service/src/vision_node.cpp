@@ -70,7 +70,14 @@ void VisionNode::tick(int64_t t_us) {
       newest = s;
       have = true;
     });
-    if (have) measure_scene(newest, t_us);
+    if (!have) return;
+    // A scene that is not a pose (NaN, Inf, metres away) is a bad message, not a frame.
+    if (!std::isfinite(newest.x_mm) || !std::isfinite(newest.y_mm) || !std::isfinite(newest.phi_rad) ||
+        std::abs(newest.x_mm) > 500 || std::abs(newest.y_mm) > 500 || std::abs(newest.phi_rad) > 10) {
+      ++scenes_refused_;
+      return;
+    }
+    measure_scene(newest, t_us);
     return;
   }
   if (source_) {

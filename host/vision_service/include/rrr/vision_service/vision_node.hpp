@@ -62,6 +62,7 @@ class VisionNode : public runtime::Node {
 
   uint64_t frames() const { return frames_; }
   uint64_t scenes_skipped() const { return skipped_; }
+  uint64_t scenes_refused() const { return scenes_refused_; }  // not finite or absurd
   const vision::Measurement& last() const { return last_; }
 
  private:
@@ -78,7 +79,7 @@ class VisionNode : public runtime::Node {
   vision::Measurement last_;
   cv::Mat frame_;
   int64_t seq_ = 0;
-  uint64_t frames_ = 0, skipped_ = 0;
+  uint64_t frames_ = 0, skipped_ = 0, scenes_refused_ = 0;
   bool have_base_ = false;
   std::vector<int> base_hidden_;
   std::vector<vision::StrayBlob> base_strays_;
