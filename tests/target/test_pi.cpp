@@ -108,6 +108,39 @@ TEST(Pi, ExtremeErrorsSaturateAndDoNotWindUp) {
   }
 }
 
+// Gains at the edges of Q16.16 (raw INT32_MAX ~ 32768, INT32_MIN = -32768) against errors at
+// the edges of int32: every product and sum saturates to the limits, none wraps to the other sign.
+TEST(Pi, GainsAndErrorsAtTheirFormatLimitsSaturateWithTheRightSign) {
+  EXPECT_EQ(core::mul_q16_sat(INT64_MAX, core::Q16::from_raw(INT32_MAX)), (int64_t{1} << 47) - 1);
+  EXPECT_EQ(core::mul_q16_sat(INT64_MIN, core::Q16::from_raw(INT32_MAX)), -((int64_t{1} << 47) - 1));
+  EXPECT_EQ(core::mul_q16_sat(INT64_MAX, core::Q16::from_raw(INT32_MIN)), -((int64_t{1} << 47) - 1));
+  EXPECT_EQ(core::mul_q16_sat(INT32_MIN, core::Q16::from_raw(INT32_MIN)), int64_t{1} << 46);  // exact: 2^62 / 2^16
+  EXPECT_EQ(add_sat(core::Q16::from_raw(INT32_MAX), core::Q16::from_int(1)).raw(), INT32_MAX);
+  EXPECT_EQ(add_sat(core::Q16::from_raw(INT32_MIN), core::Q16::from_int(-1)).raw(), INT32_MIN);
+  EXPECT_EQ(core::Q16::ratio(INT64_MAX, 1).raw(), INT32_MAX);
+  EXPECT_EQ(core::Q16::ratio(INT64_MIN, 1).raw(), INT32_MIN);
+  for (core::PiMode mode : {core::PiMode::conventional, core::PiMode::fuzzy}) {
+    core::AxisGains g = gains_nm();
+    g.kp0 = g.kp_max = g.ki0 = g.ki_max = core::Q16::from_raw(INT32_MAX);
+    g.kp_min = g.ki_min = core::Q16::from_int(0);
+    g.u_limit = INT32_MAX;
+    g.integral_limit = INT64_MAX;
+    for (int32_t e : {INT32_MAX, INT32_MIN, INT32_MAX - 1, INT32_MIN + 1, 1, -1}) {
+      core::AxisState s;
+      for (int k = 0; k < 5; ++k) {
+        const int32_t u = core::pi_update(s, g, mode, e, INT32_MAX);
+        EXPECT_EQ(u > 0, e > 0) << "e " << e << " step " << k << ": u " << u;
+        EXPECT_EQ(u < 0, e < 0) << "e " << e << " step " << k << ": u " << u;
+        if (std::abs(int64_t{e}) > 1000) {
+          EXPECT_GE(std::abs(int64_t{u}), int64_t{INT32_MAX}) << "not saturated: e " << e << ", u " << u;
+        }
+        // Anti-windup may hold the sum (at zero here); it never takes the opposite sign.
+        EXPECT_FALSE(e > 0 ? s.e_sum < 0 : s.e_sum > 0) << "the sum wrapped: " << s.e_sum;
+      }
+    }
+  }
+}
+
 TEST(Pi, IntegralClampHolds) {
   core::AxisGains g = gains_nm();
   g.u_limit = INT32_MAX;  // only the integral clamp acts
