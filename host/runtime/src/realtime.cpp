@@ -58,6 +58,9 @@ RealtimeStats run_realtime(lcm::LCM& lcm, Node& node, const RealtimeOptions& o) 
     if (late_us > period) {
       ++st.late;
       st.missed_periods += late_us / period;
+      int b = 0;
+      while (b < kLateBuckets - 1 && late_us >= kLateEdgesUs[b]) ++b;
+      ++st.late_hist[b];
       next = now;  // skip missed ticks rather than bursting
     }
     node.tick(next);
@@ -76,14 +79,19 @@ int64_t run_realtime(lcm::LCM& lcm, Node& node, int64_t duration_us) {
 }
 
 std::string format_stats(const RealtimeStats& s) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "realtime: period_us=%lld ticks=%lld extra_ticks=%lld late=%lld missed_periods=%lld "
-                "max_late_us=%lld run_s=%.1f",
-                static_cast<long long>(s.period_us), static_cast<long long>(s.ticks),
-                static_cast<long long>(s.extra_ticks), static_cast<long long>(s.late),
-                static_cast<long long>(s.missed_periods), static_cast<long long>(s.max_late_us),
-                static_cast<double>(s.run_us) * 1e-6);
+  char buf[512];
+  int n = std::snprintf(buf, sizeof buf,
+                        "realtime: period_us=%lld ticks=%lld extra_ticks=%lld late=%lld missed_periods=%lld "
+                        "max_late_us=%lld late_hist_us=",
+                        static_cast<long long>(s.period_us), static_cast<long long>(s.ticks),
+                        static_cast<long long>(s.extra_ticks), static_cast<long long>(s.late),
+                        static_cast<long long>(s.missed_periods), static_cast<long long>(s.max_late_us));
+  for (int b = 0; b < kLateBuckets; ++b) {
+    const std::string edge = b < kLateBuckets - 1 ? std::to_string(kLateEdgesUs[b]) : "inf";
+    n += std::snprintf(buf + n, sizeof buf - static_cast<size_t>(n), "%s%s:%lld", b ? "," : "", edge.c_str(),
+                       static_cast<long long>(s.late_hist[b]));
+  }
+  std::snprintf(buf + n, sizeof buf - static_cast<size_t>(n), " run_s=%.1f", static_cast<double>(s.run_us) * 1e-6);
   return buf;
 }
 

@@ -21,12 +21,19 @@ int64_t published_at(const Msg& m) {
   return m.utime;
 }
 
+// LCM queues what its receive thread has read until handle() dispatches it, 30 messages a
+// subscription by default, and drops the NEWEST beyond that: after a scheduling stall of 15 ms
+// a 2 kHz stream would lose the very messages a node wants. This bound (2 s at 2 kHz) makes
+// the inbox, which drops the oldest and counts them, the only place where anything is dropped.
+inline constexpr int kLcmQueueMessages = 4096;
+
 template <class Msg, int64_t (*Stamp)(const Msg&) = published_at<Msg>>
 class Inbox {
  public:
   Inbox(lcm::LCM& lcm, const std::string& channel, std::size_t capacity = 256)
       : lcm_(lcm), capacity_(capacity) {
     sub_ = lcm.subscribe(channel, &Inbox::on_raw, this);
+    sub_->setQueueCapacity(kLcmQueueMessages);
   }
   // Unsubscribes: an inbox that goes away before its LCM (a move driver per move) must not be
   // called for the next message.

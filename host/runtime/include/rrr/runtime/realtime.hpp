@@ -24,6 +24,10 @@ struct RealtimeOptions {
   int64_t duration_us = 0;            // stop after this long (0: until signalled)
 };
 
+// Upper edges (us) of the buckets of the lateness histogram; the last bucket is open.
+inline constexpr int64_t kLateEdgesUs[] = {2000, 4000, 8000, 16000, 32000, 48000, 64000, 96000, 128000, 256000};
+inline constexpr int kLateBuckets = static_cast<int>(sizeof kLateEdgesUs / sizeof kLateEdgesUs[0]) + 1;
+
 // What the clock did, for the exit report (and the load test, which reads that report).
 struct RealtimeStats {
   int64_t period_us = 0;
@@ -32,6 +36,8 @@ struct RealtimeStats {
   int64_t late = 0;           // periodic ticks that started more than one period late
   int64_t missed_periods = 0; // periods skipped after those late ticks
   int64_t max_late_us = 0;    // the worst start delay of a periodic tick
+  // Late ticks by start delay: [period, 2 ms), [2, 4 ms), ... [256 ms, inf) (kLateEdgesUs).
+  int64_t late_hist[kLateBuckets] = {};
   int64_t run_us = 0;
 };
 
@@ -41,7 +47,7 @@ RealtimeStats run_realtime(lcm::LCM& lcm, Node& node, const RealtimeOptions& o);
 int64_t run_realtime(lcm::LCM& lcm, Node& node, int64_t duration_us = 0);
 
 // One line, stable format (tests parse it): "realtime: period_us=500 ticks=... extra_ticks=...
-// late=... missed_periods=... max_late_us=... run_s=...".
+// late=... missed_periods=... max_late_us=... late_hist_us=2000:n,4000:n,...,inf:n run_s=...".
 std::string format_stats(const RealtimeStats& s);
 
 // Pins the calling process to one CPU (0-based); returns false if the kernel refused.

@@ -1,0 +1,16 @@
+# Load test: the three real processes on the real clock at twice their normal rates (2 kHz
+# servo, 60 fps camera) for minutes, in a private network namespace; nothing dropped, memory
+# flat (test_load.cpp). 180 s unless RRR_LOAD_DURATION_S says otherwise.
+add_executable(rrr_test_load test_load.cpp)
+target_link_libraries(rrr_test_load PRIVATE rrr::system GTest::gtest)
+target_compile_definitions(rrr_test_load PRIVATE
+  RRR_STAGE_BIN="$<TARGET_FILE:rrr-stage>" RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
+  RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>")
+add_dependencies(rrr_test_load rrr-stage rrr-vision rrr-controller)
+rrr_strict(rrr_test_load)
+# Alone (RUN_SERIAL): the processes are pinned to both cores. 180 s of load, a move's timeout
+# at the end and the start-up and drain: well inside 400 s.
+add_test(NAME load.twice_normal_rates_nothing_dropped_memory_flat
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_load>)
+set_tests_properties(load.twice_normal_rates_nothing_dropped_memory_flat PROPERTIES
+  TIMEOUT 400 RUN_SERIAL TRUE SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

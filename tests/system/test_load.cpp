@@ -1,0 +1,771 @@
+// Load test: the three real processes on the real clock at twice their normal rates (servo and
+// every node's tick at 2 kHz, --period-us 500; camera and vision at 60 fps, --camera-period-us
+// 16667) for minutes, inside a private network namespace (scripts/in_netns.sh), with the stage
+// kept busy by moves between a few targets. It checks that nothing is dropped that should not
+// be, and that memory stays flat after a warm-up:
+//   - every scene the stage published was measured by the vision service (pose count = scene
+//     count, after the stage stops and the vision service drains);
+//   - every pose reached the controller and was accepted (rejections only for poses the vision
+//     service flagged NO_POSE, no drops, the last accepted capture stamp = the last pose's);
+//   - the setpoint, feedback, scene, pose and status streams have no sequence gaps as this
+//     process receives them;
+//   - every move converges;
+//   - VmRSS and VmHWM of each process grow by less than kMaxGrowthKiB after the warm-up.
+// Late ticks (a general-purpose kernel on a loaded 2-core machine) are reported, not failed:
+// a late tick is a scheduling delay, not a message lost by our software.
+//
+// Duration: RRR_LOAD_DURATION_S or --duration-s N (default 180 s), warm-up RRR_LOAD_WARMUP_S
+// or --warmup-s N (default 30 s).
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "rrr/kinematics.hpp"
+#include "rrr/runtime/channels.hpp"
+#include "rrr/runtime/inbox.hpp"
+#include "rrr/runtime/realtime.hpp"
+#include "rrr_msgs/camera_scene_t.hpp"
+#include "rrr_msgs/controller_status_t.hpp"
+#include "rrr_msgs/encoder_feedback_t.hpp"
+#include "rrr_msgs/move_request_t.hpp"
+#include "rrr_msgs/pose_measurement_t.hpp"
+#include "rrr_msgs/servo_setpoint_t.hpp"
+#include "rrr_msgs/stage_truth_t.hpp"
+
+extern char** environ;
+
+namespace rrr::system {
+namespace {
+
+// Every process's socket receives the whole multicast group (~6,500 packets/s at these rates).
+// The kernel's default receive buffer (rmem_default, 208 KiB, ~200 such packets once the skb
+// overhead is counted) holds 30 ms of it: less than the scheduling gaps seen on a loaded
+// 2-core VM (100 ms). 2 MiB holds ~300 ms. The kernel's own count of what it dropped for a
+// full buffer (/proc/net/snmp, per namespace) is checked below.
+const char* kUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=2097152";
+
+// Twice the normal rates: the servo period of runtime::kBasePeriodUs / 2, 60 fps.
+constexpr int64_t kPeriodUs = runtime::kBasePeriodUs / 2;
+constexpr int64_t kCameraPeriodUs = 16667;
+
+// Growth bound after the warm-up. Over the >= 150 s that follow it in the default run, 1 MiB
+// is 7 kB/s: a leak of 110 bytes per frame at 60 fps, or 3.5 bytes per tick at 2 kHz, would
+// exceed it. Well above the noise of a process that allocates nothing per message in steady
+// state (glibc keeps freed blocks; page-granular RSS moves in 4 KiB steps).
+constexpr int64_t kMaxGrowthKiB = 1024;
+constexpr int64_t kSamplePeriodUs = 5000000;
+constexpr int64_t kMoveTimeoutUs = 20000000;
+constexpr int64_t kHoldAtTargetUs = 300000;
+
+double g_duration_s = 180;
+double g_warmup_s = 30;
+
+// Refuses to run outside a private namespace: the test must never send on a real network.
+bool in_private_netns() {
+  std::ifstream f("/proc/net/dev");
+  std::string line;
+  int n = 0;
+  bool lo = false;
+  while (std::getline(f, line)) {
+    if (line.find(':') == std::string::npos) continue;
+    ++n;
+    if (line.find("lo:") != std::string::npos) lo = true;
+  }
+  return n == 1 && lo;
+}
+
+int64_t now_us() { return runtime::wall_clock_us(); }
+
+// A child process whose stderr goes to a file, so its exit report (runtime::format_stats) can
+// be read back.
+struct Child {
+  std::string name;
+  std::string log;
+  pid_t pid = -1;
+  int rc = -2;
+};
+
+bool spawn(Child& c, std::vector<std::string> a) {
+  std::vector<char*> argv;
+  for (auto& s : a) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, c.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const bool ok = posix_spawn(&c.pid, argv[0], &fa, nullptr, argv.data(), environ) == 0;
+  posix_spawn_file_actions_destroy(&fa);
+  if (!ok) c.pid = -1;
+  return ok;
+}
+
+void stop(Child& c, int timeout_ms) {
+  if (c.pid <= 0) return;
+  kill(c.pid, SIGTERM);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < until) {
+    int st = 0;
+    if (waitpid(c.pid, &st, WNOHANG) == c.pid) {
+      c.rc = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      c.pid = -1;
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(c.pid, SIGKILL);
+  waitpid(c.pid, nullptr, 0);
+  c.rc = -1;
+  c.pid = -1;
+}
+
+bool alive(const Child& c) { return c.pid > 0 && waitpid(c.pid, nullptr, WNOHANG) == 0; }
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// key=value pairs of the "realtime:" line of a process's exit report.
+std::map<std::string, double> realtime_report(const std::string& log) {
+  std::map<std::string, double> kv;
+  const auto at = log.rfind("realtime:");
+  if (at == std::string::npos) return kv;
+  std::istringstream ss(log.substr(at + 9, log.find('\n', at) - at - 9));
+  std::string tok;
+  while (ss >> tok) {
+    const auto eq = tok.find('=');
+    if (eq != std::string::npos) kv[tok.substr(0, eq)] = std::atof(tok.c_str() + eq + 1);
+  }
+  return kv;
+}
+
+struct MemSample {
+  int64_t t_us;
+  int64_t rss_kib, hwm_kib;
+};
+
+bool read_mem(pid_t pid, MemSample& s) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  s.rss_kib = s.hwm_kib = -1;
+  while (std::getline(f, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) s.rss_kib = std::atoll(line.c_str() + 6);
+    if (line.rfind("VmHWM:", 0) == 0) s.hwm_kib = std::atoll(line.c_str() + 6);
+  }
+  return s.rss_kib >= 0 && s.hwm_kib >= 0;
+}
+
+// Sequence continuity of one stream as this process receives it.
+struct SeqTrack {
+  int64_t first = -1, last = -1, received = 0, gaps = 0, missing = 0, backwards = 0;
+  void see(int64_t seq) {
+    ++received;
+    if (first < 0) {
+      first = last = seq;
+      return;
+    }
+    if (seq <= last) {
+      ++backwards;
+      return;
+    }
+    if (seq != last + 1) {
+      ++gaps;
+      missing += seq - last - 1;
+    }
+    last = seq;
+  }
+};
+
+// Datagrams the kernel dropped in this network namespace because a socket's buffer was full.
+int64_t udp_rcvbuf_errors() {
+  std::ifstream f("/proc/net/snmp");
+  std::string head, vals, line;
+  while (std::getline(f, line)) {
+    if (line.rfind("Udp:", 0) != 0) continue;
+    if (head.empty()) {
+      head = line;
+    } else {
+      vals = line;
+      break;
+    }
+  }
+  std::istringstream h(head), v(vals);
+  std::string k, x;
+  while (h >> k && v >> x) {
+    if (k == "RcvbufErrors") return std::atoll(x.c_str());
+  }
+  return -1;
+}
+
+template <class Msg>
+bool decode(const lcm::ReceiveBuffer* rb, Msg& m) {
+  return m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size);
+}
+
+struct Probe {
+  SeqTrack servo, encoder, scene, pose, status;
+  int64_t undecodable = 0;
+  // Scenes by seq -> exposure stamp, to find the scene the first pose measured.
+  std::vector<std::pair<int64_t, int64_t>> first_scenes;
+  int64_t first_pose_utime = 0;
+  int64_t poses_flagged_no_pose = 0, poses_two_markers = 0;
+  int64_t last_pose_utime = 0, last_pose_rx_us = 0;
+  std::vector<int64_t> processing_us;
+  rrr_msgs::controller_status_t last_status{};
+  int64_t last_status_rx_us = 0;
+  int64_t boot_ids_seen = 0, last_boot_id = 0;
+  int64_t max_rejected = 0, max_dropped = 0;
+  int64_t hold_statuses = 0;
+  // Capture stamps of the poses the controller's setpoints say they used: stamp -> the gap in
+  // the setpoint stream just before the first setpoint that used it.
+  std::map<int64_t, int64_t> used_meas_gap_us;
+  int64_t last_servo_utime = 0, last_used_meas = 0;
+  std::vector<int64_t> latency_us;  // capture -> first setpoint using it
+  std::vector<std::pair<int64_t, int8_t>> poses;  // capture stamp, status
+  // Largest gaps in the publishers' stamps since the last reset (the mover resets them per move):
+  // a gap is a publisher that did not run (a scheduling stall), since no sequence is missing.
+  int64_t gap_encoder_us = 0, gap_servo_us = 0, gap_pose_us = 0;
+  int64_t last_encoder_utime = 0;
+  void reset_gaps() { gap_encoder_us = gap_servo_us = gap_pose_us = 0; }
+  rrr_msgs::stage_truth_t truth{};
+  bool have_truth = false;
+  bool running = false;  // between the first move and the end of the last
+
+  void on_servo(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::servo_setpoint_t m;
+    if (!decode(rb, m)) return void(++undecodable);
+    servo.see(m.seq);
+    const int64_t gap = last_servo_utime ? m.utime - last_servo_utime : 0;
+    gap_servo_us = std::max(gap_servo_us, gap);
+    if (m.measurement_utime != 0 && m.measurement_utime != last_used_meas) {
+      last_used_meas = m.measurement_utime;
+      used_meas_gap_us[m.measurement_utime] = gap;
+      latency_us.push_back(m.utime - m.measurement_utime);
+    }
+    // Ticks on arrival are stamped with the wall clock, so a stamp can trail the one before.
+    last_servo_utime = std::max(last_servo_utime, m.utime);
+  }
+  void on_encoder(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::encoder_feedback_t m;
+    if (!decode(rb, m)) return void(++undecodable);
+    encoder.see(m.seq);
+    if (last_encoder_utime) gap_encoder_us = std::max(gap_encoder_us, m.utime - last_encoder_utime);
+    last_encoder_utime = m.utime;
+  }
+  void on_truth(const lcm::ReceiveBuffer* rb, const std::string&) {
+    if (!decode(rb, truth)) return void(++undecodable);
+    have_truth = true;
+  }
+  void on_scene(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::camera_scene_t m;
+    if (!decode(rb, m)) return void(++undecodable);
+    scene.see(m.seq);
+    if (first_scenes.size() < 256) first_scenes.emplace_back(m.seq, m.utime);
+  }
+  void on_pose(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::pose_measurement_t m;
+    if (!decode(rb, m)) return void(++undecodable);
+    pose.see(m.seq);
+    if (m.seq == 1) first_pose_utime = m.utime;
+    using P = rrr_msgs::pose_measurement_t;
+    if (m.status != P::STATUS_OK && m.status != P::STATUS_TWO_MARKERS) ++poses_flagged_no_pose;
+    if (m.status == P::STATUS_TWO_MARKERS) ++poses_two_markers;
+    if (last_pose_utime) gap_pose_us = std::max(gap_pose_us, m.utime - last_pose_utime);
+    poses.emplace_back(m.utime, m.status);
+    last_pose_utime = m.utime;
+    last_pose_rx_us = now_us();
+    processing_us.push_back(m.processing_us);
+  }
+  void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::controller_status_t m;
+    if (!decode(rb, m)) return void(++undecodable);
+    status.see(m.seq);
+    if (m.boot_id != last_boot_id) {
+      ++boot_ids_seen;
+      last_boot_id = m.boot_id;
+    }
+    max_rejected = std::max<int64_t>(max_rejected, m.measurements_rejected);
+    max_dropped = std::max<int64_t>(max_dropped, m.messages_dropped);
+    if (m.state == rrr_msgs::controller_status_t::STATE_HOLD && running) ++hold_statuses;
+    last_status = m;
+    last_status_rx_us = now_us();
+  }
+
+  // The scene the vision service measured first: the newest one exposed before that pose's
+  // capture stamp (the synthetic camera stamps a frame when it has delivered it). Its seq - 1
+  // scenes went out before the vision service listened.
+  int64_t scenes_before_vision() const {
+    int64_t seq = 0;
+    for (const auto& [s, t] : first_scenes) {
+      if (t <= first_pose_utime) seq = s;
+    }
+    return seq > 0 ? seq - 1 : -1;
+  }
+};
+
+struct Target {
+  double x_mm, y_mm, phi_rad;
+};
+
+struct MoveRecord {
+  int32_t request_id;
+  Target target;
+  bool converged = false, timed_out = false;
+  int8_t state = 0, reason = 0;
+  int adjustments = 0;
+  double truth_err_um = 0;
+  int64_t duration_us = 0;
+  int64_t gap_encoder_us = 0, gap_servo_us = 0, gap_pose_us = 0;
+};
+
+// Timeouts of the controller's watchdogs (host/controller: feedback_timeout_us 50 ms;
+// meas_timeout_us 90 ms). A move the controller stopped for lost feedback or a late
+// measurement is put down to a stall only if the streams show a publisher silent for (nearly)
+// that long; the margin is two periods of the controller's tick.
+constexpr int64_t kFeedbackTimeoutUs = 50000;
+constexpr int64_t kMeasTimeoutUs = 90000;
+
+// Why a move that did not converge ended, if a stall explains it; nullptr if nothing does.
+const char* stall_explanation(const MoveRecord& m) {
+  using S = rrr_msgs::controller_status_t;
+  if (m.converged || m.timed_out) return nullptr;
+  if (m.reason == S::REASON_FEEDBACK_LOST && m.gap_encoder_us >= kFeedbackTimeoutUs - 2 * kPeriodUs) {
+    return "feedback lost: the stage did not run";
+  }
+  if ((m.reason == S::REASON_MEASUREMENT_STALE || m.reason == S::REASON_NO_POSE) &&
+      std::max(m.gap_pose_us, m.gap_servo_us) >= kMeasTimeoutUs - 2 * kPeriodUs) {
+    return "measurement watchdog: the vision service or the controller did not run";
+  }
+  return nullptr;
+}
+
+// Moves one after another between the targets: publish a request, repeat it until a status
+// shows it served, wait for its end, hold at the target a moment, next.
+class Mover {
+ public:
+  Mover(lcm::LCM& lcm, Probe& probe, std::vector<Target> targets)
+      : lcm_(lcm), probe_(probe), targets_(std::move(targets)) {}
+
+  void tick(int64_t t, bool start_new) {
+    if (!active_) {
+      if (!start_new || t < next_start_us_) return;
+      active_ = true;
+      acknowledged_ = false;
+      ++request_id_;
+      rec_ = MoveRecord{};
+      rec_.request_id = request_id_;
+      rec_.target = targets_[moves_.size() % targets_.size()];
+      first_sent_us_ = t;
+      probe_.reset_gaps();
+      send(t);
+      return;
+    }
+    const auto& s = probe_.last_status;
+    using S = rrr_msgs::controller_status_t;
+    if (s.request_id == request_id_ && s.utime > first_sent_us_) acknowledged_ = true;
+    if (!acknowledged_ && t - sent_us_ >= 200000) send(t);
+    const bool ended = acknowledged_ && s.request_id == request_id_ &&
+                       (s.state == S::STATE_CONVERGED || s.state == S::STATE_FAILED ||
+                        (s.state == S::STATE_IDLE && s.stop_reason != S::REASON_NONE));
+    const bool refused = s.refused_request_id == request_id_ && s.request_id != request_id_;
+    const bool timed_out = t - first_sent_us_ > kMoveTimeoutUs;
+    if (!ended && !refused && !timed_out) return;
+    rec_.converged = ended && s.state == S::STATE_CONVERGED;
+    rec_.timed_out = !ended && !refused;
+    rec_.state = s.state;
+    rec_.reason = refused ? s.refused_reason : s.stop_reason;
+    rec_.adjustments = s.adjustments;
+    rec_.duration_us = t - first_sent_us_;
+    rec_.gap_encoder_us = probe_.gap_encoder_us;
+    rec_.gap_servo_us = probe_.gap_servo_us;
+    rec_.gap_pose_us = probe_.gap_pose_us;
+    if (probe_.have_truth) {
+      rec_.truth_err_um = 1e3 * std::hypot(probe_.truth.x_mm - rec_.target.x_mm, probe_.truth.y_mm - rec_.target.y_mm);
+    }
+    moves_.push_back(rec_);
+    active_ = false;
+    next_start_us_ = t + kHoldAtTargetUs;
+  }
+  bool active() const { return active_; }
+  const std::vector<MoveRecord>& moves() const { return moves_; }
+
+ private:
+  void send(int64_t t) {
+    rrr_msgs::move_request_t m{};
+    m.utime = t;
+    m.seq = ++seq_;
+    m.request_id = request_id_;
+    m.command = rrr_msgs::move_request_t::COMMAND_MOVE;
+    m.controller = rrr_msgs::move_request_t::CONTROLLER_FUZZY_PI;
+    m.x_nm = static_cast<int32_t>(std::llround(rec_.target.x_mm * 1e6));
+    m.y_nm = static_cast<int32_t>(std::llround(rec_.target.y_mm * 1e6));
+    m.phi_nrad = static_cast<int32_t>(std::llround(rec_.target.phi_rad * 1e9));
+    m.tolerance_xy_nm = 10000;
+    m.tolerance_phi_nrad = 0;
+    m.max_adjustments = 50;
+    lcm_.publish(channels::kMove, &m);
+    sent_us_ = t;
+  }
+
+  lcm::LCM& lcm_;
+  Probe& probe_;
+  std::vector<Target> targets_;
+  std::vector<MoveRecord> moves_;
+  MoveRecord rec_{};
+  bool active_ = false, acknowledged_ = false;
+  int32_t request_id_ = 0;
+  int64_t seq_ = 0, sent_us_ = 0, first_sent_us_ = 0, next_start_us_ = 0;
+};
+
+// Runs the LCM loop until `until_us`, or until `each` (called after every wake-up) says done.
+void pump(lcm::LCM& lcm, int64_t until_us, const std::function<bool(int64_t)>& each = {}) {
+  while (true) {
+    const int64_t t = now_us();
+    if (t >= until_us) return;
+    lcm.handleTimeout(2);
+    if (each && each(now_us())) return;
+  }
+}
+
+std::string fmt_seq(const char* name, const SeqTrack& s) {
+  char b[200];
+  std::snprintf(b, sizeof b, "%s %lld..%lld received %lld, gaps %lld (missing %lld), backwards %lld", name,
+                static_cast<long long>(s.first), static_cast<long long>(s.last),
+                static_cast<long long>(s.received), static_cast<long long>(s.gaps),
+                static_cast<long long>(s.missing), static_cast<long long>(s.backwards));
+  return b;
+}
+
+TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
+  if (!in_private_netns()) GTEST_SKIP() << "not inside a private network namespace (run via scripts/in_netns.sh)";
+  const int64_t duration_us = static_cast<int64_t>(g_duration_s * 1e6);
+  const int64_t warmup_us = static_cast<int64_t>(std::min(g_warmup_s, g_duration_s / 3) * 1e6);
+  std::printf("load test: %.0f s at period %lld us (2 kHz servo and ticks), camera %lld us (60 fps), "
+              "warm-up %.0f s\n",
+              g_duration_s, static_cast<long long>(kPeriodUs), static_cast<long long>(kCameraPeriodUs),
+              static_cast<double>(warmup_us) * 1e-6);
+
+  // This process takes every stream as well; above the compilers of a shared machine, below the
+  // three processes.
+  if (!runtime::set_realtime_priority(5)) std::printf("warning: test process not under SCHED_FIFO\n");
+  const int64_t rcvbuf_errors_before = udp_rcvbuf_errors();
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  Probe probe;
+  // LCM's default queue of 30 messages a subscription would drop after a 15 ms stall of this
+  // process (see runtime::kLcmQueueMessages).
+  for (lcm::Subscription* sub : {lcm.subscribe(channels::kServo, &Probe::on_servo, &probe),
+                                 lcm.subscribe(channels::kEncoder, &Probe::on_encoder, &probe),
+                                 lcm.subscribe(channels::kSimTruth, &Probe::on_truth, &probe),
+                                 lcm.subscribe(channels::kSimScene, &Probe::on_scene, &probe),
+                                 lcm.subscribe(channels::kPose, &Probe::on_pose, &probe),
+                                 lcm.subscribe(channels::kStatus, &Probe::on_status, &probe)}) {
+    sub->setQueueCapacity(runtime::kLcmQueueMessages);
+  }
+
+  const std::string dir = ::testing::TempDir();
+  const std::string period = std::to_string(kPeriodUs);
+  std::vector<Child> kids = {{"controller", dir + "rrr_load_controller.log"},
+                             {"vision", dir + "rrr_load_vision.log"},
+                             {"stage", dir + "rrr_load_stage.log"}};
+  Child& controller = kids[0];
+  Child& vision = kids[1];
+  Child& stage = kids[2];
+  struct Cleanup {
+    std::vector<Child>& k;
+    ~Cleanup() {
+      for (auto& c : k) stop(c, 3000);
+    }
+  } cleanup{kids};
+  // Pinned as in the loopback tests: the 2 kHz stage and controller share CPU 0, the vision
+  // service has CPU 1. The controller and the vision service first, so that the vision
+  // service listens before the first scene and the controller before the first feedback.
+  ASSERT_TRUE(spawn(controller, {RRR_CONTROLLER_BIN, "--lcm-url", kUrl, "--cpu", "0", "--rt-priority", "30",
+                                 "--period-us", period, "--model", "modified-1"}));
+  ASSERT_TRUE(spawn(vision, {RRR_VISION_BIN, "--lcm-url", kUrl, "--cpu", "1", "--rt-priority", "10",
+                             "--period-us", period}));
+  // The controller publishes its status from its first tick; the vision service publishes
+  // nothing before a scene, so it gets time to load its calibration (checked below: the first
+  // pose says which scene it measured first).
+  pump(lcm, now_us() + 3000000);
+  ASSERT_GT(probe.status.received, 0) << "no status from the controller";
+  ASSERT_TRUE(alive(vision)) << "vision service exited: " << slurp(vision.log);
+  ASSERT_TRUE(spawn(stage, {RRR_STAGE_BIN, "--lcm-url", kUrl, "--cpu", "0", "--rt-priority", "20",
+                            "--period-us", period, "--camera-period-us", std::to_string(kCameraPeriodUs)}));
+  const int64_t t0 = now_us();
+  // The controller takes the stage's encoders, then moves start.
+  pump(lcm, t0 + 1000000);
+  ASSERT_GT(probe.encoder.received, 0) << "no feedback from the stage: " << slurp(stage.log);
+
+  std::vector<std::vector<MemSample>> mem(kids.size());
+  auto sample = [&](int64_t t) {
+    for (size_t i = 0; i < kids.size(); ++i) {
+      MemSample s{t - t0, 0, 0};
+      if (kids[i].pid > 0 && read_mem(kids[i].pid, s)) mem[i].push_back(s);
+    }
+  };
+  Mover mover(lcm, probe, {{30, 60, 0}, {-60, 30, 0}, {0, -60, 0}, {-30, 0, 0.05}});
+  int64_t next_sample = t0;
+  const int64_t t_end = t0 + duration_us;
+  probe.running = true;
+  pump(lcm, t_end + kMoveTimeoutUs, [&](int64_t t) {
+    if (t >= next_sample) {
+      sample(t);
+      next_sample += kSamplePeriodUs;
+    }
+    mover.tick(t, t < t_end);
+    return t >= t_end && !mover.active();
+  });
+  probe.running = false;
+  // Every move has ended (or timed out); a last memory sample, then the stage stops first and
+  // the vision service drains what it received.
+  sample(now_us());
+  const int64_t t_run_end = now_us();
+  for (const Child& c : kids) EXPECT_TRUE(alive(c)) << c.name << " exited during the run: " << slurp(c.log);
+  stop(stage, 3000);
+  pump(lcm, now_us() + 1000000);
+  stop(vision, 3000);
+  pump(lcm, now_us() + 300000);
+  const rrr_msgs::controller_status_t final_status = probe.last_status;
+  const bool status_after_last_pose = probe.last_status_rx_us > probe.last_pose_rx_us + 100000;
+  stop(controller, 3000);
+  pump(lcm, now_us() + 100000);
+  const int64_t rcvbuf_errors = udp_rcvbuf_errors() - rcvbuf_errors_before;
+
+  // --- Memory: flat after the warm-up.
+  std::printf("memory (VmRSS / VmHWM KiB, every %lld s):\n", static_cast<long long>(kSamplePeriodUs / 1000000));
+  for (size_t i = 0; i < kids.size(); ++i) {
+    const auto& v = mem[i];
+    ASSERT_GE(v.size(), 3u) << kids[i].name;
+    std::printf("  %-10s", kids[i].name.c_str());
+    for (const auto& s : v) {
+      std::printf(" %lld:%lld/%lld", static_cast<long long>(s.t_us / 1000000), static_cast<long long>(s.rss_kib),
+                  static_cast<long long>(s.hwm_kib));
+    }
+    std::printf("\n");
+    const auto base = std::find_if(v.begin(), v.end(), [&](const MemSample& s) { return s.t_us >= warmup_us; });
+    ASSERT_NE(base, v.end()) << kids[i].name << ": no sample after the warm-up";
+    int64_t max_rss = base->rss_kib;
+    for (auto it = base; it != v.end(); ++it) max_rss = std::max(max_rss, it->rss_kib);
+    const int64_t rss_growth = max_rss - base->rss_kib, hwm_growth = v.back().hwm_kib - base->hwm_kib;
+    std::printf("  %-10s after %lld s: VmRSS %lld -> %lld KiB (max growth %+lld), VmHWM %lld -> %lld KiB (%+lld)\n",
+                kids[i].name.c_str(), static_cast<long long>(base->t_us / 1000000),
+                static_cast<long long>(base->rss_kib), static_cast<long long>(v.back().rss_kib),
+                static_cast<long long>(rss_growth), static_cast<long long>(base->hwm_kib),
+                static_cast<long long>(v.back().hwm_kib), static_cast<long long>(hwm_growth));
+    EXPECT_LT(rss_growth, kMaxGrowthKiB) << kids[i].name << ": VmRSS grows after the warm-up";
+    EXPECT_LT(hwm_growth, kMaxGrowthKiB) << kids[i].name << ": VmHWM grows after the warm-up";
+  }
+
+  // --- Streams as this process received them: no sequence gaps.
+  for (const auto* s : {&probe.servo, &probe.encoder, &probe.scene, &probe.pose, &probe.status}) {
+    const char* name = s == &probe.servo     ? "servo_setpoint"
+                       : s == &probe.encoder ? "encoder_feedback"
+                       : s == &probe.scene   ? "camera_scene"
+                       : s == &probe.pose    ? "pose_measurement"
+                                             : "controller_status";
+    std::printf("  %s\n", fmt_seq(name, *s).c_str());
+    EXPECT_EQ(s->gaps, 0) << name << ": sequence gaps";
+    EXPECT_EQ(s->backwards, 0) << name << ": repeated or reordered";
+  }
+  EXPECT_EQ(probe.undecodable, 0);
+  std::printf("  UDP datagrams the kernel dropped for a full socket buffer (all sockets): %lld\n",
+              static_cast<long long>(rcvbuf_errors));
+  EXPECT_EQ(rcvbuf_errors, 0) << "datagrams lost in a socket buffer";
+  EXPECT_EQ(probe.pose.first, 1) << "the first pose of the vision service was not seen";
+  EXPECT_EQ(probe.scene.first, 1) << "the first scene of the stage was not seen";
+
+  // --- The vision service measured every scene, except those a late tick explains: when more
+  // than one scene waits at a tick it measures only the newest (a frame that old is of no use
+  // to the controller). A tick late by L leaves at most floor((L + period) / camera period)
+  // scenes unmeasured; the vision service's exit report has its late ticks by delay.
+  std::map<std::string, std::map<std::string, double>> rt;
+  std::map<std::string, std::vector<int64_t>> late_hist;
+  for (const Child& c : kids) {
+    const std::string log = slurp(c.log);
+    rt[c.name] = realtime_report(log);
+    const auto at = log.rfind("late_hist_us=");
+    if (at != std::string::npos) {
+      std::istringstream hs(log.substr(at + 13, log.find(' ', at) - at - 13));
+      std::string item;
+      while (std::getline(hs, item, ',')) late_hist[c.name].push_back(std::atoll(item.c_str() + item.find(':') + 1));
+    }
+  }
+  int64_t explainable_skips = 0;
+  const auto& vh = late_hist["vision"];
+  for (size_t b = 0; b < vh.size(); ++b) {
+    const int64_t upper = b < std::size(runtime::kLateEdgesUs) ? runtime::kLateEdgesUs[b]
+                                                                : static_cast<int64_t>(rt["vision"]["max_late_us"]);
+    explainable_skips += vh[b] * ((upper + kPeriodUs) / kCameraPeriodUs);
+  }
+  // The vision service listened 3 s before the stage started: it should have had every scene.
+  const int64_t before_vision = probe.scenes_before_vision();
+  const int64_t scenes_not_measured = probe.scene.last - probe.pose.last;
+  std::printf("  vision: scenes %lld, poses %lld, not measured %lld (late ticks explain at most %lld); the first "
+              "pose was captured after scene %lld\n",
+              static_cast<long long>(probe.scene.last), static_cast<long long>(probe.pose.last),
+              static_cast<long long>(scenes_not_measured), static_cast<long long>(explainable_skips),
+              static_cast<long long>(before_vision + 1));
+  EXPECT_EQ(vh.size(), static_cast<size_t>(runtime::kLateBuckets)) << "no lateness histogram from the vision service";
+  EXPECT_GE(scenes_not_measured, 0);
+  EXPECT_LE(scenes_not_measured, explainable_skips)
+      << "the vision service left more scenes unmeasured than its late ticks explain";
+  std::vector<int64_t> proc = probe.processing_us;
+  std::sort(proc.begin(), proc.end());
+  const int64_t proc_p50 = proc.empty() ? 0 : proc[proc.size() / 2];
+  const int64_t proc_p99 = proc.empty() ? 0 : proc[std::min(proc.size() - 1, proc.size() * 99 / 100)];
+  const int64_t proc_max = proc.empty() ? 0 : proc.back();
+  const auto slower_than_a_frame =
+      std::count_if(proc.begin(), proc.end(), [](int64_t p) { return p > kCameraPeriodUs; });
+
+  // --- Every pose reached the controller: rejected only those flagged NO_POSE, none dropped, and
+  // the last one accepted is the last one published.
+  ASSERT_GT(probe.status.received, 0);
+  std::printf("  controller: boot ids %lld, measurements_rejected %d (NO_POSE poses published %lld), "
+              "messages_dropped %d, last accepted capture %lld, last pose %lld\n",
+              static_cast<long long>(probe.boot_ids_seen), final_status.measurements_rejected,
+              static_cast<long long>(probe.poses_flagged_no_pose), final_status.messages_dropped,
+              static_cast<long long>(final_status.last_measurement_utime),
+              static_cast<long long>(probe.last_pose_utime));
+  EXPECT_EQ(probe.boot_ids_seen, 1) << "the controller restarted";
+  EXPECT_EQ(final_status.measurements_rejected, probe.poses_flagged_no_pose)
+      << "the controller refused measurements other than the NO_POSE ones";
+  EXPECT_EQ(final_status.messages_dropped, 0);
+  EXPECT_TRUE(status_after_last_pose) << "no controller status after the last pose";
+  if (probe.poses_flagged_no_pose == 0) {
+    EXPECT_EQ(final_status.last_measurement_utime, probe.last_pose_utime)
+        << "the last pose published is not the last one the controller accepted";
+  }
+  // Each pose the controller should accept shows up in the setpoint stream as the measurement a
+  // setpoint uses, unless a later pose arrived at the same tick (a controller tick late by more
+  // than two periods: both are accepted, the later one is used). Any other is lost.
+  int64_t poses_used = 0, poses_superseded = 0, poses_lost = 0;
+  for (const auto& [utime, st] : probe.poses) {
+    using P = rrr_msgs::pose_measurement_t;
+    if (st != P::STATUS_OK && st != P::STATUS_TWO_MARKERS) continue;
+    if (probe.used_meas_gap_us.count(utime)) {
+      ++poses_used;
+      continue;
+    }
+    const auto next = probe.used_meas_gap_us.upper_bound(utime);
+    if (next != probe.used_meas_gap_us.end() && next->second > 2 * kPeriodUs) {
+      ++poses_superseded;
+    } else {
+      ++poses_lost;
+    }
+  }
+  std::vector<int64_t> lat = probe.latency_us;
+  std::sort(lat.begin(), lat.end());
+  const int64_t lat_p50 = lat.empty() ? 0 : lat[lat.size() / 2];
+  const int64_t lat_p99 = lat.empty() ? 0 : lat[std::min(lat.size() - 1, lat.size() * 99 / 100)];
+  std::printf("  poses used by a setpoint %lld, superseded at a late controller tick %lld, lost %lld; capture -> "
+              "first setpoint using it: p50 %lld us, p99 %lld us, max %lld us\n",
+              static_cast<long long>(poses_used), static_cast<long long>(poses_superseded),
+              static_cast<long long>(poses_lost), static_cast<long long>(lat_p50), static_cast<long long>(lat_p99),
+              static_cast<long long>(lat.empty() ? 0 : lat.back()));
+  EXPECT_EQ(poses_lost, 0) << "poses published that the controller never used";
+
+  // --- Moves converge.
+  const auto& moves = mover.moves();
+  int converged = 0, timed_out = 0, adjustments = 0, stalled = 0, failed = 0;
+  double worst_err_um = 0, worst_s = 0, sum_s = 0;
+  for (const auto& m : moves) {
+    converged += m.converged ? 1 : 0;
+    timed_out += m.timed_out ? 1 : 0;
+    adjustments += m.adjustments;
+    if (m.converged) worst_err_um = std::max(worst_err_um, m.truth_err_um);
+    const char* why = stall_explanation(m);
+    if (!m.converged) ++(why ? stalled : failed);
+    worst_s = std::max(worst_s, static_cast<double>(m.duration_us) * 1e-6);
+    sum_s += static_cast<double>(m.duration_us) * 1e-6;
+    if (!m.converged) {
+      std::printf("  move %d to (%g, %g, %g): not converged, state %d reason %d after %d adjustments%s; largest "
+                  "gaps: encoder %lld us, setpoints %lld us, poses %lld us: %s\n",
+                  m.request_id, m.target.x_mm, m.target.y_mm, m.target.phi_rad, m.state, m.reason, m.adjustments,
+                  m.timed_out ? " (timed out)" : "", static_cast<long long>(m.gap_encoder_us),
+                  static_cast<long long>(m.gap_servo_us), static_cast<long long>(m.gap_pose_us),
+                  why ? why : "NOT EXPLAINED by a stall");
+    }
+  }
+  ASSERT_GE(moves.size(), 4u) << "too few moves to load the stage";
+  // A move stopped by a watchdog because a process did not run for longer than its timeout is
+  // the watchdog working (reported as late); any other end but convergence is a failure.
+  EXPECT_EQ(failed, 0) << "moves that did not converge, not explained by a stall";
+  EXPECT_GT(converged, 0);
+  EXPECT_LT(worst_err_um, 10.0) << "a converged move ended farther than 10 um (truth) from its target";
+
+  // --- Late ticks: reported, not failed.
+  for (const Child& c : kids) {
+    EXPECT_EQ(c.rc, 0) << c.name << " exit status; its log:\n" << slurp(c.log);
+    EXPECT_FALSE(rt[c.name].empty()) << c.name << ": no realtime report; its log:\n" << slurp(c.log);
+    std::printf("  %-10s %s", c.name.c_str(), slurp(c.log).c_str());
+  }
+  auto rv = [&](const char* n, const char* k) { return static_cast<long long>(rt[n][k]); };
+  std::printf("  vision processing capture -> publication: p50 %lld us, p99 %lld us, max %lld us, "
+              "%lld of %zu longer than a frame period\n",
+              static_cast<long long>(proc_p50), static_cast<long long>(proc_p99), static_cast<long long>(proc_max),
+              static_cast<long long>(slower_than_a_frame), proc.size());
+  std::printf("  controller HOLD statuses during the run (watchdog: measurement late): %lld\n",
+              static_cast<long long>(probe.hold_statuses));
+  std::printf(
+      "LOAD SUMMARY: %.0f s at %lld us / %lld us; moves %zu converged %d stopped-by-stall %d failed %d timed out %d "
+      "(adjustments %d, mean %.2f s, worst %.2f s, worst truth error %.2f um); scenes %lld poses %lld not "
+      "measured %lld (late explains <= %lld); poses used %lld superseded %lld lost %lld; kernel drops %lld; "
+      "rejected %d (NO_POSE %lld) dropped %d; gaps servo %lld encoder %lld scene %lld pose %lld status %lld; "
+      "late ticks stage %lld (max %lld us) vision %lld (max %lld us) controller %lld (max %lld us); "
+      "RSS KiB stage %lld->%lld vision %lld->%lld controller %lld->%lld\n",
+      static_cast<double>(t_run_end - t0) * 1e-6, static_cast<long long>(kPeriodUs),
+      static_cast<long long>(kCameraPeriodUs), moves.size(), converged, stalled, failed, timed_out, adjustments,
+      moves.empty() ? 0.0 : sum_s / static_cast<double>(moves.size()), worst_s, worst_err_um,
+      static_cast<long long>(probe.scene.last), static_cast<long long>(probe.pose.last),
+      static_cast<long long>(scenes_not_measured), static_cast<long long>(explainable_skips),
+      static_cast<long long>(poses_used), static_cast<long long>(poses_superseded), static_cast<long long>(poses_lost),
+      static_cast<long long>(rcvbuf_errors), final_status.measurements_rejected,
+      static_cast<long long>(probe.poses_flagged_no_pose), final_status.messages_dropped,
+      static_cast<long long>(probe.servo.missing), static_cast<long long>(probe.encoder.missing),
+      static_cast<long long>(probe.scene.missing), static_cast<long long>(probe.pose.missing),
+      static_cast<long long>(probe.status.missing), rv("stage", "late"), rv("stage", "max_late_us"),
+      rv("vision", "late"), rv("vision", "max_late_us"), rv("controller", "late"), rv("controller", "max_late_us"),
+      static_cast<long long>(mem[2].front().rss_kib), static_cast<long long>(mem[2].back().rss_kib),
+      static_cast<long long>(mem[1].front().rss_kib), static_cast<long long>(mem[1].back().rss_kib),
+      static_cast<long long>(mem[0].front().rss_kib), static_cast<long long>(mem[0].back().rss_kib));
+  RecordProperty("moves", static_cast<int>(moves.size()));
+  RecordProperty("late_ticks_controller", static_cast<int>(rv("controller", "late")));
+}
+
+}  // namespace
+}  // namespace rrr::system
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  if (const char* e = std::getenv("RRR_LOAD_DURATION_S")) rrr::system::g_duration_s = std::atof(e);
+  if (const char* e = std::getenv("RRR_LOAD_WARMUP_S")) rrr::system::g_warmup_s = std::atof(e);
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (std::strcmp(argv[i], "--duration-s") == 0) rrr::system::g_duration_s = std::atof(argv[i + 1]);
+    if (std::strcmp(argv[i], "--warmup-s") == 0) rrr::system::g_warmup_s = std::atof(argv[i + 1]);
+  }
+  if (rrr::system::g_duration_s < 10) {
+    std::fprintf(stderr, "test_load: duration below 10 s is no load test\n");
+    return 2;
+  }
+  return RUN_ALL_TESTS();
+}
