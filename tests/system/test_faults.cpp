@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <functional>
 #include <map>
 #include <random>
 #include <string>
@@ -517,6 +518,105 @@ TEST_F(Faults, RequestsBreakingABoundAreRefusedBeforeAnyMotion) {
   run_ms(60);
   EXPECT_EQ(w.status.request_id, 700);
   EXPECT_EQ(w.status.state, S::STATE_MOVING);
+  master.stop();
+}
+
+// Fault row "errors and gains at the limits of their fixed-point formats", through the processes:
+// measurements at the edges of what the controller accepts (0.5 m, 1.6 rad: errors of the
+// order of 2^29 nm and 2^30 bam) arrive while it waits for a measurement. The errors reported
+// are exact, without wrap-around; the core refuses to act on them (implausible error: the move
+// fails); no setpoint jumps. Past the edge (int32 extremes) the poses are dropped and counted.
+TEST_F(Faults, MeasurementsAtTheFormatLimitsSaturateAndStopWithoutAJump) {
+  Processes p(stage_args(), vision_args({"--pose-channel", kRawPose}), controller_args());
+  lcm::LCM lcm(kUrl);
+  ASSERT_TRUE(lcm.good());
+  runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
+  ASSERT_TRUE(master.roll_call(15000)) << master.missing();
+  Watch w(lcm);
+  // Poses from the vision service pass unchanged (the proxy with no faults) until the test
+  // replaces them.
+  runtime::Inbox<P, controller::pose_published_at> raw(lcm, kRawPose, 64);
+  bool forge = false;
+  int32_t fx = 0, fy = 0, fphi = 0;
+  int forged = 0, beyond = 0;
+  struct Forward : runtime::Node {
+    std::function<void(int64_t)> f;
+    const char* name() const override { return "forward"; }
+    int8_t id() const override { return 0; }
+    bool busy() const override { return false; }
+    void tick(int64_t t) override { f(t); }
+  } fwd;
+  fwd.f = [&](int64_t t) {
+    raw.take_before(t, [&](const P& m) {
+      P out = m;
+      if (forge) {
+        out.x_nm = fx;
+        out.y_nm = fy;
+        out.phi_nrad = fphi;
+        ++forged;
+      }
+      lcm.publish(channels::kPose, &out);
+      if (forge) {  // and one past the edge, with the next stamp: dropped as absurd
+        P past = out;
+        past.utime += 1;
+        past.x_nm = INT32_MIN;
+        past.phi_nrad = INT32_MAX;
+        lcm.publish(channels::kPose, &past);
+        ++beyond;
+      }
+    });
+  };
+  struct Case {
+    int32_t x, y, phi;
+  };
+  int64_t t = 0;
+  int32_t id = 800;
+  for (const Case& cs : {Case{500000000, -500000000, 1600000000}, Case{-500000000, 500000000, -1600000000}}) {
+    MoveJob job = job_to(30, 60);
+    job.request_id = ++id;
+    job.start_us += t;
+    MoveDriver driver(lcm, job);
+    fx = cs.x;
+    fy = cs.y;
+    fphi = cs.phi;
+    forge = false;
+    const int32_t dropped_before = w.status.messages_dropped;
+    while (!driver.done() && t < job.start_us + 30000000) {
+      t += runtime::kBasePeriodUs;
+      // Forge from the first wait for a measurement on.
+      if (w.status.request_id == id && w.status.state == S::STATE_MEASURING) forge = true;
+      ASSERT_TRUE(master.tick(t, {&fwd, &driver})) << "no ack from " << master.missing() << " at t = " << t;
+    }
+    for (int k = 0; k < 30; ++k) ASSERT_TRUE(master.tick(t += runtime::kBasePeriodUs, {&fwd}));
+    const MoveResult& r = driver.result();
+    const S& s = w.status;
+    // Errors the controller reports: target - measured, exactly (phi within a bam's rounding).
+    const int64_t ex = 30000000LL - cs.x, ey = 60000000LL - cs.y, ephi = -static_cast<int64_t>(cs.phi);
+    int64_t max_step = 0;
+    for (size_t k = 1; k < w.servo.size(); ++k) {
+      for (int i = 0; i < 3; ++i) {
+        max_step = std::max<int64_t>(max_step, std::llabs(static_cast<int64_t>(w.servo[k].theta_counts[i]) -
+                                                          w.servo[k - 1].theta_counts[i]));
+      }
+    }
+    std::printf("poses at (%d nm, %d nm, %d nrad): move ended state %d reason %d; errors reported (%d, %d, %d), "
+                "expected (%lld, %lld, %lld); %d poses past the edge dropped of %d sent; largest setpoint step %lld "
+                "counts\n",
+                cs.x, cs.y, cs.phi, r.state, r.reason, s.error_x_nm, s.error_y_nm, s.error_phi_nrad,
+                static_cast<long long>(ex), static_cast<long long>(ey), static_cast<long long>(ephi),
+                s.messages_dropped - dropped_before, beyond, static_cast<long long>(max_step));
+    ASSERT_TRUE(r.finished);
+    EXPECT_FALSE(r.converged);
+    EXPECT_EQ(r.state, S::STATE_FAILED);
+    EXPECT_EQ(r.reason, S::REASON_BAD_REQUEST);  // implausible error: a bad measurement
+    EXPECT_EQ(s.error_x_nm, ex);
+    EXPECT_EQ(s.error_y_nm, ey);
+    EXPECT_NEAR(static_cast<double>(s.error_phi_nrad), static_cast<double>(ephi), 2.0);
+    EXPECT_GE(s.messages_dropped - dropped_before, 1);
+    EXPECT_LE(max_step, 1000);  // the profile's speed limit is 932 counts a sample
+    beyond = 0;
+  }
+  EXPECT_GT(forged, 0);
   master.stop();
 }
 
