@@ -24,6 +24,7 @@ struct CommonOptions {
   double duration_s = 0;
   int idle_timeout_ms = 10000;
   int rt_priority = 0;
+  bool lock_memory = false;
   // Real clock only: the tick period. Lockstep follows the clock master's ticks instead.
   int64_t period_us = runtime::kBasePeriodUs;
 };
@@ -39,6 +40,7 @@ inline void add_common_options(CLI::App& app, CommonOptions& o) {
   app.add_option("--cpu", o.cpu, "Pin the process to this CPU");
   app.add_option("--duration", o.duration_s, "Stop after this many seconds (real clock; 0: run until signalled)");
   app.add_option("--rt-priority", o.rt_priority, "Run under SCHED_FIFO at this priority (1-99; needs the right)");
+  app.add_flag("--lock-memory", o.lock_memory, "Lock all pages in RAM (mlockall): no page faults on the real clock");
   app.add_option("--period-us", o.period_us,
                  "Real clock: tick period in us (the servo rate; 500 = twice the normal 1 kHz)")
       ->capture_default_str()
@@ -72,6 +74,9 @@ int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, Make&&
     }
     if (o.rt_priority > 0 && !runtime::set_realtime_priority(o.rt_priority)) {
       std::cerr << app.get_name() << ": warning: cannot run under SCHED_FIFO " << o.rt_priority << "\n";
+    }
+    if (o.lock_memory && !runtime::lock_memory()) {
+      std::cerr << app.get_name() << ": warning: cannot lock memory (mlockall)\n";
     }
     lcm::LCM lcm(o.lcm_url);
     if (!lcm.good()) {

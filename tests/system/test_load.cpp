@@ -244,7 +244,7 @@ struct Probe {
   // Largest gaps in the publishers' stamps since the last reset (the mover resets them per move):
   // a gap is a publisher that did not run (a scheduling stall), since no sequence is missing.
   int64_t gap_encoder_us = 0, gap_servo_us = 0, gap_pose_us = 0;
-  int64_t last_encoder_utime = 0;
+  int64_t last_encoder_utime = 0, gap_servo_end_utime = 0;
   void reset_gaps() { gap_encoder_us = gap_servo_us = gap_pose_us = 0; }
   rrr_msgs::stage_truth_t truth{};
   bool have_truth = false;
@@ -255,7 +255,10 @@ struct Probe {
     if (!decode(rb, m)) return void(++undecodable);
     servo.see(m.seq);
     const int64_t gap = last_servo_utime ? m.utime - last_servo_utime : 0;
-    gap_servo_us = std::max(gap_servo_us, gap);
+    if (gap > gap_servo_us) {
+      gap_servo_us = gap;
+      gap_servo_end_utime = m.utime;
+    }
     if (m.measurement_utime != 0 && m.measurement_utime != last_used_meas) {
       last_used_meas = m.measurement_utime;
       used_meas_gap_us[m.measurement_utime] = gap;
@@ -335,6 +338,7 @@ struct MoveRecord {
   double truth_err_um = 0;
   int64_t duration_us = 0;
   int64_t gap_encoder_us = 0, gap_servo_us = 0, gap_pose_us = 0;
+  int64_t servo_gap_at_us = 0;  // when, after the request, the largest setpoint gap ended
 };
 
 // Timeouts of the controller's watchdogs (host/controller: feedback_timeout_us 50 ms;
@@ -398,6 +402,7 @@ class Mover {
     rec_.gap_encoder_us = probe_.gap_encoder_us;
     rec_.gap_servo_us = probe_.gap_servo_us;
     rec_.gap_pose_us = probe_.gap_pose_us;
+    rec_.servo_gap_at_us = probe_.gap_servo_end_utime - first_sent_us_;
     if (probe_.have_truth) {
       rec_.truth_err_um = 1e3 * std::hypot(probe_.truth.x_mm - rec_.target.x_mm, probe_.truth.y_mm - rec_.target.y_mm);
     }
@@ -467,6 +472,7 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   // This process takes every stream as well; above the compilers of a shared machine, below the
   // three processes.
   if (!runtime::set_realtime_priority(5)) std::printf("warning: test process not under SCHED_FIFO\n");
+  if (!runtime::lock_memory()) std::printf("warning: test process memory not locked\n");
   const int64_t rcvbuf_errors_before = udp_rcvbuf_errors();
   lcm::LCM lcm(kUrl);
   ASSERT_TRUE(lcm.good());
@@ -499,9 +505,9 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   // Pinned as in the loopback tests: the 2 kHz stage and controller share CPU 0, the vision
   // service has CPU 1. The controller and the vision service first, so that the vision
   // service listens before the first scene and the controller before the first feedback.
-  ASSERT_TRUE(spawn(controller, {RRR_CONTROLLER_BIN, "--lcm-url", kUrl, "--cpu", "0", "--rt-priority", "30",
+  ASSERT_TRUE(spawn(controller, {RRR_CONTROLLER_BIN, "--lcm-url", kUrl, "--cpu", "0", "--rt-priority", "30", "--lock-memory",
                                  "--period-us", period, "--model", "modified-1"}));
-  ASSERT_TRUE(spawn(vision, {RRR_VISION_BIN, "--lcm-url", kUrl, "--cpu", "1", "--rt-priority", "10",
+  ASSERT_TRUE(spawn(vision, {RRR_VISION_BIN, "--lcm-url", kUrl, "--cpu", "1", "--rt-priority", "10", "--lock-memory",
                              "--period-us", period}));
   // The controller publishes its status from its first tick; the vision service publishes
   // nothing before a scene, so it gets time to load its calibration (checked below: the first
@@ -509,7 +515,7 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   pump(lcm, now_us() + 3000000);
   ASSERT_GT(probe.status.received, 0) << "no status from the controller";
   ASSERT_TRUE(alive(vision)) << "vision service exited: " << slurp(vision.log);
-  ASSERT_TRUE(spawn(stage, {RRR_STAGE_BIN, "--lcm-url", kUrl, "--cpu", "0", "--rt-priority", "20",
+  ASSERT_TRUE(spawn(stage, {RRR_STAGE_BIN, "--lcm-url", kUrl, "--cpu", "0", "--rt-priority", "20", "--lock-memory",
                             "--period-us", period, "--camera-period-us", std::to_string(kCameraPeriodUs)}));
   const int64_t t0 = now_us();
   // The controller takes the stage's encoders, then moves start.
@@ -699,10 +705,12 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
     sum_s += static_cast<double>(m.duration_us) * 1e-6;
     if (!m.converged) {
       std::printf("  move %d to (%g, %g, %g): not converged, state %d reason %d after %d adjustments%s; largest "
-                  "gaps: encoder %lld us, setpoints %lld us, poses %lld us: %s\n",
+                  "gaps: encoder %lld us, setpoints %lld us (ending %lld us after the request), poses %lld us; ended after %lld "
+                  "us: %s\n",
                   m.request_id, m.target.x_mm, m.target.y_mm, m.target.phi_rad, m.state, m.reason, m.adjustments,
                   m.timed_out ? " (timed out)" : "", static_cast<long long>(m.gap_encoder_us),
-                  static_cast<long long>(m.gap_servo_us), static_cast<long long>(m.gap_pose_us),
+                  static_cast<long long>(m.gap_servo_us), static_cast<long long>(m.servo_gap_at_us),
+                  static_cast<long long>(m.gap_pose_us), static_cast<long long>(m.duration_us),
                   why ? why : "NOT EXPLAINED by a stall");
     }
   }

@@ -1,6 +1,7 @@
 #include "rrr/runtime/realtime.hpp"
 
 #include <sched.h>
+#include <sys/mman.h>
 #include <sys/select.h>
 
 #include <atomic>
@@ -12,6 +13,8 @@ namespace rrr::runtime {
 namespace {
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
+// Bounds the drain before a tick, so that a flood cannot hold the clock off for good.
+constexpr int kMaxDrainPerTick = 4096;
 }  // namespace
 
 int64_t wall_clock_us() {
@@ -63,6 +66,10 @@ RealtimeStats run_realtime(lcm::LCM& lcm, Node& node, const RealtimeOptions& o) 
       ++st.late_hist[b];
       next = now;  // skip missed ticks rather than bursting
     }
+    // What LCM's receive thread has already read is taken before the tick, so that after a late
+    // wake-up a node acts on the newest traffic, not on what its inbox held before the delay.
+    for (int i = 0; i < kMaxDrainPerTick && lcm.handleTimeout(0) > 0; ++i) {
+    }
     node.tick(next);
     ++st.ticks;
     next += period;
@@ -107,5 +114,7 @@ bool set_realtime_priority(int priority) {
   sp.sched_priority = priority;
   return sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
 }
+
+bool lock_memory() { return mlockall(MCL_CURRENT | MCL_FUTURE) == 0; }
 
 }  // namespace rrr::runtime

@@ -54,5 +54,9 @@ std::string format_stats(const RealtimeStats& s);
 bool pin_to_cpu(int cpu);
 // Puts the calling process under SCHED_FIFO at `priority`; false if the kernel refused.
 bool set_realtime_priority(int priority);
+// Locks every page the process has and will map (mlockall): a real-time process must never wait
+// for a page the kernel evicted (code of a rarely taken path, paged out by proactive reclaim,
+// comes back from disk in ~100 ms). False if the kernel refused (RLIMIT_MEMLOCK, no right).
+bool lock_memory();
 
 }  // namespace rrr::runtime
