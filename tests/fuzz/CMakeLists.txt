@@ -40,7 +40,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_include_directories(fz_controller PUBLIC ${RRR_ROOT}/target/include ${RRR_ROOT}/target/golden
                              ${RRR_ROOT}/host/runtime/include ${RRR_ROOT}/host/controller/include)
   target_include_directories(fz_controller SYSTEM PUBLIC ${RRR_LCM_GEN_INCLUDE} ${LCM_INCLUDE_DIR})
-  target_link_libraries(fz_controller PUBLIC ${LCM_LIBRARY})
+  # The controller's shell checks requests against the double-precision reference kinematics.
+  target_link_libraries(fz_controller PUBLIC ${LCM_LIBRARY} fz_common)
 
   # Shared kinematics and the model loader.
   add_library(fz_common STATIC ${RRR_ROOT}/common/src/stage_model.cpp
