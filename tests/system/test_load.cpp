@@ -355,6 +355,11 @@ const char* stall_explanation(const MoveRecord& m) {
   if (m.reason == S::REASON_FEEDBACK_LOST && m.gap_encoder_us >= kFeedbackTimeoutUs - 2 * kPeriodUs) {
     return "feedback lost: the stage did not run";
   }
+  // The controller itself did not run: when it resumes, its feedback is older than the timeout
+  // by its own clock (the controller node ages feedback by its tick, not by the reading's stamp).
+  if (m.reason == S::REASON_FEEDBACK_LOST && m.gap_servo_us >= kFeedbackTimeoutUs - 2 * kPeriodUs) {
+    return "feedback 'lost': the controller did not run";
+  }
   if ((m.reason == S::REASON_MEASUREMENT_STALE || m.reason == S::REASON_NO_POSE) &&
       std::max(m.gap_pose_us, m.gap_servo_us) >= kMeasTimeoutUs - 2 * kPeriodUs) {
     return "measurement watchdog: the vision service or the controller did not run";

@@ -65,6 +65,9 @@ RealtimeStats run_realtime(lcm::LCM& lcm, Node& node, const RealtimeOptions& o) 
       while (b < kLateBuckets - 1 && late_us >= kLateEdgesUs[b]) ++b;
       ++st.late_hist[b];
       next = now;  // skip missed ticks rather than bursting
+      // LCM's receive thread (same priority, same CPU) has not read what piled up meanwhile:
+      // let it, so that the drain below finds it.
+      sched_yield();
     }
     // What LCM's receive thread has already read is taken before the tick, so that after a late
     // wake-up a node acts on the newest traffic, not on what its inbox held before the delay.
