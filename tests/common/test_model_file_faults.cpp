@@ -38,7 +38,7 @@ std::string good_model(int fault_chain = -1, const std::string& field = "", cons
   return y;
 }
 
-class ModelFileFaults : public ::testing::Test {
+class StageModelFileFaults : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = std::filesystem::temp_directory_path() / ("rrr_model_faults_" + std::to_string(::getpid()));
@@ -67,13 +67,13 @@ class ModelFileFaults : public ::testing::Test {
   std::filesystem::path dir_;
 };
 
-TEST_F(ModelFileFaults, TheFaultFreeFileLoads) {
+TEST_F(StageModelFileFaults, TheFaultFreeFileLoads) {
   const StageModel m = load_model(write("good.yaml", good_model()));
   EXPECT_EQ(m.chains[2].a_mm, 245.0);
   EXPECT_EQ(m.chains[1].elbow, 1);
 }
 
-TEST_F(ModelFileFaults, EveryMissingFieldIsNamed) {
+TEST_F(StageModelFileFaults, EveryMissingFieldIsNamed) {
   for (int i = 0; i < 3; ++i)
     for (const char* f : kFields) {
       SCOPED_TRACE(f);
@@ -83,7 +83,7 @@ TEST_F(ModelFileFaults, EveryMissingFieldIsNamed) {
   expect_refused("name: x\n", {"chains", "missing"});
 }
 
-TEST_F(ModelFileFaults, EveryNanAndInfinityIsNamed) {
+TEST_F(StageModelFileFaults, EveryNanAndInfinityIsNamed) {
   for (int i = 0; i < 3; ++i)
     for (const char* f : kFields) {
       const std::string field = "chains[" + std::to_string(i + 1) + "]." + f;
@@ -97,7 +97,7 @@ TEST_F(ModelFileFaults, EveryNanAndInfinityIsNamed) {
     }
 }
 
-TEST_F(ModelFileFaults, NegativeAndZeroLengthsAreNamed) {
+TEST_F(StageModelFileFaults, NegativeAndZeroLengthsAreNamed) {
   for (int i = 0; i < 3; ++i)
     for (const char* f : kLengths) {
       const std::string field = "chains[" + std::to_string(i + 1) + "]." + f;
@@ -108,7 +108,7 @@ TEST_F(ModelFileFaults, NegativeAndZeroLengthsAreNamed) {
     }
 }
 
-TEST_F(ModelFileFaults, WrongChainCountOrShapeIsNamed) {
+TEST_F(StageModelFileFaults, WrongChainCountOrShapeIsNamed) {
   std::string two = good_model();
   two = two.substr(0, two.rfind("  - "));
   expect_refused(two, {"chains", "exactly 3"});
@@ -119,7 +119,7 @@ TEST_F(ModelFileFaults, WrongChainCountOrShapeIsNamed) {
   expect_refused("name: x\nchains: [[1, 2], [3], [4]]\n", {"chains[1]", "not a mapping"});
 }
 
-TEST_F(ModelFileFaults, UnknownAndRepeatedKeysAreNamed) {
+TEST_F(StageModelFileFaults, UnknownAndRepeatedKeysAreNamed) {
   std::string typo = good_model();
   typo.replace(typo.find("zero_offset_deg: 0.0"), 20, "zero_offset_deg: 0.0\n    zero_ofset_deg: 5.0");
   expect_refused(typo, {"chains[1].zero_ofset_deg", "unknown"});
@@ -132,7 +132,7 @@ TEST_F(ModelFileFaults, UnknownAndRepeatedKeysAreNamed) {
                  {"description", "not a text"});
 }
 
-TEST_F(ModelFileFaults, NotYamlOrNotAFileIsNamed) {
+TEST_F(StageModelFileFaults, NotYamlOrNotAFileIsNamed) {
   expect_refused("name: [unclosed\n", {"not valid YAML"});
   expect_refused("", {"mapping"});
   try {
