@@ -14,6 +14,7 @@ add_library(rrr_vision
 add_library(rrr::vision ALIAS rrr_vision)
 target_include_directories(rrr_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(rrr_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(rrr_vision PRIVATE yaml-cpp)
 target_link_libraries(rrr_vision PUBLIC rrr::common Eigen3::Eigen ${OpenCV_LIBS})
 # The coarse scan and the centroid loops are the hot path of every frame; -O3 lets GCC
 # vectorise them without changing the project's build type.
