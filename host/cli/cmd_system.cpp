@@ -58,6 +58,19 @@ const char* reason_name(int8_t r) {
   return "?";
 }
 
+const char* limit_name(int8_t l) {
+  using S = rrr_msgs::controller_status_t;
+  switch (l) {
+    case S::LIMIT_REACH: return "reach";
+    case S::LIMIT_CONDITION: return "condition number";
+    case S::LIMIT_ELBOW: return "elbow (chain nearly stretched or folded)";
+    case S::LIMIT_TOLERANCE: return "tolerance";
+    case S::LIMIT_ADJUSTMENTS: return "adjustments";
+    case S::LIMIT_COMMAND: return "command";
+  }
+  return "none";
+}
+
 struct MoveOpts {
   std::vector<double> xyz;
   std::string controller = "fuzzy-pi";
@@ -74,13 +87,18 @@ void print_progress(const rrr_msgs::controller_status_t& s, bool final) {
                s.error_phi_nrad * 1e-3, final ? "\n" : "   ");
 }
 
-void report(const system::MoveResult& r, bool sim) {
+void report(const system::MoveResult& r, int32_t request_id, bool sim) {
   const auto& s = r.last_status;
   if (r.timed_out) throw std::runtime_error("no end of the move reported before the time-out");
   if (r.controller_restarted) std::cout << "result,controller restarted during the move\n";
   std::cout << "result," << (r.converged ? "converged" : "not converged") << "\n"
-            << "reason," << reason_name(r.reason) << "\n"
-            << "adjustments," << r.adjustments << "\n"
+            << "reason," << reason_name(r.reason) << "\n";
+  if (s.refused_request_id == request_id && s.request_id != request_id) {  // refused before motion
+    std::cout << "refused_limit," << limit_name(s.refused_limit) << "\n"
+              << "refused_chain," << int(s.refused_chain) << "\n"
+              << "refused_value," << s.refused_value << "\n";
+  }
+  std::cout << "adjustments," << r.adjustments << "\n"
             << "measured_error_x_um," << r.measured_error_x_um << "\n"
             << "measured_error_y_um," << r.measured_error_y_um << "\n"
             << "measured_error_phi_urad," << s.error_phi_nrad * 1e-3 << "\n";
@@ -117,7 +135,7 @@ void run_move(const MoveOpts& o) {
     system::World w(system::WorldParams{});
     const system::MoveResult r = w.run(job);
     if (!r.timed_out) print_progress(r.last_status, true);
-    report(r, true);
+    report(r, job.request_id, true);
     return;
   }
   // Against the running processes, on the wall clock.
@@ -141,7 +159,7 @@ void run_move(const MoveOpts& o) {
   }
   if (!driver.done()) throw std::runtime_error("interrupted");
   print_progress(driver.result().last_status, true);
-  report(driver.result(), false);
+  report(driver.result(), job.request_id, false);
 }
 
 struct ExperimentOpts {
