@@ -30,6 +30,11 @@ int32_t nrad_from_bam(int32_t bam) {
   return static_cast<int32_t>(core::div_round(static_cast<int64_t>(bam) * 1000000000, core::kBamPerRad));
 }
 
+// now - then for then <= now, exact for any int64 pair (a forged stamp cannot overflow it).
+uint64_t age_us(int64_t now, int64_t then) {
+  return static_cast<uint64_t>(now) - static_cast<uint64_t>(then);
+}
+
 Bam32 bam_from_counts(int32_t counts) {
   return Bam32(static_cast<uint32_t>(counts) << 8);  // 2^24 counts per turn, 2^32 bam
 }
@@ -287,7 +292,7 @@ void ControllerNode::tick(int64_t t_us) {
       return;
     }
     if (m.status == P::STATUS_NO_POSE || (m.status != P::STATUS_OK && m.status != P::STATUS_TWO_MARKERS) ||
-        m.utime <= last_pose_capture_us_ || m.utime > t_us || t_us - m.utime > p_.meas_max_age_us) {
+        m.utime <= last_pose_capture_us_ || m.utime > t_us || age_us(t_us, m.utime) > static_cast<uint64_t>(p_.meas_max_age_us)) {
       // Order by capture stamp, not by sequence number: a restarted vision service counts
       // from 1 again, but its frames are newer.
       ++rejected_;
