@@ -425,6 +425,25 @@ TEST_F(Faults, RequestsBreakingABoundAreRefusedBeforeAnyMotion) {
   }
   std::printf("reach boundary at x = %.6f mm; singular target (%.4f, 0), condition %.1f; unreachable (%.4f, 0)\n",
               -lo, singular.x_mm, inverse_kinematics(model, singular).condition, unreachable.x_mm);
+  // A parallel singularity with every elbow open (sine >= 0.15): only the condition number says
+  // so. Near (-168, 2) mm at -0.6 rad on the theoretical model.
+  Pose parallel{};
+  double parallel_cond = 0;
+  for (double y = -3; y <= 3; y += 0.25) {  // the worst conditioned of these
+    const Pose q{-168, y, -0.6};
+    const IkResult ik = inverse_kinematics(model, q);
+    const core::IkFx fx = core::inverse_kinematics(pm, core::host::to_fixed(q));
+    if (ik.status != IkStatus::singular || fx.status != core::IkStatus::ok) continue;
+    double sine = 2;
+    for (int i = 0; i < 3; ++i) sine = std::min(sine, std::abs(double(fx.elbow_nm[i])) / double(pm.chains[i].a_nm));
+    if (sine >= 0.15 && ik.condition > parallel_cond) {
+      parallel = q;
+      parallel_cond = ik.condition;
+    }
+  }
+  ASSERT_GT(parallel_cond, 100.0) << "no parallel singularity found near (-168, 0, -0.6)";
+  std::printf("parallel singularity at (%.2f, %.2f, %.2f): condition %.1f\n", parallel.x_mm, parallel.y_mm,
+              parallel.phi_rad, parallel_cond);
   ASSERT_TRUE(have_singular && have_unreachable);
 
   Processes p(stage_args(), vision_args({}), args(RRR_CONTROLLER_BIN, {"--lockstep", "--cpu", "0", "--model", "theoretical"}));
@@ -459,6 +478,7 @@ TEST_F(Faults, RequestsBreakingABoundAreRefusedBeforeAnyMotion) {
   std::vector<Req> reqs;
   reqs.push_back({"unreachable target", req(unreachable), S::REASON_UNREACHABLE, S::LIMIT_REACH});
   reqs.push_back({"near a singularity", req(singular), S::REASON_SINGULAR, -1});
+  reqs.push_back({"parallel singularity", req(parallel), S::REASON_SINGULAR, S::LIMIT_CONDITION});
   reqs.push_back({"150 mm off, rotated 1.5 rad", req(Pose{150, 0, 1.5}), S::REASON_UNREACHABLE, S::LIMIT_REACH});
   M ext = req(Pose{});
   ext.x_nm = INT32_MAX;
@@ -496,6 +516,9 @@ TEST_F(Faults, RequestsBreakingABoundAreRefusedBeforeAnyMotion) {
       EXPECT_EQ(s.refused_limit, rq.limit) << rq.what;
     } else {
       EXPECT_TRUE(s.refused_limit == S::LIMIT_CONDITION || s.refused_limit == S::LIMIT_ELBOW) << rq.what;
+    }
+    if (rq.limit == S::LIMIT_CONDITION) {
+      EXPECT_NEAR(s.refused_value * 1e-3, parallel_cond, 0.01 * parallel_cond) << rq.what;
     }
     if (s.refused_limit == S::LIMIT_REACH || s.refused_limit == S::LIMIT_ELBOW) {
       EXPECT_GE(s.refused_chain, 1) << rq.what;
