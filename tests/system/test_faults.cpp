@@ -527,20 +527,58 @@ TEST_F(Faults, RequestsBreakingABoundAreRefusedBeforeAnyMotion) {
     EXPECT_EQ(s.state, S::STATE_IDLE) << rq.what;
     EXPECT_NE(s.request_id, id) << rq.what << ": taken up";
   }
-  // No motion at all.
+  // No motion at all (until the sane request below).
   for (const auto& sp : w.servo) {
     for (int i = 0; i < 3; ++i) ASSERT_EQ(sp.theta_counts[i], start_sp[static_cast<size_t>(i)]) << "a setpoint moved";
   }
   const double moved_um = 1e3 * std::hypot(w.truth.x_mm - start.x_mm, w.truth.y_mm - start.y_mm);
   std::printf("stage moved %.4f um while refusing %zu requests\n", moved_um, reqs.size());
   EXPECT_LT(moved_um, 0.1);
-  // A sane request after all that is served.
+  // Control models (RRR_MODEL) that cannot be used are refused and said so; the one in use stays.
+  struct ModelCase {
+    const char* what;
+    rrr_msgs::control_model_t m;
+    int8_t result;
+  };
+  std::vector<ModelCase> models;
+  rrr_msgs::control_model_t neg = model_message(model, t, 1, 11);
+  neg.a_nm[1] = -1;
+  models.push_back({"negative rod length", neg, S::MODEL_INVALID});
+  rrr_msgs::control_model_t elbow = model_message(model, t, 2, 12);
+  elbow.elbow[2] = 0;
+  models.push_back({"elbow 0", elbow, S::MODEL_INVALID});
+  rrr_msgs::control_model_t far = model_message(model, t, 3, 13);
+  far.alpha_nrad[0] = INT64_MAX;
+  models.push_back({"angle INT64_MAX nrad", far, S::MODEL_OUT_OF_RANGE});
+  rrr_msgs::control_model_t apart = model_message(model, t, 4, 14);
+  apart.d_nm[0] = 2000000000;  // base joint 2 m out: no chain configuration closes
+  models.push_back({"base joint 2 m out", apart, S::MODEL_INVALID});
+  models.push_back({"the same model, valid", model_message(model, t, 5, 15), S::MODEL_ACCEPTED});
+  for (ModelCase& mc : models) {
+    mc.m.utime = t;
+    lcm.publish(channels::kModel, &mc.m);
+    run_ms(30);
+    const S& s = w.status;
+    std::printf("model %-24s -> last model %d: result %d; model in use %d\n", mc.what, s.last_model_id,
+                s.last_model_result, s.model_id);
+    EXPECT_EQ(s.last_model_id, mc.m.model_id) << mc.what;
+    EXPECT_EQ(s.last_model_result, mc.result) << mc.what;
+    EXPECT_EQ(s.model_id, mc.result == S::MODEL_ACCEPTED ? mc.m.model_id : 0) << mc.what;
+    EXPECT_EQ(s.state, S::STATE_IDLE) << mc.what;
+  }
+  // A sane request after all that is served; a model sent during the move is refused as busy.
   M ok = req(Pose{10, 10, 0});
   ok.request_id = 700;
   lcm.publish(channels::kMove, &ok);
   run_ms(60);
   EXPECT_EQ(w.status.request_id, 700);
   EXPECT_EQ(w.status.state, S::STATE_MOVING);
+  rrr_msgs::control_model_t busy = model_message(model, t, 6, 16);
+  lcm.publish(channels::kModel, &busy);
+  run_ms(30);
+  EXPECT_EQ(w.status.last_model_id, 16);
+  EXPECT_EQ(w.status.last_model_result, S::MODEL_BUSY);
+  EXPECT_EQ(w.status.model_id, 15);
   master.stop();
 }
 

@@ -238,9 +238,13 @@ void ControllerNode::tick(int64_t t_us) {
 
   // A new control model (after a calibration): converted here, checked by the core.
   model_.take_before(t_us, [&](const rrr_msgs::control_model_t& m) {
+    last_model_id_ = m.model_id;
+    force_status_ = true;
     if (model_from_msg(m, pending_model_)) {
       in.new_model = &pending_model_;
+      pending_model_id_ = m.model_id;
     } else {
+      last_model_result_ = rrr_msgs::controller_status_t::MODEL_OUT_OF_RANGE;
       ++dropped_;
     }
   });
@@ -311,7 +315,17 @@ void ControllerNode::tick(int64_t t_us) {
 
   const uint16_t adj_before = out_.adjustments;
   out_ = core::step(st_, in);
-  if (out_.model_update == core::ReplaceStatus::accepted) model_double_ = core::host::to_double(pending_model_);
+  using S = rrr_msgs::controller_status_t;
+  switch (out_.model_update) {
+    case core::ReplaceStatus::none: break;
+    case core::ReplaceStatus::accepted:
+      model_double_ = core::host::to_double(pending_model_);
+      model_id_ = pending_model_id_;
+      last_model_result_ = S::MODEL_ACCEPTED;
+      break;
+    case core::ReplaceStatus::rejected_busy: last_model_result_ = S::MODEL_BUSY; break;
+    case core::ReplaceStatus::rejected_invalid: last_model_result_ = S::MODEL_INVALID; break;
+  }
   // Every accepted measurement enters the step (the watchdog's freshness, the evaluation when
   // one is due): this setpoint is the first computed with it.
   if (in.has_measurement) last_used_capture_us_ = static_cast<int64_t>(in.measurement.t_capture_us);
@@ -365,6 +379,9 @@ void ControllerNode::publish_status(int64_t t_us) {
   s.refused_reason = refused_reason_;
   s.refused_chain = refused_chain_;
   s.refused_limit = refused_limit_;
+  s.model_id = model_id_;
+  s.last_model_id = last_model_id_;
+  s.last_model_result = last_model_result_;
   s.refused_value = refused_value_;
   s.messages_dropped = dropped_ + static_cast<int32_t>(enc_.undecodable() + pose_.undecodable() +
                                                        move_.undecodable() + model_.undecodable());

@@ -12,11 +12,13 @@ namespace {
 int32_t nm(double mm) { return static_cast<int32_t>(std::llround(mm * 1e6)); }
 int64_t nrad(double rad) { return std::llround(rad * 1e9); }
 
-rrr_msgs::control_model_t model_message(const StageModel& m, int64_t t_us, int64_t seq) {
+}  // namespace
+
+rrr_msgs::control_model_t model_message(const StageModel& m, int64_t t_us, int64_t seq, int32_t model_id) {
   rrr_msgs::control_model_t msg{};
   msg.utime = t_us;
   msg.seq = seq;
-  msg.model_id = 1;
+  msg.model_id = model_id;
   for (int i = 0; i < 3; ++i) {
     const Chain& c = m.chains[i];
     msg.a_nm[i] = nm(c.a_mm);
@@ -30,8 +32,6 @@ rrr_msgs::control_model_t model_message(const StageModel& m, int64_t t_us, int64
   }
   return msg;
 }
-
-}  // namespace
 
 MoveDriver::MoveDriver(lcm::LCM& lcm, MoveJob job)
     : lcm_(lcm),

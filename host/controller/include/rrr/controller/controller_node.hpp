@@ -101,6 +101,8 @@ class ControllerNode : public runtime::Node {
   int32_t refused_request_id_ = 0;
   int8_t refused_reason_ = 0, refused_chain_ = 0, refused_limit_ = 0;
   int32_t refused_value_ = 0;
+  int32_t model_id_ = 0, pending_model_id_ = 0, last_model_id_ = 0;
+  int8_t last_model_result_ = 0;
   rrr::StageModel model_double_{};       // the core's model, for the conditioning check
   bool force_status_ = false;
   bool have_first_error_ = false;

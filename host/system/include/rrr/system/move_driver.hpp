@@ -14,6 +14,7 @@
 #include "rrr/runtime/inbox.hpp"
 #include "rrr/runtime/node.hpp"
 #include "rrr/stage_model.hpp"
+#include "rrr_msgs/control_model_t.hpp"
 #include "rrr_msgs/controller_status_t.hpp"
 #include "rrr_msgs/stage_truth_t.hpp"
 
@@ -52,6 +53,9 @@ struct MoveResult {
   std::vector<TruthSample> evaluations;  // truth at every evaluation (first move, corrections)
   rrr_msgs::controller_status_t last_status{};
 };
+
+// A stage model as the controller's RRR_MODEL message (lengths in nm, angles in nrad).
+rrr_msgs::control_model_t model_message(const StageModel& m, int64_t t_us, int64_t seq, int32_t model_id = 1);
 
 class MoveDriver : public runtime::Node {
  public:
