@@ -7,15 +7,26 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <lcm/lcm-cpp.hpp>
+
 #include "rrr/system/move_driver.hpp"
 #include "rrr/system/world.hpp"
+#include "rrr/runtime/channels.hpp"
+#include "rrr_msgs/camera_scene_t.hpp"
+#include "rrr_msgs/controller_status_t.hpp"
 #include "rrr_msgs/move_request_t.hpp"
+#include "rrr_msgs/pose_measurement_t.hpp"
+#include "rrr_msgs/servo_setpoint_t.hpp"
+#include "rrr_msgs/stage_truth_t.hpp"
 
 extern char** environ;
 
@@ -35,6 +46,68 @@ inline bool in_private_netns() {
     if (line.find("lo:") != std::string::npos) lo = true;
   }
   return n == 1 && lo;
+}
+
+// Decodes a whole message; false if the bytes are not exactly one `Msg`.
+template <class Msg>
+bool decode(const lcm::ReceiveBuffer* rb, Msg& m) {
+  return m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size);
+}
+
+// Everything the test sees on the bus.
+struct Watch {
+  rrr_msgs::controller_status_t status{};
+  std::vector<rrr_msgs::controller_status_t> statuses;
+  std::vector<rrr_msgs::servo_setpoint_t> servo;
+  std::vector<rrr_msgs::pose_measurement_t> poses;      // on RRR_POSE, as the controller gets them
+  std::map<int64_t, rrr_msgs::camera_scene_t> scenes;   // true pose of each frame, by exposure time
+  rrr_msgs::stage_truth_t truth{};
+  void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
+    if (decode(rb, status)) statuses.push_back(status);
+  }
+  void on_servo(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::servo_setpoint_t m;
+    if (decode(rb, m)) servo.push_back(m);
+  }
+  void on_pose(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::pose_measurement_t m;
+    if (decode(rb, m)) poses.push_back(m);
+  }
+  void on_scene(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::camera_scene_t m;
+    if (decode(rb, m)) scenes[m.utime] = m;
+  }
+  void on_truth(const lcm::ReceiveBuffer* rb, const std::string&) {
+    rrr_msgs::stage_truth_t m;
+    if (decode(rb, m)) truth = m;
+  }
+  explicit Watch(lcm::LCM& lcm) : lcm_(lcm) {
+    subs_ = {lcm.subscribe(channels::kStatus, &Watch::on_status, this),
+             lcm.subscribe(channels::kServo, &Watch::on_servo, this),
+             lcm.subscribe(channels::kPose, &Watch::on_pose, this),
+             lcm.subscribe(channels::kSimScene, &Watch::on_scene, this),
+             lcm.subscribe(channels::kSimTruth, &Watch::on_truth, this)};
+  }
+  ~Watch() {
+    for (lcm::Subscription* s : subs_) lcm_.unsubscribe(s);
+  }
+  Watch(const Watch&) = delete;
+  Watch& operator=(const Watch&) = delete;
+
+ private:
+  lcm::LCM& lcm_;
+  std::vector<lcm::Subscription*> subs_;
+};
+
+// Largest change of any joint setpoint from one servo sample to the next, encoder counts.
+inline int64_t max_setpoint_step(const std::vector<rrr_msgs::servo_setpoint_t>& servo) {
+  int64_t m = 0;
+  for (size_t k = 1; k < servo.size(); ++k) {
+    for (int i = 0; i < 3; ++i) {
+      m = std::max<int64_t>(m, std::llabs(static_cast<int64_t>(servo[k].theta_counts[i]) - servo[k - 1].theta_counts[i]));
+    }
+  }
+  return m;
 }
 
 struct Proc {

@@ -41,47 +41,6 @@ using P = rrr_msgs::pose_measurement_t;
 constexpr const char* kRawPose = "RRR_POSE_RAW";          // vision -> proxy
 constexpr const char* kFaultyScene = "RRR_SIM_SCENE_FAULTY";  // proxy -> vision
 
-template <class M>
-bool decode(const lcm::ReceiveBuffer* rb, M& m) {
-  return m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size);
-}
-
-// Everything the test sees on the bus.
-struct Watch {
-  rrr_msgs::controller_status_t status{};
-  std::vector<rrr_msgs::controller_status_t> statuses;
-  std::vector<rrr_msgs::servo_setpoint_t> servo;
-  std::vector<P> poses;                                 // on RRR_POSE, as the controller gets them
-  std::map<int64_t, rrr_msgs::camera_scene_t> scenes;   // true pose of each frame, by exposure time
-  rrr_msgs::stage_truth_t truth{};
-  void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
-    if (decode(rb, status)) statuses.push_back(status);
-  }
-  void on_servo(const lcm::ReceiveBuffer* rb, const std::string&) {
-    rrr_msgs::servo_setpoint_t m;
-    if (decode(rb, m)) servo.push_back(m);
-  }
-  void on_pose(const lcm::ReceiveBuffer* rb, const std::string&) {
-    P m;
-    if (decode(rb, m)) poses.push_back(m);
-  }
-  void on_scene(const lcm::ReceiveBuffer* rb, const std::string&) {
-    rrr_msgs::camera_scene_t m;
-    if (decode(rb, m)) scenes[m.utime] = m;
-  }
-  void on_truth(const lcm::ReceiveBuffer* rb, const std::string&) {
-    rrr_msgs::stage_truth_t m;
-    if (decode(rb, m)) truth = m;
-  }
-  explicit Watch(lcm::LCM& lcm) {
-    lcm.subscribe(channels::kStatus, &Watch::on_status, this);
-    lcm.subscribe(channels::kServo, &Watch::on_servo, this);
-    lcm.subscribe(channels::kPose, &Watch::on_pose, this);
-    lcm.subscribe(channels::kSimScene, &Watch::on_scene, this);
-    lcm.subscribe(channels::kSimTruth, &Watch::on_truth, this);
-  }
-};
-
 // The vision service's poses on their way to the controller: 30 % dropped, 10 % duplicated
 // (the copy 5-35 ms later), 15 % delayed by 20-150 ms (later than the next frame: reordered;
 // beyond 70 ms: stale as well), the rest passed on at once.
@@ -653,13 +612,7 @@ TEST_F(Faults, MeasurementsAtTheFormatLimitsSaturateAndStopWithoutAJump) {
     const S& s = w.status;
     // Errors the controller reports: target - measured, exactly (phi within a bam's rounding).
     const int64_t ex = 30000000LL - cs.x, ey = 60000000LL - cs.y, ephi = -static_cast<int64_t>(cs.phi);
-    int64_t max_step = 0;
-    for (size_t k = 1; k < w.servo.size(); ++k) {
-      for (int i = 0; i < 3; ++i) {
-        max_step = std::max<int64_t>(max_step, std::llabs(static_cast<int64_t>(w.servo[k].theta_counts[i]) -
-                                                          w.servo[k - 1].theta_counts[i]));
-      }
-    }
+    const int64_t max_step = max_setpoint_step(w.servo);
     std::printf("poses at (%d nm, %d nm, %d nrad): move ended state %d reason %d; errors reported (%d, %d, %d), "
                 "expected (%lld, %lld, %lld); %d poses past the edge dropped of %d sent; largest setpoint step %lld "
                 "counts\n",

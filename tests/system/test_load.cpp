@@ -38,6 +38,8 @@
 
 #include <gtest/gtest.h>
 
+#include "loopback_support.hpp"
+
 #include "rrr/kinematics.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr/runtime/inbox.hpp"
@@ -78,19 +80,8 @@ constexpr int64_t kHoldAtTargetUs = 300000;
 double g_duration_s = 180;
 double g_warmup_s = 30;
 
-// Refuses to run outside a private namespace: the test must never send on a real network.
-bool in_private_netns() {
-  std::ifstream f("/proc/net/dev");
-  std::string line;
-  int n = 0;
-  bool lo = false;
-  while (std::getline(f, line)) {
-    if (line.find(':') == std::string::npos) continue;
-    ++n;
-    if (line.find("lo:") != std::string::npos) lo = true;
-  }
-  return n == 1 && lo;
-}
+using loopback::decode;
+using loopback::in_private_netns;
 
 int64_t now_us() { return runtime::wall_clock_us(); }
 
@@ -214,11 +205,6 @@ int64_t udp_rcvbuf_errors() {
     if (k == "RcvbufErrors") return std::atoll(x.c_str());
   }
   return -1;
-}
-
-template <class Msg>
-bool decode(const lcm::ReceiveBuffer* rb, Msg& m) {
-  return m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size);
 }
 
 struct Probe {

@@ -109,28 +109,13 @@ TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
   MoveJob job = job_to(30, 60);
   job.request_id = 42;
   MoveDriver driver(lcm, job);
-  struct StatusProbe {
-    rrr_msgs::controller_status_t last{};
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::controller_status_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last = m;
-    }
-  } probe;
-  lcm.subscribe(channels::kStatus, &StatusProbe::on, &probe);
+  Watch w(lcm);
   const char* chans[] = {channels::kPose, channels::kMove, channels::kEncoder, channels::kModel,
                          channels::kSimScene, channels::kServo, channels::kSimTick, channels::kStatus};
   std::mt19937 rng(7);
   int64_t t = 0;
   int junk = 0;
   std::vector<int64_t> nan_scenes;
-  struct PoseProbe {
-    std::vector<rrr_msgs::pose_measurement_t> poses;
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::pose_measurement_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) poses.push_back(m);
-    }
-  } poses;
-  lcm.subscribe(channels::kPose, &PoseProbe::on, &poses);
   while (!driver.done() && t < 30000000) {
     t += runtime::kBasePeriodUs;
     if ((t / 1000) % 5 == 0) {
@@ -200,16 +185,16 @@ TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
   std::printf("junk messages %d; move %s after %d adjustments, truth error (%.3f, %.3f) um; controller: "
               "%d dropped, %d rejected, refused request %d (reason %d)\n",
               junk, r.converged ? "converged" : "not converged", r.adjustments, r.final_error_x_um,
-              r.final_error_y_um, probe.last.messages_dropped, probe.last.measurements_rejected,
-              probe.last.refused_request_id, probe.last.refused_reason);
+              r.final_error_y_um, w.status.messages_dropped, w.status.measurements_rejected,
+              w.status.refused_request_id, w.status.refused_reason);
   ASSERT_TRUE(r.finished);
   EXPECT_TRUE(r.converged);
   EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
   EXPECT_LT(std::abs(r.final_error_y_um), 10.0);
-  EXPECT_GT(probe.last.messages_dropped, 0);
+  EXPECT_GT(w.status.messages_dropped, 0);
   // No pose came out of a NaN scene; the vision service measured on.
   int from_nan = 0, measured = 0;
-  for (const auto& m : poses.poses) {
+  for (const auto& m : w.poses) {
     if (std::find(nan_scenes.begin(), nan_scenes.end(), m.utime) != nan_scenes.end()) ++from_nan;
     if (m.seq < 1000000 && m.status == rrr_msgs::pose_measurement_t::STATUS_OK) ++measured;
   }
@@ -217,8 +202,8 @@ TEST_F(Loopback, MalformedTrafficIsDroppedCountedAndNeverMoves) {
   EXPECT_GT(nan_scenes.size(), 10u);
   EXPECT_EQ(from_nan, 0);
   EXPECT_GT(measured, 20);
-  EXPECT_EQ(probe.last.refused_request_id, 99);
-  EXPECT_EQ(probe.last.refused_reason, rrr_msgs::controller_status_t::REASON_UNREACHABLE);
+  EXPECT_EQ(w.status.refused_request_id, 99);
+  EXPECT_EQ(w.status.refused_reason, rrr_msgs::controller_status_t::REASON_UNREACHABLE);
   master.stop();
   for (auto& pr : p.procs) EXPECT_EQ(wait_exit(pr, 5000), 0) << "a process did not exit cleanly";
 }
@@ -237,31 +222,15 @@ TEST_F(Loopback, VisionKilledMidMoveHoldsThenResumesWithoutAJump) {
   using S = rrr_msgs::controller_status_t;
   runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
   ASSERT_TRUE(master.roll_call(15000)) << master.missing();
-  struct Probe {
-    rrr_msgs::controller_status_t last{};
-    std::vector<rrr_msgs::controller_status_t> holds;
-    int32_t prev[3] = {0, 0, 0};
-    bool have = false;
-    int64_t max_step = 0;
-    int64_t after_us = INT64_MAX;  // holds counted from the kill on
-    void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::controller_status_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) != static_cast<int>(rb->data_size)) return;
-      last = m;
-      if (m.state == S::STATE_HOLD && m.utime >= after_us) holds.push_back(m);
+  Watch w(lcm);
+  // The holds from the kill on.
+  auto holds_after = [&](int64_t since_us) {
+    std::vector<rrr_msgs::controller_status_t> h;
+    for (const auto& m : w.statuses) {
+      if (m.state == S::STATE_HOLD && m.utime >= since_us) h.push_back(m);
     }
-    void on_servo(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::servo_setpoint_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) != static_cast<int>(rb->data_size)) return;
-      for (int i = 0; i < 3; ++i) {
-        if (have) max_step = std::max<int64_t>(max_step, std::llabs(static_cast<int64_t>(m.theta_counts[i]) - prev[i]));
-        prev[i] = m.theta_counts[i];
-      }
-      have = true;
-    }
-  } probe;
-  lcm.subscribe(channels::kStatus, &Probe::on_status, &probe);
-  lcm.subscribe(channels::kServo, &Probe::on_servo, &probe);
+    return h;
+  };
   MoveJob job = job_to(60, -60);
   job.request_id = 5;
   MoveDriver driver(lcm, job);
@@ -272,15 +241,15 @@ TEST_F(Loopback, VisionKilledMidMoveHoldsThenResumesWithoutAJump) {
   while (!driver.done() && t < 30000000) {
     t += runtime::kBasePeriodUs;
     if (t == kill_at) {
-      probe.after_us = t;
       kill(p.procs[1].pid, SIGKILL);
       wait_exit(p.procs[1], 2000);
       master.set_nodes({A::NODE_STAGE, A::NODE_CONTROLLER});
     }
     if (t == back_at - 100000) {  // well after the hold began: nothing may have moved since
-      ASSERT_FALSE(probe.holds.empty()) << "no hold after the vision service died";
-      for (int i = 0; i < 3; ++i) held[i] = probe.holds.front().theta_cmd_counts[i];
-      for (int i = 0; i < 3; ++i) EXPECT_EQ(probe.last.theta_cmd_counts[i], held[i]) << "moved while holding";
+      const auto holds = holds_after(kill_at);
+      ASSERT_FALSE(holds.empty()) << "no hold after the vision service died";
+      for (int i = 0; i < 3; ++i) held[i] = holds.front().theta_cmd_counts[i];
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(w.status.theta_cmd_counts[i], held[i]) << "moved while holding";
       checked_hold = true;
     }
     if (t == back_at) {
@@ -288,24 +257,25 @@ TEST_F(Loopback, VisionKilledMidMoveHoldsThenResumesWithoutAJump) {
       master.set_nodes({A::NODE_STAGE, A::NODE_CONTROLLER});
       // Let it subscribe before it is expected to acknowledge.
       const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(3000);
-      runtime::LockstepMaster probe_master(lcm, {A::NODE_VISION});
       while (std::chrono::steady_clock::now() < until) lcm.handleTimeout(50);
       master.set_nodes({A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
     }
     ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
   }
   ASSERT_TRUE(checked_hold);
-  const auto& h = probe.holds.front();
+  const auto holds = holds_after(kill_at);
+  const auto& h = holds.front();
+  const int64_t max_step = max_setpoint_step(w.servo);
   const double stop_after_ms = (h.utime - h.last_measurement_utime) * 1e-3;
   const MoveResult& r = driver.result();
   std::printf("hold %.1f ms after the last measurement (reason %d); max setpoint step %lld counts per "
               "sample; move %s after %d adjustments, truth error (%.3f, %.3f) um\n",
-              stop_after_ms, h.stop_reason, static_cast<long long>(probe.max_step),
+              stop_after_ms, h.stop_reason, static_cast<long long>(max_step),
               r.converged ? "converged" : "not converged", r.adjustments, r.final_error_x_um, r.final_error_y_um);
   EXPECT_LE(stop_after_ms, 3 * 33.4 + 1.0);
   EXPECT_EQ(h.stop_reason, S::REASON_NO_POSE);
   // The profile's speed limit (20 deg/s) is 932 counts per 1 ms sample: no jump on resuming.
-  EXPECT_LE(probe.max_step, 1000);
+  EXPECT_LE(max_step, 1000);
   ASSERT_TRUE(r.finished);
   EXPECT_TRUE(r.converged);
   EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
@@ -326,20 +296,7 @@ TEST_F(Loopback, StageKilledControllerSeesTheFeedbackGapAndStops) {
   using S = rrr_msgs::controller_status_t;
   runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
   ASSERT_TRUE(master.roll_call(15000)) << master.missing();
-  struct Probe {
-    rrr_msgs::controller_status_t last{};
-    rrr_msgs::servo_setpoint_t last_sp{};
-    void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::controller_status_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last = m;
-    }
-    void on_servo(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::servo_setpoint_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last_sp = m;
-    }
-  } probe;
-  lcm.subscribe(channels::kStatus, &Probe::on_status, &probe);
-  lcm.subscribe(channels::kServo, &Probe::on_servo, &probe);
+  Watch w(lcm);
   MoveJob job = job_to(-60, 60);
   job.request_id = 11;
   MoveDriver driver(lcm, job);
@@ -354,15 +311,16 @@ TEST_F(Loopback, StageKilledControllerSeesTheFeedbackGapAndStops) {
     }
     ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
     if (t == kill_at - 1000) {
-      EXPECT_EQ(probe.last.state, S::STATE_MOVING);
+      EXPECT_EQ(w.status.state, S::STATE_MOVING);
     }
   }
+  ASSERT_FALSE(w.servo.empty());
   std::printf("after the stage died: state %d, reason %d, setpoint enabled %d; driver finished %d reason %d\n",
-              probe.last.state, probe.last.stop_reason, probe.last_sp.enabled, driver.result().finished,
+              w.status.state, w.status.stop_reason, w.servo.back().enabled, driver.result().finished,
               driver.result().reason);
-  EXPECT_EQ(probe.last.stop_reason, S::REASON_FEEDBACK_LOST);
-  EXPECT_NE(probe.last.state, S::STATE_MOVING);
-  EXPECT_EQ(probe.last_sp.enabled, 0);
+  EXPECT_EQ(w.status.stop_reason, S::REASON_FEEDBACK_LOST);
+  EXPECT_NE(w.status.state, S::STATE_MOVING);
+  EXPECT_EQ(w.servo.back().enabled, 0);
   EXPECT_TRUE(driver.result().finished);
   EXPECT_FALSE(driver.result().converged);
   master.stop();
@@ -381,20 +339,7 @@ TEST_F(Loopback, ControllerRestartedStartsFromTheEncodersAndWaits) {
   using S = rrr_msgs::controller_status_t;
   runtime::LockstepMaster master(lcm, {A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
   ASSERT_TRUE(master.roll_call(15000)) << master.missing();
-  struct Probe {
-    rrr_msgs::controller_status_t last{};
-    rrr_msgs::stage_truth_t truth{};
-    void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::controller_status_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) last = m;
-    }
-    void on_truth(const lcm::ReceiveBuffer* rb, const std::string&) {
-      rrr_msgs::stage_truth_t m;
-      if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size)) truth = m;
-    }
-  } probe;
-  lcm.subscribe(channels::kStatus, &Probe::on_status, &probe);
-  lcm.subscribe(channels::kSimTruth, &Probe::on_truth, &probe);
+  Watch w(lcm);
   MoveJob job = job_to(60, 60);
   job.request_id = 21;
   MoveDriver driver(lcm, job);
@@ -413,16 +358,16 @@ TEST_F(Loopback, ControllerRestartedStartsFromTheEncodersAndWaits) {
       const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(3000);
       while (std::chrono::steady_clock::now() < until) lcm.handleTimeout(50);
       master.set_nodes({A::NODE_STAGE, A::NODE_VISION, A::NODE_CONTROLLER});
-      at_restart = probe.truth;
+      at_restart = w.truth;
     }
     ASSERT_TRUE(master.tick(t, {&driver})) << "no ack from " << master.missing() << " at t = " << t;
   }
-  const double moved_um = 1e3 * std::hypot(probe.truth.x_mm - at_restart.x_mm, probe.truth.y_mm - at_restart.y_mm);
+  const double moved_um = 1e3 * std::hypot(w.truth.x_mm - at_restart.x_mm, w.truth.y_mm - at_restart.y_mm);
   std::printf("after the restart: boot id %lld, state %d; stage moved %.4f um in 0.5 s; host saw the restart: %d\n",
-              static_cast<long long>(probe.last.boot_id), probe.last.state, moved_um,
+              static_cast<long long>(w.status.boot_id), w.status.state, moved_um,
               driver.result().controller_restarted);
-  EXPECT_EQ(probe.last.boot_id, 2);
-  EXPECT_EQ(probe.last.state, S::STATE_IDLE);
+  EXPECT_EQ(w.status.boot_id, 2);
+  EXPECT_EQ(w.status.state, S::STATE_IDLE);
   EXPECT_LT(moved_um, 0.1);  // the drives hold where they are: no motion until told
   EXPECT_GT(std::hypot(at_restart.x_mm, at_restart.y_mm), 1.0);  // killed mid-way, not at home
   EXPECT_TRUE(driver.result().controller_restarted);
