@@ -52,7 +52,9 @@ rrr_msgs::pose_measurement_t to_message(const vision::Measurement& m, int64_t ca
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p)
     : lcm_(lcm),
       p_(std::move(p)),
-      scenes_(std::make_unique<runtime::Inbox<rrr_msgs::camera_scene_t>>(lcm, p_.scene_channel, 8)) {}
+      scenes_(std::make_unique<runtime::Inbox<rrr_msgs::camera_scene_t>>(lcm, p_.scene_channel, 8)),
+      base_hidden_(p_.scene.scene.hidden_markers),
+      base_strays_(p_.scene.scene.strays) {}
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision::FrameSource> source)
     : lcm_(lcm), p_(std::move(p)), source_(std::move(source)) {}
@@ -138,11 +140,6 @@ void VisionNode::measure_scene(const rrr_msgs::camera_scene_t& s, int64_t t_us) 
 // What the scene says is in front of the camera besides the LEDs: occluded markers and stray
 // reflections, on top of those of the configuration (kept in base_hidden_ / base_strays_).
 void VisionNode::apply_occlusions(const rrr_msgs::camera_scene_t& s) {
-  if (!have_base_) {
-    base_hidden_ = p_.scene.scene.hidden_markers;
-    base_strays_ = p_.scene.scene.strays;
-    have_base_ = true;
-  }
   vision::SceneModel& sc = p_.scene.scene;
   sc.hidden_markers = base_hidden_;
   sc.strays = base_strays_;

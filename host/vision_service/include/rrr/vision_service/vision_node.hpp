@@ -80,8 +80,7 @@ class VisionNode : public runtime::Node {
   cv::Mat frame_;
   int64_t seq_ = 0;
   uint64_t frames_ = 0, skipped_ = 0, scenes_refused_ = 0;
-  bool have_base_ = false;
-  std::vector<int> base_hidden_;
+  std::vector<int> base_hidden_;          // the configuration's, before a scene's are added
   std::vector<vision::StrayBlob> base_strays_;
 };
 
