@@ -217,15 +217,22 @@ TEST(Controller, UsesOnlyFramesCapturedAfterSettling) {
   EXPECT_EQ(out.reason, core::Reason::converged);
 }
 
-TEST(Controller, WatchdogStopsMotionAndResumesOnFreshFrame) {
-  Rig r;
+// A move to (30, 60) mm with frames for 100 ms, then none: ticks until the watchdog halts the
+// cycle or max_ticks have passed. Returns the last output.
+core::Outputs move_then_lose_frames(Rig& r, int max_ticks) {
   core::Inputs go;
   go.command = {core::CommandKind::move_to, {30000000, 60000000, 0}};
   r.tick(go);
   for (int k = 0; k < 100; ++k) r.tick(k % 30 == 0 ? Rig::frame({}, r.t) : core::Inputs{});
-  // No frame for longer than meas_timeout: halted, setpoints frozen.
   core::Outputs out;
-  for (int k = 0; k < 300 && !out.halted; ++k) out = r.tick();
+  for (int k = 0; k < max_ticks && !out.halted; ++k) out = r.tick();
+  return out;
+}
+
+TEST(Controller, WatchdogStopsMotionAndResumesOnFreshFrame) {
+  Rig r;
+  // No frame for longer than meas_timeout: halted, setpoints frozen.
+  core::Outputs out = move_then_lose_frames(r, 300);
   ASSERT_TRUE(out.halted);
   EXPECT_EQ(out.halt_reason, core::Reason::no_measurement);
   EXPECT_EQ(out.phase, core::Phase::moving);
@@ -251,12 +258,7 @@ TEST(Controller, WatchdogStopsMotionAndResumesOnFreshFrame) {
 
 TEST(Controller, GivesUpAfterHoldingTooLongWithoutAMeasurement) {
   Rig r;
-  core::Inputs go;
-  go.command = {core::CommandKind::move_to, {30000000, 60000000, 0}};
-  r.tick(go);
-  for (int k = 0; k < 100; ++k) r.tick(k % 30 == 0 ? Rig::frame({}, r.t) : core::Inputs{});
-  core::Outputs out;
-  for (int k = 0; k < 1000 && !out.halted; ++k) out = r.tick();
+  core::Outputs out = move_then_lose_frames(r, 1000);
   ASSERT_TRUE(out.halted);
   const uint64_t halted_at = r.t - 1000;  // the step that halted ran at the previous r.t
   const core::Joints frozen = out.setpoint;
