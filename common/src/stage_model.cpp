@@ -18,6 +18,7 @@ namespace rrr {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+constexpr double kMaxBacklashRad = kDegToRad;  // 1 degree
 
 [[noreturn]] void fail(const std::string& source, const std::string& field, const std::string& why) {
   throw ModelError("model '" + source + "': field " + field + ": " + why);
@@ -127,8 +128,8 @@ StageModel parse_model_yaml(const std::string& yaml_text, const std::string& sou
     const YAML::Node c = chains[i];
     const std::string path = "chains[" + std::to_string(i + 1) + "].";
     if (!c.IsMap()) fail(source, "chains[" + std::to_string(i + 1) + "]", "not a mapping");
-    check_keys(c, {"a_mm", "b_mm", "h_mm", "d_mm", "alpha_deg", "beta_deg", "zero_offset_deg", "elbow"}, source,
-               path);
+    check_keys(c, {"a_mm", "b_mm", "h_mm", "d_mm", "alpha_deg", "beta_deg", "zero_offset_deg", "elbow", "backlash_deg"},
+               source, path);
     Chain& ch = m.chains[i];
     ch.a_mm = read_length(c, "a_mm", source, path);
     ch.b_mm = read_length(c, "b_mm", source, path);
@@ -140,6 +141,8 @@ StageModel parse_model_yaml(const std::string& yaml_text, const std::string& sou
     const double elbow = read_number(c, "elbow", source, path);
     if (elbow != 1.0 && elbow != -1.0) fail(source, path + "elbow", "must be +1 or -1");
     ch.elbow = static_cast<int>(elbow);
+    // The one optional field: a model from before the play was identified has none.
+    if (c["backlash_deg"]) ch.backlash_rad = read_number(c, "backlash_deg", source, path) * kDegToRad;
   }
   validate_model(m, source);
   return m;
@@ -161,6 +164,11 @@ void validate_model(const StageModel& m, const std::string& source) {
       if (!std::isfinite(v)) fail(source, path + key, "is not finite");
     }
     if (c.elbow != 1 && c.elbow != -1) fail(source, path + "elbow", "must be +1 or -1");
+    if (!std::isfinite(c.backlash_rad)) fail(source, path + "backlash_deg", "is not finite");
+    if (c.backlash_rad < 0) fail(source, path + "backlash_deg", "is negative");
+    if (c.backlash_rad > kMaxBacklashRad) {
+      fail(source, path + "backlash_deg", "exceeds 1 degree (a drive with that much play is not a precision drive)");
+    }
     // A chain assembles at home when |C_i - A_i| lies within [|a - b|, a + b].
     double theta = 0;
     if (!chain_ik(c, Pose{}, theta)) {
@@ -188,7 +196,7 @@ std::string to_yaml(const StageModel& m) {
         << c.alpha_rad / kDegToRad << YAML::Key << "beta_deg" << YAML::Value
         << c.beta_rad / kDegToRad << YAML::Key << "zero_offset_deg" << YAML::Value
         << c.zero_offset_rad / kDegToRad << YAML::Key << "elbow" << YAML::Value << c.elbow
-        << YAML::EndMap;
+        << YAML::Key << "backlash_deg" << YAML::Value << c.backlash_rad / kDegToRad << YAML::EndMap;
   }
   out << YAML::EndSeq << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

@@ -46,6 +46,7 @@ struct CalKinematicsArgs {
   std::string out;
   std::string residuals;  // CSV of the loop residuals per pose, at the start model and identified
   int poses = 30;
+  int approach_poses = 12;  // visited again when a drive's play is not identified (0: never)
   int frames = 10;
   bool sim = false;
   bool send = false;       // give the controller the identified model (not with --sim)
@@ -195,14 +196,17 @@ class Recorder {
     x_mm = y_mm = phi_rad = sigma_x_mm = sigma_phi_rad = 0;
     first_counts = {};
     sum_dcounts = {};
+    approach = {};
   }
   int frames = 0, frames_refused = 0, readings = 0;
   double x_mm = 0, y_mm = 0, phi_rad = 0, sigma_x_mm = 0, sigma_phi_rad = 0;
   std::array<int64_t, 3> first_counts{}, sum_dcounts{};
+  std::array<int, 3> approach{};  // each drive's last direction of motion at the window's readings
 
   calibration::Observation mean() const {
     calibration::Observation o;
     o.pose_stage = {x_mm / frames, y_mm / frames, phi_rad / frames};
+    o.approach = approach;
     for (int i = 0; i < 3; ++i) {
       o.theta_joint_rad[i] = core::host::rad_from_counts(first_counts[i]) +
                              core::host::rad_from_counts(sum_dcounts[i]) / readings;
@@ -226,7 +230,10 @@ class Recorder {
     sigma_phi_rad += m->sigma_phi_nrad * 1e-9;
   }
   void on_encoder(const lcm::ReceiveBuffer*, const std::string&, const rrr_msgs::encoder_feedback_t* m) {
-    if (m->utime < from_us_ || m->utime >= to_us_ || m->fault != 0) return;
+    if (m->fault != 0) return;
+    track_direction(m->theta_counts);
+    if (m->utime < from_us_ || m->utime >= to_us_) return;
+    approach = direction_;
     for (int i = 0; i < 3; ++i) {
       if (readings == 0) first_counts[i] = m->theta_counts[i];
       // Differences from the first reading, wrapped to half a turn: a mean across +-pi.
@@ -236,6 +243,25 @@ class Recorder {
     }
     ++readings;
   }
+  // Which way each drive last moved, from every reading, windows or not: a drive that moves
+  // kDirectionCounts past the point where it last turned (or started) has turned. Below that
+  // (an encoder's dither at rest, a reversal too small to cross a drive's play) it has not.
+  static constexpr int64_t kDirectionCounts = 4;
+  void track_direction(const int32_t (&counts)[3]) {
+    for (int i = 0; i < 3; ++i) {
+      if (!tracking_) turn_counts_[i] = counts[i];
+      int64_t d = static_cast<int64_t>(counts[i]) - turn_counts_[i];
+      d = ((d + (1 << 23)) % (1 << 24) + (1 << 24)) % (1 << 24) - (1 << 23);
+      if (d >= kDirectionCounts || d <= -kDirectionCounts) {
+        direction_[i] = d > 0 ? 1 : -1;
+        turn_counts_[i] = counts[i];
+      }
+    }
+    tracking_ = true;
+  }
+  bool tracking_ = false;
+  std::array<int64_t, 3> turn_counts_{};
+  std::array<int, 3> direction_{};
   int64_t from_us_ = 0, to_us_ = 0;
   int max_frames_ = 0;
 };
@@ -279,6 +305,7 @@ void run_calibrate_kinematics(const CalKinematicsArgs& a) {
   if (!(a.move_timeout_s > 0)) throw UsageError("--move-timeout: a positive number of seconds");
   if (a.poses < 7) throw UsageError("--poses: at least 7 (21 parameters, 3 equations a pose)");
   if (a.frames < 1) throw UsageError("--frames: at least 1");
+  if (a.approach_poses < 0) throw UsageError("--approach-poses: 0 or more");
   auto events = std::make_shared<SceneEvents>();
   if (!a.hide_marker.empty()) {
     const auto [pose, led] = pose_and_value("--sim-hide-marker", a.hide_marker);
@@ -340,67 +367,103 @@ void run_calibrate_kinematics(const CalKinematicsArgs& a) {
   // lead-in is that of a move home.
   const int64_t settle_us = 100000;
   const int64_t lead_us = settle_us + (a.frames + 3) * 34000;
-  std::vector<Pose> targets = design.poses;
-  targets.push_back(Pose{});
+  std::vector<Pose> targets;     // every pose visited, in order: pose n is targets[n - 1]
   std::vector<calibration::Observation> obs;
   std::vector<size_t> obs_pose;  // each observation's pose number, 1-based
   double sigma_xy_mm = 0, sigma_phi_rad = 0;
   const int64_t begin_us = runner->now_us();
-  for (size_t k = 0; k < targets.size(); ++k) {
+  // Visits `poses` in order with `with` as the controller's model, then home; each pose is
+  // measured in the lead-in of the move after it.
+  auto visit = [&](const std::vector<Pose>& poses, const StageModel& with) {
+  const size_t base = targets.size();
+  targets.insert(targets.end(), poses.begin(), poses.end());
+  const size_t total = targets.size();
+  for (size_t k = 0; k <= poses.size(); ++k) {
+    const Pose goal = k < poses.size() ? poses[k] : Pose{};
     system::MoveJob job;
-    job.target = targets[k];
-    job.model = start;
-    job.request_id = static_cast<int32_t>(k + 1);
+    job.target = goal;
+    job.model = with;
+    job.request_id = static_cast<int32_t>(base + k + 1);
     job.max_adjustments = 1;  // only to get near the pose: where it stands is measured
     job.tolerance_xy_mm = 1.0;
     job.timeout_us = static_cast<int64_t>(a.move_timeout_s * 1e6);
     job.trajectory_period_us = 0;
     const int64_t t0 = runner->now_us();
     rec.open(t0 + settle_us, t0 + lead_us, a.frames);
-    events->measuring = static_cast<int>(k);  // pose k (1-based) is measured in this lead-in
+    const size_t n = base + k;  // pose n (1-based) is measured in this lead-in (none for k = 0)
+    events->measuring = k > 0 ? static_cast<int>(n) : 0;
     events->from_us = t0 + settle_us;
     events->to_us = t0 + lead_us;
     const system::MoveResult r = runner->run(job, lead_us);
     if (k > 0) {
-      const Pose& target = targets[k - 1];
+      const Pose& target = targets[n - 1];
       if (rec.frames == 0 || rec.readings == 0) {
-        std::printf("pose %zu/%zu: target %s: no measurement (%d frames refused), left out\n", k,
-                    design.poses.size(), pose_text(target).c_str(), rec.frames_refused);
+        std::printf("pose %zu/%zu: target %s: no measurement (%d frames refused), left out\n", n,
+                    total, pose_text(target).c_str(), rec.frames_refused);
       } else {
         obs.push_back(rec.mean());
-        obs_pose.push_back(k);
+        obs_pose.push_back(n);
         // A frame's sigma, not the mean's: averaging takes out the frame noise, not the camera's
         // errors over its field (calibration, distortion), which are of the same order.
         sigma_xy_mm += rec.sigma_x_mm / rec.frames;
         sigma_phi_rad += rec.sigma_phi_rad / rec.frames;
         const calibration::Observation& o = obs.back();
+        auto side = [](int a) { return a > 0 ? '+' : a < 0 ? '-' : '?'; };
         std::printf("pose %zu/%zu: target %s measured %s from %d frames, encoders (%.6f, %.6f, %.6f) deg "
-                    "from %d readings\n",
-                    k, design.poses.size(), pose_text(target).c_str(), pose_text(o.pose_stage).c_str(),
+                    "from %d readings, approached %c%c%c\n",
+                    n, total, pose_text(target).c_str(), pose_text(o.pose_stage).c_str(),
                     rec.frames, o.theta_joint_rad[0] * kRadToDeg, o.theta_joint_rad[1] * kRadToDeg,
-                    o.theta_joint_rad[2] * kRadToDeg, rec.readings);
+                    o.theta_joint_rad[2] * kRadToDeg, rec.readings, side(o.approach[0]), side(o.approach[1]),
+                    side(o.approach[2]));
       }
       std::fflush(stdout);
     }
     if (!r.finished) {
-      throw ExitError(ExitCode::timed_out, "move " + std::to_string(k + 1) + " to " + pose_text(targets[k]) +
+      throw ExitError(ExitCode::timed_out, "move " + std::to_string(base + k + 1) + " to " + pose_text(goal) +
                                                " did not end within " + fmt(a.move_timeout_s) +
                                                " s (are rrr-controller, rrr-stage and rrr-vision running?)");
     }
   }
+  };
+  visit(design.poses, start);
   if (obs.size() < 7) throw std::runtime_error("fewer than 7 poses measured");
-  // The stage's clock from the first move's start to the end of the move home: the moves, the
-  // settling and the frames (the fit's computing time is not on it).
-  std::printf("stage time: %.3f s for %zu poses (moves, settling, %d frames each)\n", (runner->now_us() - begin_us) * 1e-6,
-              obs.size(), a.frames);
 
   calibration::IdentificationOptions iopt;
-  iopt.noise.sigma_xy_mm = sigma_xy_mm / static_cast<double>(obs.size());
-  iopt.noise.sigma_phi_rad = sigma_phi_rad / static_cast<double>(obs.size());
-  const calibration::IdentificationResult r = calibration::identify_kinematics(start, obs, iopt);
+  auto fit = [&] {
+    iopt.noise.sigma_xy_mm = sigma_xy_mm / static_cast<double>(obs.size());
+    iopt.noise.sigma_phi_rad = sigma_phi_rad / static_cast<double>(obs.size());
+    calibration::IdentificationResult f = calibration::identify_kinematics(start, obs, iopt);
+    if (!f.ok) throw std::runtime_error("identification failed: " + f.message);
+    return f;
+  };
+  calibration::IdentificationResult r = fit();
+  // A drive's play shows only between poses it reached from opposite sides. The start model's
+  // first moves miss by up to millimetres, so their corrections, which end each move, turn
+  // every drive the same way at every pose: the play and the encoder zero are then one. The
+  // model identified so far needs no correction, so with it each drive ends its move in the
+  // direction it travelled from the pose before, and those differ from pose to pose.
+  std::string play_held;
+  for (int i = 0; i < 3; ++i) {
+    if (r.parameters[calibration::kParamsPerChain * i + calibration::kBacklash].held) {
+      play_held += (play_held.empty() ? "" : ", ") + std::to_string(i + 1);
+    }
+  }
+  bool controller_has_start = true;
+  if (!play_held.empty() && a.approach_poses > 0) {
+    const size_t n2 = std::min<size_t>(static_cast<size_t>(a.approach_poses), design.poses.size());
+    std::printf("the play of drive %s is not identified (every pose approached from one side); %zu poses again, "
+                "moving with the model identified so far\n", play_held.c_str(), n2);
+    std::fflush(stdout);
+    visit(std::vector<Pose>(design.poses.begin(), design.poses.begin() + static_cast<std::ptrdiff_t>(n2)), r.model);
+    controller_has_start = false;
+    r = fit();
+  }
+  // The stage's clock from the first move's start to the end of the last move home: the moves,
+  // the settling and the frames (the fit's computing time is not on it).
+  std::printf("stage time: %.3f s for %zu poses (moves, settling, %d frames each)\n", (runner->now_us() - begin_us) * 1e-6,
+              obs.size(), a.frames);
   std::printf("noise model: the vision's mean sigma of a frame, %.3f um, %.3f urad\n",
               iopt.noise.sigma_xy_mm * 1e3, iopt.noise.sigma_phi_rad * 1e6);
-  if (!r.ok) throw std::runtime_error("identification failed: " + r.message);
   std::printf("fit: %zu poses, %d down-weighted, rms loop residual %.3f um, sigma scale %.2f, loss scale "
               "%.1f sigma, %d iterations; condition %.1f at the start, %.1f at the solution\n",
               obs.size(), r.outliers, r.residual_rms_mm * 1e3, r.sigma_scale, r.loss_scale_sigma, r.iterations,
@@ -426,7 +489,8 @@ void run_calibrate_kinematics(const CalKinematicsArgs& a) {
   }
   if (a.sim) {
     // The simulator knows its geometry (at time 0, rigid): what the first move would miss by.
-    const StageModel truth = sim::true_geometry(load_model(wp.stage.plant.nominal_model), wp.stage.plant.flaws);
+    StageModel truth = sim::true_geometry(load_model(wp.stage.plant.nominal_model), wp.stage.plant.flaws);
+    for (Chain& c : truth.chains) c.backlash_rad = wp.stage.plant.drive.backlash_rad;
     const calibration::FirstMove before = calibration::first_move(start, truth);
     const calibration::FirstMove after = calibration::first_move(r.model, truth);
     std::printf("first move to the 24 paper points on the simulator's geometry (rigid, time 0): with '%s' "
@@ -460,6 +524,15 @@ void run_calibrate_kinematics(const CalKinematicsArgs& a) {
   }
   if (live != nullptr) {
     if (!a.send) {
+      if (!controller_has_start) {
+        // The second round moved with the model identified so far: the controller gets its
+        // start model back, as without that round.
+        const std::string refusal = live->send_model(start, 3.0);
+        if (!refusal.empty()) {
+          throw ExitError(ExitCode::refused, "identified model written, but the controller did not take '" + start.name +
+                                                 "' back: " + refusal);
+        }
+      }
       std::printf("the controller still has '%s' (the model the poses were visited with); --send gives it the "
                   "identified one\n", start.name.c_str());
       return;
@@ -482,6 +555,10 @@ void register_calibrate_kinematics(CLI::App& calibrate) {
                 "CSV of each pose's loop residuals at the start model and identified (for scripts/plot_calibration_residuals.py)");
   c->add_option("--poses", args->poses, "Identification poses (D-optimal, none a paper point)")->capture_default_str();
   c->add_option("--frames", args->frames, "Vision frames averaged per pose")->capture_default_str();
+  c->add_option("--approach-poses", args->approach_poses,
+                "Poses visited again, with the model identified so far, when a drive's play is not identified "
+                "(every pose approached from one side; 0: never)")
+      ->capture_default_str();
   c->add_flag("--sim", args->sim, "On the simulated stage, in lockstep in this process (else: the running processes)");
   c->add_option("--lcm-url", args->lcm_url, "LCM URL of the running processes (without --sim)")->capture_default_str();
   c->add_flag("--send", args->send, "Give the controller the identified model on RRR_MODEL (without --sim)");

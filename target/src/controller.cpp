@@ -148,7 +148,8 @@ void finish(ControllerState& s, Phase phase, Reason reason) noexcept {
   s.goal = s.setpoint;  // hold where we are
 }
 
-// Start a movement from the current setpoints to `goal` at time t.
+// Start a movement from the current setpoints to `goal` (motor angles) at time t. Each
+// drive's profile is monotone, so its direction of motion is that of goal - setpoint.
 void start_move(ControllerState& s, const Joints& goal, uint64_t t) noexcept {
   Profile p;
   if (!plan_profile(p, s.setpoint, goal, s.params.joint_speed_bam_per_s,
@@ -156,11 +157,30 @@ void start_move(ControllerState& s, const Joints& goal, uint64_t t) noexcept {
     finish(s, Phase::failed, Reason::move_too_long);
     return;
   }
+  for (unsigned i = 0; i < 3; ++i) {
+    const int32_t d = bam_diff(goal[i], s.setpoint[i]);
+    if (d != 0) s.approach[i] = d > 0 ? 1 : -1;
+  }
   s.profile = p;
   s.goal = goal;
   s.t_move_start_us = t;
   s.phase = Phase::moving;
   s.reason = Reason::none;
+}
+
+// The motor angles that put the drive rods at `rod` (IK's angles): the rod stands half the play
+// behind the motor after a move (below it after a + move), so each drive aims half the play
+// beyond the rod's goal in the direction it will move; a rod already there stays.
+Joints motor_goal(const ControllerState& s, const Joints& rod) noexcept {
+  Joints g = rod;
+  for (unsigned i = 0; i < 3; ++i) {
+    const int32_t half = s.model.chains[i].half_backlash_bam;
+    if (half == 0) continue;
+    const Bam32 stands = s.setpoint[i] - Bam32::from_signed(s.approach[i] * half);
+    const int32_t d = bam_diff(rod[i], stands);
+    g[i] = d > 0 ? rod[i] + Bam32::from_signed(half) : d < 0 ? rod[i] - Bam32::from_signed(half) : s.setpoint[i];
+  }
+  return g;
 }
 
 int32_t clamp_offset(int32_t commanded, int32_t target, int32_t max_offset) noexcept {
@@ -207,7 +227,7 @@ void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out
   }
   s.commanded = c;
   ++s.adjustments;
-  start_move(s, ik.theta, t);
+  start_move(s, motor_goal(s, ik.theta), t);
 }
 
 void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept {
@@ -224,7 +244,7 @@ void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept 
   if (validate_params(s.params) != ParamStatus::ok) return finish(s, Phase::failed, Reason::invalid_params);
   const IkFx ik = inverse_kinematics(s.model, target);
   if (ik.status != IkStatus::ok) return finish(s, Phase::failed, Reason::target_unreachable);
-  start_move(s, ik.theta, t);  // step 2: the first movement
+  start_move(s, motor_goal(s, ik.theta), t);  // step 2: the first movement
 }
 
 void halt(ControllerState& s, Reason why, uint64_t t) noexcept {

@@ -140,6 +140,7 @@ bool model_from_msg(const IntakeLimits& lim, const msg::ControlModel& m, ModelFx
         abs_i64(m.zero_offset_nrad[i]) > lim.max_model_angle_nrad) {
       return false;
     }
+    if (m.backlash_nrad[i] < 0 || m.backlash_nrad[i] > lim.max_model_backlash_nrad) return false;
   }
   for (size_t i = 0; i < 3; ++i) {
     ChainFx& c = out.chains[i];
@@ -151,6 +152,7 @@ bool model_from_msg(const IntakeLimits& lim, const msg::ControlModel& m, ModelFx
     c.beta = units::bam_from_nrad_wrapping(m.beta_nrad[i]);
     c.zero_offset = units::bam_from_nrad_wrapping(m.zero_offset_nrad[i]);
     c.elbow = m.elbow[i];
+    c.backlash_bam = units::bam_from_nrad_wrapping(m.backlash_nrad[i]).signed_raw();
   }
   return true;  // lengths and elbows are prepare_model()'s to check
 }

@@ -10,6 +10,7 @@ const char* to_string(ModelStatus s) noexcept {
     case ModelStatus::bad_length: return "bad_length";
     case ModelStatus::bad_elbow: return "bad_elbow";
     case ModelStatus::cannot_assemble: return "cannot_assemble";
+    case ModelStatus::bad_backlash: return "bad_backlash";
   }
   return "unknown";
 }
@@ -55,6 +56,7 @@ ModelStatus prepare_model(const ModelFx& in, PreparedModel& out) noexcept {
       return ModelStatus::bad_length;
     }
     if (c.elbow != 1 && c.elbow != -1) return ModelStatus::bad_elbow;
+    if (c.backlash_bam < 0 || c.backlash_bam > kMaxBacklashBam) return ModelStatus::bad_backlash;
     const CosSinQ30 ca = cos_sin(c.alpha);
     PreparedChain& p = m.chains[i];
     p.a_nm = c.a_nm;
@@ -68,6 +70,7 @@ ModelStatus prepare_model(const ModelFx& in, PreparedModel& out) noexcept {
     p.beta = c.beta;
     p.zero_offset = c.zero_offset;
     p.elbow = c.elbow;
+    p.half_backlash_bam = (c.backlash_bam + 1) / 2;
     h_sum += c.h_nm;
   }
   m.mean_h_nm = static_cast<int32_t>(div_round(h_sum, 3));

@@ -26,4 +26,10 @@ if(TARGET rrr)
   add_test(NAME calibration.sweep_short_default_flaws
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration_sweep.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:rrr>)
   set_tests_properties(calibration.sweep_short_default_flaws PROPERTIES TIMEOUT 300)
+  # Ten times the flaws (40 urad of play in each drive): seed 1 from theoretical and seed 3 from
+  # modified-1, the two worst runs before the play was identified and compensated. About 30 s.
+  add_test(NAME calibration.sweep_short_ten_times_flaws
+           COMMAND ${CMAKE_COMMAND} -E env SCALES=10 "SEEDS=1 3" "MODELS=theoretical modified-1"
+                   ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration_sweep.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:rrr>)
+  set_tests_properties(calibration.sweep_short_ten_times_flaws PROPERTIES TIMEOUT 300)
 endif()

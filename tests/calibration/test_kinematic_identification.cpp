@@ -16,6 +16,7 @@ namespace {
 
 using testing::first_move;
 using testing::measure;
+using testing::measure_with_play;
 using testing::perturbed;
 
 const StageModel& theoretical() {
@@ -145,6 +146,71 @@ TEST(KinematicIdentification, RecoversFromTheModifiedModel) {
   check_recovery({"modified-1", 0.5, 2e-3}, 3);
 }
 
+// Drives with play (ten times the simulated stage's default), poses approached from both
+// sides: the play is identified with the geometry, each within 3 of its sigmas, and the first
+// move lands; with the sides not given, the play is not observed and the fit absorbs it as a
+// bias (the first move's median then misses the 3 um).
+TEST(KinematicIdentification, IdentifiesTheDrivesPlayWhenPosesAreApproachedFromBothSides) {
+  constexpr double kPlay = 40e-6;
+  int within3 = 0, counted = 0;
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    StageModel truth = perturbed(theoretical(), seed, 0.5, 2e-3);
+    for (Chain& c : truth.chains) c.backlash_rad = kPlay;
+    const std::vector<Observation> obs = measure_with_play(truth, design30().poses, seed, kPlay);
+    const IdentificationResult r = identify_kinematics(theoretical(), obs);
+    ASSERT_TRUE(r.ok) << r.message;
+    EXPECT_TRUE(r.fully_identified());
+    EXPECT_TRUE(r.at_start.not_observed.empty());
+    EXPECT_TRUE(r.held.empty());
+    const std::array<double, kParams> pt = model_parameters(truth);
+    for (int k = 0; k < kParams; ++k) {
+      ASSERT_GT(r.parameters[k].sigma, 0.0) << parameter_name(k);
+      ++counted;
+      if (std::abs(r.parameters[k].value - pt[k]) <= 3.0 * r.parameters[k].sigma) ++within3;
+    }
+    const auto after = first_move(r.model, truth);
+    std::vector<Observation> blind = obs;
+    for (Observation& o : blind) o.approach = {};
+    const IdentificationResult rb = identify_kinematics(theoretical(), blind);
+    ASSERT_TRUE(rb.ok) << rb.message;
+    EXPECT_EQ(rb.at_start.not_observed.size(), 3u);
+    EXPECT_EQ(rb.held.size(), 3u);
+    const auto biased = first_move(rb.model, truth);
+    std::printf("seed %u: play identified %.2f %.2f %.2f urad (sigma %.2f, truth %.0f); first move max %.2f um, "
+                "median %.2f um; with the sides unknown max %.2f um, median %.2f um\n",
+                seed, r.model.chains[0].backlash_rad * 1e6, r.model.chains[1].backlash_rad * 1e6,
+                r.model.chains[2].backlash_rad * 1e6, r.parameters[kBacklash].sigma * 1e6, kPlay * 1e6,
+                after.max_um, after.median_um, biased.max_um, biased.median_um);
+    EXPECT_LE(after.max_abs_dx_um, 10.0);
+    EXPECT_LE(after.max_abs_dy_um, 10.0);
+    EXPECT_LE(after.median_um, 3.0);
+    for (int i = 0; i < 3; ++i) {
+      const double sigma = r.parameters[kParamsPerChain * i + kBacklash].sigma;
+      EXPECT_LT(sigma, 4e-6);  // a tenth of the play
+      EXPECT_NEAR(r.model.chains[i].backlash_rad, kPlay, 3 * sigma);
+    }
+    EXPECT_GT(biased.median_um, after.median_um);
+  }
+  std::printf("%d of %d parameter errors within 3 sigma\n", within3, counted);
+  EXPECT_GE(within3, 0.95 * counted);
+}
+
+// All poses approached from one side: the play and the encoder zero are one, and the play is
+// the one held (at its start value), not the zero.
+TEST(KinematicIdentification, PlayApproachedFromOneSideIsHeldNotTheZero) {
+  StageModel truth = perturbed(theoretical(), 5, 0.05, 2e-4);
+  std::vector<Observation> obs = measure_with_play(truth, design30().poses, 5, 0.0);
+  for (Observation& o : obs) o.approach = {1, 1, 1};
+  const IdentificationResult r = identify_kinematics(theoretical(), obs);
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_EQ(r.held.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(r.held[static_cast<size_t>(i)], kParamsPerChain * i + kBacklash) << parameter_name(r.held[static_cast<size_t>(i)]);
+  }
+  EXPECT_EQ(r.at_start.unidentifiable.size(), 3u);
+  for (const Direction& d : r.at_start.unidentifiable) std::printf("one side: %s\n", d.description.c_str());
+}
+
 TEST(KinematicIdentification, OutlierAndOccludedMarkerReportedAndIgnored) {
   const StageModel truth = perturbed(theoretical(), 11, 0.5, 2e-3);
   std::vector<Observation> obs = measure(truth, design30().poses, 11);
@@ -213,7 +279,9 @@ TEST(KinematicIdentification, AllPosesAtOnePointReportUnidentifiableDirections) 
   EXPECT_FALSE(r.fully_identified());
   // Three residuals at one pose determine at most three combinations of the 21 parameters.
   EXPECT_EQ(r.at_start.unidentifiable.size(), 18u);
-  EXPECT_EQ(r.held.size(), 18u);
+  // The 18 and the three drives' play, which no pose here says the side of.
+  EXPECT_EQ(r.at_start.not_observed.size(), 3u);
+  EXPECT_EQ(r.held.size(), 18u + 3u);
   const std::array<double, kParams> p0 = model_parameters(theoretical());
   for (int k : r.held) EXPECT_EQ(r.parameters[k].value, p0[k]) << parameter_name(k);
   for (int k = 0; k < kParams; ++k) {
@@ -244,7 +312,8 @@ TEST(KinematicIdentification, OneOrientationLeavesSixDirectionsAndStillHitsThePa
     std::printf("phi = 0 only: unidentifiable %s (relative sv %.2g)\n", dir.description.c_str(),
                 dir.relative_singular_value);
   }
-  EXPECT_EQ(r.held.size(), 6u);
+  EXPECT_EQ(r.at_start.not_observed.size(), 3u);  // the drives' play: no side given
+  EXPECT_EQ(r.held.size(), 6u + 3u);
   // The other 15 are well determined.
   EXPECT_GT(r.at_start.singular_values[14] / r.at_start.singular_values[0], 1e-3);
   // The paper points are at phi = 0 too, where the held combination does not matter.

@@ -82,7 +82,7 @@ class Values {
   S(tolerance_xy_nm) S(tolerance_phi_nrad) S(max_adjustments)
 #define CONTROL_MODEL_FIELDS(S, A)                                                       \
   S(utime) S(seq) S(model_id) A(a_nm) A(b_nm) A(h_nm) A(d_nm) A(alpha_nrad) A(beta_nrad) \
-  A(zero_offset_nrad) A(elbow)
+  A(zero_offset_nrad) A(elbow) A(backlash_nrad)
 #define SERVO_SETPOINT_FIELDS(S, A) \
   S(utime) S(seq) A(theta_counts) S(enabled) S(measurement_utime)
 #define CONTROLLER_STATUS_FIELDS(S, A)                                                          \
@@ -358,8 +358,8 @@ TEST(LcmCodecConstants, MaxPayloadIsTheLargestMessage) {
     largest = std::max(largest, static_cast<std::size_t>(typename Ops<X>::Lcm{}.getEncodedSize()));
   });
   EXPECT_EQ(wire::kMaxPayload, largest);
-  const rrr_msgs::controller_status_t status{};
-  EXPECT_EQ(wire::kMaxPayload, static_cast<std::size_t>(status.getEncodedSize()));
+  const rrr_msgs::control_model_t model{};
+  EXPECT_EQ(wire::kMaxPayload, static_cast<std::size_t>(model.getEncodedSize()));
 }
 
 // ---- references for the framing: bitwise CRC-32 and textbook COBS -----------------------------

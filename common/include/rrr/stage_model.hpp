@@ -23,6 +23,12 @@ struct Chain {
   double beta_rad = 0;         // direction of C_i seen from O', platform frame
   double zero_offset_rad = 0;  // theta_stage = theta_joint + zero_offset (encoder zero)
   int elbow = +1;              // working mode: +1 or -1, the sign of eq. (6) (see kinematics.hpp)
+  // Total play between the drive's motor (encoder) and its drive rod, rad, >= 0. A rod dragged
+  // in the + direction lags the motor by half of it: theta_rod = theta_motor - backlash / 2 after
+  // a + approach, + backlash / 2 after a - one. Not geometry: the kinematics above use the rod
+  // angle; the controller adds the half play on the side it approaches from. Optional in a model
+  // file (`backlash_deg`): absent means none known, and none is compensated.
+  double backlash_rad = 0;
 };
 
 struct StageModel {

@@ -13,7 +13,7 @@ namespace {
 
 constexpr const char* kParamNames[kParamsPerChain] = {"a_mm",      "b_mm",     "h_mm",
                                                       "d_mm",      "alpha_rad", "beta_rad",
-                                                      "zero_offset_rad"};
+                                                      "zero_offset_rad", "backlash_rad"};
 
 bool finite(const Observation& o) {
   return std::isfinite(o.pose_stage.x_mm) && std::isfinite(o.pose_stage.y_mm) &&
@@ -39,7 +39,7 @@ Eigen::MatrixXd jacobian_with_sigmas(const StageModel& model,
   for (size_t n = 0; n < observations.size(); ++n) {
     std::unique_ptr<ceres::CostFunction> cost(detail::LoopClosureCost::create(observations[n], sigma_mm[n]));
     double r[3];
-    double jac[3][3 * kParamsPerChain];  // per block, row-major 3 x 7
+    double jac[3][3 * kParamsPerChain];  // per block, row-major 3 x kParamsPerChain
     double* jacs[3] = {jac[0], jac[1], jac[2]};
     cost->Evaluate(blocks, r, jacs);
     for (int i = 0; i < 3; ++i) {
@@ -89,6 +89,7 @@ std::array<double, kParams> model_parameters(const StageModel& model) {
     q[kAlpha] = c.alpha_rad;
     q[kBeta] = c.beta_rad;
     q[kZero] = c.zero_offset_rad;
+    q[kBacklash] = c.backlash_rad;
   }
   return p;
 }
@@ -105,6 +106,7 @@ StageModel with_parameters(const StageModel& base, const std::array<double, kPar
     c.alpha_rad = q[kAlpha];
     c.beta_rad = q[kBeta];
     c.zero_offset_rad = q[kZero];
+    c.backlash_rad = q[kBacklash];
   }
   return m;
 }
@@ -114,7 +116,7 @@ std::array<double, 3> loop_closure_residual_mm(const StageModel& model, const Ob
   std::array<double, 3> r{};
   for (int i = 0; i < 3; ++i) {
     r[i] = detail::chain_loop_residual(p.data() + kParamsPerChain * i, obs.pose_stage,
-                                       obs.theta_joint_rad[i]);
+                                       obs.theta_joint_rad[i], obs.approach[i]);
   }
   return r;
 }
@@ -124,7 +126,7 @@ std::array<double, 3> loop_closure_sigma_mm(const StageModel& model, const Obser
   std::array<double, 3> s{};
   for (int i = 0; i < 3; ++i) {
     const Chain& c = model.chains[i];
-    const double th = obs.theta_joint_rad[i] + c.zero_offset_rad;
+    const double th = obs.theta_joint_rad[i] + c.zero_offset_rad - 0.5 * obs.approach[i] * c.backlash_rad;
     const double bp = c.beta_rad + obs.pose_stage.phi_rad;
     const Eigen::Vector2d B(c.d_mm * std::cos(c.alpha_rad) + c.a_mm * std::cos(th),
                             c.d_mm * std::sin(c.alpha_rad) + c.a_mm * std::sin(th));
@@ -151,12 +153,18 @@ Eigen::MatrixXd identification_jacobian(const StageModel& model,
 
 Identifiability analyse_identifiability(const Eigen::MatrixXd& jacobian, double relative_threshold) {
   Identifiability id;
-  Eigen::MatrixXd Js = jacobian;
-  for (Eigen::Index k = 0; k < Js.cols(); ++k) {
-    const double norm = Js.col(k).norm();
-    if (norm > 0) Js.col(k) /= norm;
+  // Columns with information, each scaled to unit norm; the others are not observed.
+  std::vector<Eigen::Index> cols;
+  for (Eigen::Index k = 0; k < jacobian.cols(); ++k) {
+    if (jacobian.col(k).norm() > 0) {
+      cols.push_back(k);
+    } else {
+      id.not_observed.push_back(static_cast<int>(k));
+    }
   }
-  const Eigen::Index n = Js.cols();
+  const Eigen::Index n = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd Js(jacobian.rows(), n);
+  for (Eigen::Index j = 0; j < n; ++j) Js.col(j) = jacobian.col(cols[static_cast<size_t>(j)]).normalized();
   // The full V gives all n right singular vectors even with fewer rows than columns; the
   // singular values missing then are zero.
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeFullV);
@@ -176,8 +184,9 @@ Identifiability analyse_identifiability(const Eigen::MatrixXd& jacobian, double 
     if (rel >= relative_threshold) continue;
     Direction d;
     d.relative_singular_value = rel;
-    const Eigen::VectorXd v = V.col(k);
-    for (Eigen::Index j = 0; j < n && j < kParams; ++j) d.components[static_cast<size_t>(j)] = v(j);
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(jacobian.cols());
+    for (Eigen::Index j = 0; j < n; ++j) v(cols[static_cast<size_t>(j)]) = V(j, k);
+    for (Eigen::Index j = 0; j < v.size() && j < kParams; ++j) d.components[static_cast<size_t>(j)] = v(j);
     d.description = describe(v);
     id.unidentifiable.push_back(d);
   }
@@ -206,6 +215,12 @@ IdentificationResult identify_kinematics(const StageModel& start,
       res.message = "observation " + std::to_string(n) + " is not finite";
       return res;
     }
+    for (int a : observations[n].approach) {
+      if (a < -1 || a > 1) {
+        res.message = "observation " + std::to_string(n) + ": an approach direction is not -1, 0 or +1";
+        return res;
+      }
+    }
   }
 
   // The weights are the start model's: constant over the fit, so the cost never moves because
@@ -219,14 +234,22 @@ IdentificationResult identify_kinematics(const StageModel& start,
   // the one the remaining directions move most, so the free ones span the identifiable space.
   const size_t k_null = res.at_start.unidentifiable.size();
   if (k_null > 0) {
+    // A drive's play is held before any geometric parameter it is confounded with (poses all
+    // approached from one side make it one with the encoder zero): weighted up, it is picked first.
     Eigen::MatrixXd N(k_null, kParams);
     for (size_t r = 0; r < k_null; ++r) {
-      for (int j = 0; j < kParams; ++j) N(static_cast<Eigen::Index>(r), j) = res.at_start.unidentifiable[r].components[j];
+      for (int j = 0; j < kParams; ++j) {
+        const double w = j % kParamsPerChain == kBacklash ? 4.0 : 1.0;
+        N(static_cast<Eigen::Index>(r), j) = w * res.at_start.unidentifiable[r].components[j];
+      }
     }
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(N);
     for (size_t r = 0; r < k_null; ++r) res.held.push_back(qr.colsPermutation().indices()(static_cast<Eigen::Index>(r)));
     std::sort(res.held.begin(), res.held.end());
   }
+  // Not observed: held at the start, as the unidentifiable ones are.
+  res.held.insert(res.held.end(), res.at_start.not_observed.begin(), res.at_start.not_observed.end());
+  std::sort(res.held.begin(), res.held.end());
   for (int k : res.held) res.parameters[k].held = true;
   const int n_free = kParams - static_cast<int>(res.held.size());
 
@@ -376,6 +399,18 @@ IdentificationResult identify_kinematics(const StageModel& start,
                                             options.unidentifiable_threshold);
 
   res.model = fitted;
+  // A drive's play cannot be negative: an estimate below zero (within its sigma of it, unless
+  // the data are bad) means none measurable, and the model gets none.
+  std::string clamped;
+  for (int i = 0; i < 3; ++i) {
+    Chain& c = res.model.chains[i];
+    if (c.backlash_rad >= 0) continue;
+    char b[160];
+    std::snprintf(b, sizeof b, " Chain %d's play came out %.2f +- %.2f urad: none in the model.", i + 1,
+                  c.backlash_rad * 1e6, res.parameters[kParamsPerChain * i + kBacklash].sigma * 1e6);
+    clamped += b;
+    c.backlash_rad = 0;
+  }
   res.model.name = options.name.empty() ? start.name + "-identified" : options.name;
   char desc[256];
   std::snprintf(desc, sizeof desc,
@@ -399,7 +434,7 @@ IdentificationResult identify_kinematics(const StageModel& start,
     return res;
   }
   res.ok = true;
-  res.message = std::string(res.model.description) + (have_covariance ? "" : " No covariance.");
+  res.message = std::string(res.model.description) + clamped + (have_covariance ? "" : " No covariance.");
   return res;
 }
 

@@ -10,15 +10,15 @@
 
 namespace rrr::calibration::detail {
 
-// Chain parameters p = (a, b, h, d, alpha, beta, zero), as ChainParam orders them.
+// Chain parameters p = (a, b, h, d, alpha, beta, zero, backlash), as ChainParam orders them.
 template <typename T>
-T chain_loop_residual(const T* p, const Pose& pose, double theta_joint_rad) {
+T chain_loop_residual(const T* p, const Pose& pose, double theta_joint_rad, int approach) {
   using std::cos;
   using std::sin;
   using std::sqrt;
   const T ax = p[kD] * cos(p[kAlpha]);
   const T ay = p[kD] * sin(p[kAlpha]);
-  const T th = theta_joint_rad + p[kZero];
+  const T th = theta_joint_rad + p[kZero] - (0.5 * approach) * p[kBacklash];
   const T bx = ax + p[kA] * cos(th);
   const T by = ay + p[kA] * sin(th);
   const T bp = p[kBeta] + pose.phi_rad;
@@ -38,7 +38,7 @@ struct LoopClosureCost {
   bool operator()(const T* c0, const T* c1, const T* c2, T* r) const {
     const T* chains[3] = {c0, c1, c2};
     for (int i = 0; i < 3; ++i) {
-      r[i] = chain_loop_residual(chains[i], obs.pose_stage, obs.theta_joint_rad[i]) * inv_sigma[i];
+      r[i] = chain_loop_residual(chains[i], obs.pose_stage, obs.theta_joint_rad[i], obs.approach[i]) * inv_sigma[i];
     }
     return true;
   }

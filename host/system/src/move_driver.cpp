@@ -32,6 +32,7 @@ rrr_msgs::control_model_t model_message(const StageModel& m, int64_t t_us, int64
     msg.beta_nrad[i] = or_throw(nrad64_from_rad(c.beta_rad), "model angle beta");
     msg.zero_offset_nrad[i] = or_throw(nrad64_from_rad(c.zero_offset_rad), "model zero offset");
     msg.elbow[i] = static_cast<int8_t>(c.elbow);
+    msg.backlash_nrad[i] = or_throw(nrad_from_rad(c.backlash_rad), "model backlash");
   }
   return msg;
 }

@@ -11,6 +11,12 @@
 // the commanded pose becomes commanded + u (incremental form, see CorrectionForm), and its IK is
 // the next joint goal (a correction movement; adjustments counts these) -> settle -> measure ...
 // up to max_adjustments, then give up with a reason.
+//
+// Drive play (the model's backlash per chain): IK gives the drive rods' angles; the motors'
+// goal is each rod's angle plus half the play on the side the drive comes from, so the rod,
+// dragged at the far end of the play, stops where IK put it. Where the rod stands is known from
+// the drive's last direction of motion (ControllerState::approach): a reversal first crosses the
+// whole play. Unknown at start-up (the middle of the play is assumed), known after one move.
 #pragma once
 
 #include <array>
@@ -182,7 +188,10 @@ struct ControllerState {
   uint32_t stalls = 0;               // stalls of its own ridden out (gaps beyond two periods)
   PoseFx target{}, commanded{}, last_error{};
   Joints setpoint{};
-  Joints goal{};
+  Joints goal{};                     // the motors' goal (rods' goal and the play)
+  // Each drive's last commanded direction of motion: +1, -1, 0 before its first move. A drive
+  // that came up in the + direction has its rod half the play below the motor.
+  std::array<int8_t, 3> approach{};
   Profile profile{};
   uint64_t t_move_start_us = 0;
   uint64_t t_settle_start_us = 0;

@@ -44,6 +44,9 @@ struct IntakeLimits {
   int16_t max_adjustments_limit = 100;
   // A control model's angles beyond this are refused before conversion (MODEL_OUT_OF_RANGE).
   int64_t max_model_angle_nrad = 10000000000;  // 10 rad
+  // A drive's play beyond this, or below zero, is refused the same way (1 degree; the core's
+  // kMaxBacklashBam).
+  int32_t max_model_backlash_nrad = 17453292;
 };
 
 // ---- conditioning -------------------------------------------------------------------------

@@ -30,6 +30,9 @@ struct ChainFx {
   Bam32 beta{};               // direction of C_i, platform frame
   Bam32 zero_offset{};        // theta_stage = theta_joint + zero_offset
   int8_t elbow = +1;          // +1 / -1: working mode, sign of eq. (6)
+  // Total play between the drive's motor and its rod, [0, kMaxBacklashBam]: the controller
+  // ends each move half of it beyond the rod's goal, on the side it comes from (controller.hpp).
+  int32_t backlash_bam = 0;
 };
 struct ModelFx {
   std::array<ChainFx, 3> chains{};
@@ -38,12 +41,15 @@ struct ModelFx {
 // Lengths are limited to 2^29 nm (536.9 mm) so that every square in the IK fits in int64
 // with room to spare: (a + b)^2 <= 2^60.
 inline constexpr int32_t kMaxLengthNm = int32_t{1} << 29;
+// A drive's play is at most 1 degree (2^32 / 360 bam): more is not a precision drive.
+inline constexpr int32_t kMaxBacklashBam = 11930465;
 
 enum class ModelStatus : uint8_t {
   ok,
   bad_length,       // a length <= 0 or > kMaxLengthNm
   bad_elbow,        // elbow not +1 or -1
   cannot_assemble,  // some chain cannot reach the platform at home (0, 0, 0)
+  bad_backlash,     // a drive's play < 0 or > kMaxBacklashBam
 };
 const char* to_string(ModelStatus s) noexcept;
 
@@ -55,6 +61,7 @@ struct PreparedChain {
   int64_t reach_min2_nm2;     // (a - b)^2
   Bam32 beta, zero_offset;
   int8_t elbow;
+  int32_t half_backlash_bam;  // half the drive's play, rounded
 };
 struct PreparedModel {
   std::array<PreparedChain, 3> chains{};

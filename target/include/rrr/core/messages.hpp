@@ -87,6 +87,7 @@ struct ControlModel {
   std::array<int64_t, 3> beta_nrad{};
   std::array<int64_t, 3> zero_offset_nrad{};
   std::array<int8_t, 3> elbow{};
+  std::array<int32_t, 3> backlash_nrad{};
 };
 
 // servo_setpoint_t (RRR_SERVO, controller -> drives).

@@ -87,6 +87,7 @@ struct Fields<core::msg::ControlModel> {
     f("beta_nrad", m.beta_nrad);
     f("zero_offset_nrad", m.zero_offset_nrad);
     f("elbow", m.elbow);
+    f("backlash_nrad", m.backlash_nrad);
   }
 };
 
@@ -271,7 +272,7 @@ inline constexpr std::size_t kEncodedSize = detail::encoded_size<X>();
 template <class X>
 inline constexpr uint64_t kFingerprint = detail::fingerprint<X>();
 
-// The largest encoded message of all (controller_status_t): what a receive buffer must hold.
+// The largest encoded message of all (control_model_t, 163 bytes): what a receive buffer must hold.
 inline constexpr std::size_t kMaxPayload = [] {
   const std::size_t sizes[] = {
       kEncodedSize<core::msg::EncoderFeedback>, kEncodedSize<core::msg::PoseMeasurement>,

@@ -1,5 +1,6 @@
 // Kinematic self-calibration: the stage identifies its own geometry (the 21 chain parameters of
-// a StageModel) from measured platform poses and the encoder angles at them, by robust nonlinear
+// a StageModel) and its drives' play (3 more, when the poses were approached from both sides)
+// from measured platform poses and the encoder angles at them, by robust nonlinear
 // least squares on the loop-closure equations. Pure: numbers in, a model out; never talks to LCM,
 // a process or a clock, and never returns a model validate_model() would refuse.
 #pragma once
@@ -15,10 +16,11 @@
 
 namespace rrr::calibration {
 
-// Parameters of chain i are k = 7 i + j, j in this order (units as StageModel stores them).
-inline constexpr int kParamsPerChain = 7;
+// Parameters of chain i are k = 8 i + j, j in this order (units as StageModel stores them): the
+// seven of the geometry, then the drive's play (Chain::backlash_rad).
+inline constexpr int kParamsPerChain = 8;
 inline constexpr int kParams = 3 * kParamsPerChain;
-enum ChainParam : int { kA = 0, kB, kH, kD, kAlpha, kBeta, kZero };
+enum ChainParam : int { kA = 0, kB, kH, kD, kAlpha, kBeta, kZero, kBacklash };
 // "chains[1].d_mm" for k = 10.
 std::string parameter_name(int k);
 // True for the length parameters (mm), false for the angles (rad).
@@ -27,11 +29,15 @@ std::array<double, kParams> model_parameters(const StageModel& model);
 // `base` with its chains' numbers replaced (name, description and elbows kept).
 StageModel with_parameters(const StageModel& base, const std::array<double, kParams>& p);
 
-// One identification pose: the platform pose as the vision measured it (stage frame) and the
-// three encoder angles at it (theta_joint, theta_stage = theta_joint + zero_offset).
+// One identification pose: the platform pose as the vision measured it (stage frame), the
+// three encoder angles at it (theta_joint, theta_stage = theta_joint + zero_offset), and the
+// direction each drive last moved in to get there: +1, -1, or 0 when not known. The drive rod
+// stands at theta_joint - approach * backlash / 2; with no direction known for a joint, its
+// play does not enter the residual and is not identified.
 struct Observation {
   Pose pose_stage;
   Joints theta_joint_rad{};
+  std::array<int, 3> approach{};
 };
 
 // 1-sigma measurement noise. The vision measures a pose to about 1 um and 10 urad; a 24-bit
@@ -43,7 +49,8 @@ struct NoiseModel {
 };
 
 // Loop-closure residual of chain i, mm: |C_i(pose) - B_i(theta_i)| - b_i with
-//   A_i = d_i (cos alpha_i, sin alpha_i),  B_i = A_i + a_i (cos(theta_i + zero_i), sin(...)),
+//   A_i = d_i (cos alpha_i, sin alpha_i),  B_i = A_i + a_i (cos(t_i), sin(t_i)),
+//   t_i = theta_i + zero_i - approach_i * backlash_i / 2,
 //   C_i = (x, y) + h_i (cos(beta_i + phi), sin(beta_i + phi))   (as common/src/kinematics.cpp).
 std::array<double, 3> loop_closure_residual_mm(const StageModel& model, const Observation& obs);
 // Its 1-sigma under `noise`, propagated through the residual at `model` (first order), mm.
@@ -65,13 +72,16 @@ struct Direction {
 };
 
 struct Identifiability {
-  std::vector<double> singular_values;  // of the column-scaled Jacobian, descending
+  // Parameters the observations carry no information on at all (a column of zeros: a drive's
+  // play when no pose says which way the drive came). Left out of everything below.
+  std::vector<int> not_observed;
+  std::vector<double> singular_values;  // of the column-scaled Jacobian without them, descending
   double condition = 0;                 // sigma_max / sigma_min (+inf if rank deficient)
   double log_det = 0;                   // log det of (column-scaled J)^T (column-scaled J)
   std::vector<Direction> unidentifiable;  // relative singular value below the threshold
 };
 
-// Columns scaled to unit norm (a column of zeros stays zero and counts as unidentifiable).
+// Columns scaled to unit norm; a column of zeros is not observed (see Identifiability).
 Identifiability analyse_identifiability(const Eigen::MatrixXd& jacobian,
                                         double relative_threshold);
 
@@ -107,7 +117,8 @@ struct ParameterEstimate {
   double start = 0;
   double value = 0;
   double sigma = 0;     // 1-sigma from the covariance, scaled by the residual variance; 0 if held
-  bool held = false;    // held at its start value (aligned with an unidentifiable direction)
+  bool held = false;    // held at its start value (aligned with an unidentifiable direction,
+                        // or not observed)
 };
 
 struct PoseResidual {
@@ -125,7 +136,8 @@ struct IdentificationResult {
   std::vector<PoseResidual> poses;   // one per observation, same order
   Identifiability at_start;
   Identifiability at_solution;
-  std::vector<int> held;             // parameters held at their start values
+  std::vector<int> held;             // parameters held at their start values (not observed
+                                     // ones included)
   int outliers = 0;                  // poses down-weighted
   double residual_rms_mm = 0;        // over the poses not down-weighted
   double sigma_scale = 0;            // sqrt of the reduced chi-square over those poses

@@ -117,6 +117,7 @@ inline ModelFx to_fixed(const rrr::StageModel& m) {
     o.beta = bam_from_rad(c.beta_rad);
     o.zero_offset = bam_from_rad(c.zero_offset_rad);
     o.elbow = static_cast<int8_t>(c.elbow);
+    o.backlash_bam = or_throw(round_sat<int32_t>(c.backlash_rad * kBamPerRadD), "model backlash");
   }
   return f;
 }
@@ -136,6 +137,7 @@ inline rrr::StageModel to_double(const ModelFx& f) {
     o.beta_rad = rad_from_bam(c.beta);
     o.zero_offset_rad = rad_from_bam(c.zero_offset);
     o.elbow = c.elbow;
+    o.backlash_rad = c.backlash_bam / kBamPerRadD;
   }
   return m;
 }
