@@ -7,7 +7,8 @@
 # many of the free parameters lie within 3 reported sigmas of the simulator's.
 # With EXPERIMENT=1 each identified model also runs `rrr experiment --model` on the same stage
 # (both controllers, 24 points), adding for each controller the points that needed 0
-# adjustments, and the most any run needed.
+# adjustments, the most any run needed, and the experiment's own first move (the simulator's
+# truth with every flaw: play, drift, the camera) at its worst and median over the 48 runs.
 #   usage: scripts/calibration-sweep.sh [OUT.csv]   (default docs/data/calibration_sweep.csv)
 #   build dir: $RRR_BUILD (default build; or the binary itself in $RRR); SCALES="1 10", SEEDS="1 2 3", MODELS="theoretical ..."
 #   override. Exit 1 if a run fails; the rows written so far stay in OUT.csv.partial.
@@ -25,7 +26,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$(dirname "$out")"
 rows=$out.partial
-echo "flaw_scale,flaw_seed,start_model,first_move_max_um,first_move_median_um,max_abs_dx_um,max_abs_dy_um,start_max_um,start_median_um,down_weighted,sigma_scale,params_within_3_sigma,params_free,fuzzy_points_0_adjustments,pi_points_0_adjustments,max_adjustments" > "$rows"
+echo "flaw_scale,flaw_seed,start_model,first_move_max_um,first_move_median_um,max_abs_dx_um,max_abs_dy_um,start_max_um,start_median_um,down_weighted,sigma_scale,params_within_3_sigma,params_free,fuzzy_points_0_adjustments,pi_points_0_adjustments,max_adjustments,experiment_first_move_max_um,experiment_first_move_median_um" > "$rows"
 total=$(( ${#scales[@]} * ${#seeds[@]} * ${#models[@]} ))
 done_runs=0
 for scale in "${scales[@]}"; do
@@ -53,28 +54,30 @@ for scale in "${scales[@]}"; do
       for v in "$start_max" "$start_med" "$id_max" "$id_med" "$dx" "$dy" "$ss" "$dw" "$pw" "$pf"; do
         [ -n "$v" ] || { echo "calibration-sweep.sh: could not read the output:" >&2; cat "$log" >&2; exit 1; }
       done
-      fuzzy0="" pi0="" most=""
+      fuzzy0="" pi0="" most="" efm_max="" efm_med=""
       if [ "$experiment" = 1 ]; then
         # The experiment's exit status is non-zero when a run did not converge: read its CSV anyway.
         "$rrr" experiment --model "$tmp/model.yaml" --flaw-seed "$seed" --flaw-scale "$scale" --no-plots \
           --out "$tmp/exp" > "$tmp/exp.txt" 2>&1 || true
         csv=$tmp/exp/results.csv
         [ -s "$csv" ] || { echo "calibration-sweep.sh: no results.csv from the experiment:" >&2; tail -5 "$tmp/exp.txt" >&2; exit 1; }
-        read -r fuzzy0 pi0 most < <(/usr/bin/python3 - "$csv" <<'PY'
-import csv, sys
+        read -r fuzzy0 pi0 most efm_max efm_med < <(/usr/bin/python3 - "$csv" <<'PY'
+import csv, statistics, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 def zero(c):
     return sum(1 for r in rows if r["controller"] == c and int(r["adjustments"]) == 0)
-print(zero("fuzzy-pi"), zero("pi"), max(int(r["adjustments"]) for r in rows))
+fm = [float(r["first_move_error_um"]) for r in rows]
+print(zero("fuzzy-pi"), zero("pi"), max(int(r["adjustments"]) for r in rows), "%.2f" % max(fm),
+      "%.2f" % statistics.median(fm))
 PY
 )
         rm -rf "$tmp/exp"
       fi
       done_runs=$((done_runs + 1))
-      echo "$scale,$seed,$model,$id_max,$id_med,$dx,$dy,$start_max,$start_med,$dw,$ss,$pw,$pf,$fuzzy0,$pi0,$most" >> "$rows"
+      echo "$scale,$seed,$model,$id_max,$id_med,$dx,$dy,$start_max,$start_med,$dw,$ss,$pw,$pf,$fuzzy0,$pi0,$most,$efm_max,$efm_med" >> "$rows"
       printf '[%d/%d] scale %s seed %s from %-11s first move max %7s um (|dx| %s, |dy| %s), median %s um; %s of %s parameters within 3 sigma%s\n' \
         "$done_runs" "$total" "$scale" "$seed" "$model" "$id_max" "$dx" "$dy" "$id_med" "$pw" "$pf" \
-        "${most:+; experiment: 0 adjustments at $fuzzy0 (fuzzy-PI) and $pi0 (PI) of 24 points, at most $most}" >&2
+        "${most:+; experiment: 0 adjustments at $fuzzy0 (fuzzy-PI) and $pi0 (PI) of 24 points, at most $most, first move max $efm_max um}" >&2
     done
   done
 done

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Picture of how many poses self-calibration takes, from docs/data/calibration_poses.csv
 (scripts/calibration-poses-sweep.sh): left, the first move to the 24 paper points with the
-identified model (worst and median) against the number of identification poses, per start
-model and flaw seed; right, the stage-clock time the identification's moves and frames take.
+identified model (worst and median) against the number of poses measured (the design's, and
+the second round the drives' play may need: hollow grey rings mark the runs that had one), per
+start model and flaw seed; right, the stage-clock time the identification's moves and frames take.
   usage: scripts/plot_calibration_poses.py [CSV] [PNG]   (defaults docs/data/calibration_poses.csv,
          docs/images/calibration_poses.png). Atomic: drawn to PNG.partial.png, then renamed."""
 import csv
@@ -13,7 +14,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-COLUMNS = ["start_model", "flaw_seed", "poses", "first_move_max_um", "first_move_median_um", "stage_time_s"]
+COLUMNS = ["start_model", "flaw_seed", "poses", "poses_measured", "first_move_max_um", "first_move_median_um",
+           "stage_time_s"]
 COLOURS = {"theoretical": "tab:blue", "modified-1": "tab:orange"}
 MARKERS = ["o", "s", "^", "D"]
 
@@ -44,8 +46,12 @@ def main():
 
     fig, axs = plt.subplots(1, 2, figsize=(13, 4.6), dpi=110)
     for (model, seed), rs in sorted(series.items()):
-        rs.sort(key=lambda r: int(r["poses"]))
-        n = [int(r["poses"]) for r in rs]
+        rs.sort(key=lambda r: int(r["poses_measured"]))
+        n = [int(r["poses_measured"]) for r in rs]
+        again = [r for r in rs if int(r["poses_measured"]) > int(r["poses"])]
+        for ax, col in ((axs[0], "first_move_max_um"), (axs[1], "stage_time_s")):
+            ax.plot([int(r["poses_measured"]) for r in again], [float(r[col]) for r in again], ls="none",
+                    marker="o", ms=13, mfc="none", mec="0.6", zorder=1)
         c = COLOURS.get(model, "tab:gray")
         m = MARKERS[seeds.index(seed) % len(MARKERS)]
         axs[0].plot(n, [float(r["first_move_max_um"]) for r in rs], color=c, marker=m, ls="-",
@@ -58,12 +64,12 @@ def main():
     axs[0].text(axs[0].get_xlim()[0], 10.0, " 10 um", color="tab:red", va="bottom", fontsize=8)
     axs[0].set_yscale("log")
     axs[0].set_ylim(0.02, 20.0)  # room for the legend below the curves
-    axs[0].set_xlabel("identification poses")
+    axs[0].set_xlabel("poses measured (design, and second round when the play needs it: grey ring)")
     axs[0].set_ylabel("first move to the 24 paper points (um)")
     axs[0].set_title("first-move error with the identified model")
     axs[0].grid(alpha=0.3, which="both")
     axs[0].legend(fontsize=7, ncol=2, loc="lower center")
-    axs[1].set_xlabel("identification poses")
+    axs[1].set_xlabel("poses measured")
     axs[1].set_ylabel("stage time (s)")
     axs[1].set_title("identification time on the stage's clock (moves, settling, 10 frames a pose)")
     axs[1].title.set_fontsize(10)

@@ -1,5 +1,6 @@
-// The identification of 30 poses (theoretical start, truth 0.5 mm / 2 mrad off, 1 um / 10 urad
-// noise). Baseline in the same run: plain Gauss-Newton on the same standardised loop-closure
+// The identification of 30 poses (theoretical start, truth 0.5 mm / 2 mrad off, 40 urad of play
+// in each drive with every pose's approach side known, 1 um / 10 urad noise): 24 parameters.
+// Baseline in the same run: plain Gauss-Newton on the same standardised loop-closure
 // residuals with a forward-difference Jacobian, no robust loss, no covariance, no
 // identifiability analysis. Each reports the first move's worst miss at the paper points (um)
 // as a counter, so a fast wrong answer shows.
@@ -25,7 +26,8 @@ Data make_data(bool with_bad_poses) {
   Data x;
   x.start = load_model("theoretical");
   x.truth = testing::perturbed(x.start, 1, 0.5, 2e-3);
-  x.obs = testing::measure(x.truth, design_poses(x.start).poses, 1);
+  for (Chain& c : x.truth.chains) c.backlash_rad = 40e-6;
+  x.obs = testing::measure_with_play(x.truth, design_poses(x.start).poses, 1, 40e-6);
   if (with_bad_poses) {  // as the outlier test: one pose 1 mm off, one with a hidden marker
     x.obs[4].pose_stage.x_mm += 1.0;
     x.obs[17].pose_stage.y_mm -= 0.25;

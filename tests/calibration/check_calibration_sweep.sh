@@ -4,7 +4,8 @@
 # the first move to each of the 24 paper points misses by at most 10 um in x and in y, median at
 # most 3 um; at least 95 % of the free parameters lie within 3 reported sigmas of the simulator's;
 # and `rrr experiment --model` needs 0 adjustments at 22 or more of the 24 points with each
-# controller and at most 1 at any. Arguments: SOURCE_DIR RRR (the rrr binary)
+# controller and at most 1 at any, its own first moves (the simulator's truth, every flaw) within
+# 10 um. Arguments: SOURCE_DIR RRR (the rrr binary)
 set -euo pipefail
 src=$1 rrr=$2
 out=$(mktemp)
@@ -22,6 +23,7 @@ awk -F, 'NR > 1 {
   if ($14 < 22) bad = bad " fuzzy-PI 0 adjustments at only " $14 " points"
   if ($15 < 22) bad = bad " PI 0 adjustments at only " $15 " points"
   if ($16 > 1) bad = bad " " $16 " adjustments"
+  if ($17 > 10) bad = bad " the experiment'"'"'s first move " $17 " um"
   if (bad != "") { print "FAIL: scale " $1 " seed " $2 " from " $3 ":" bad; failed++ }
 }
 END {
