@@ -288,7 +288,7 @@ void run_calibrate_camera(const CalCameraArgs& a) {
 }
 
 struct CalStageArgs {
-  std::string camera, out, out_camera, grid = "19x19";
+  std::string camera, out, out_camera, grid = "19x19", phi_range_deg = "-10,10";
   double pitch_mm = 10, gain = -1;
   bool no_refine = false;
   std::vector<std::string> plate, home, check;
@@ -308,12 +308,18 @@ void run_calibrate_stage(const CalStageArgs& a) {
   PlateSpec plate{cols, rows, a.pitch_mm};
   DetectorConfig det;
   det.gain_e_per_dn = a.gain >= 0 ? a.gain : cam.gain_e_per_dn;
+  const auto range = split_csv(a.phi_range_deg);
+  double phi_min_deg = 0, phi_max_deg = 0;
+  if (range.size() != 2 || !parse_double(range[0], phi_min_deg) || !parse_double(range[1], phi_max_deg))
+    throw UsageError("--phi-range-deg must be two numbers 'min,max', got '" + a.phi_range_deg + "'");
+  std::string why;
+  if (phi_range_fault(phi_min_deg, phi_max_deg, why) >= 0) throw UsageError("--phi-range-deg: " + why);
   std::cerr << "calibrate stage: " << a.plate.size() << " plate, " << a.home.size() << " home, " << a.check.size()
             << " check frames\n";
   StageCalibrationResult r;
   try {
     r = calibrate_stage(cam, plate, read_images(a.plate, "plate image"), read_images(a.home, "home frame"),
-                        read_images(a.check, "check frame"), det, !a.no_refine);
+                        read_images(a.check, "check frame"), det, !a.no_refine, phi_min_deg, phi_max_deg);
   } catch (const std::runtime_error& e) {
     throw UsageError(e.what());
   }
@@ -333,6 +339,7 @@ void run_calibrate_stage(const CalStageArgs& a) {
   for (size_t k = 0; k < r.check_residual_rms_mm.size(); ++k)
     std::cout << "check," << csv_field(a.check[k]) << "," << fmt(r.check_residual_rms_mm[k] * 1e3, "%.3f") << "\n";
   std::cout << "layout_residual_rms_um," << fmt(r.stage.layout_residual_rms_mm * 1e3, "%.3f") << "\n";
+  std::cout << "phi_range_deg," << fmt(r.stage.phi_min_deg) << " " << fmt(r.stage.phi_max_deg) << "\n";
   std::cout << "written," << csv_field(a.out) << "\n";
   if (!a.no_refine) std::cout << "written," << csv_field(a.out_camera) << "\n";
 }
@@ -403,6 +410,11 @@ void register_vision_commands(CLI::App& app) {
   c_cs->add_option("--check", sa->check, "Frames at other poses (rigid-fit residual check)");
   c_cs->add_option("--gain-e-per-dn", sa->gain, "Sensor gain for the centroid weights (default: camera file)");
   c_cs->add_flag("--no-refine-distortion", sa->no_refine, "Keep the camera's distortion as it is");
+  c_cs->add_option("--phi-range-deg", sa->phi_range_deg,
+                   "The stage's rotation range about home, deg, 'min,max' (written to the stage file; it tells "
+                   "the LEDs of a symmetric plate apart). Default: what the shipped geometry reaches over the "
+                   "test square")
+      ->capture_default_str();
   c_cs->add_option("--out", sa->out, "Stage file to write (OpenCV YAML)")->required();
   c_cs->add_option("--out-camera", sa->out_camera, "Camera file with the distortion refined on the plate");
   c_cs->callback([sa] { run_calibrate_stage(*sa); });

@@ -62,6 +62,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (s.marker_layout_mm.size() < 2) finding("load_stage_calibration accepted", "fewer than 2 markers");
       for (const auto& m : s.marker_layout_mm)
         if (!m.allFinite()) finding("load_stage_calibration accepted", "a marker that is not finite");
+      if (!(s.phi_min_deg >= -180 && s.phi_min_deg <= 0 && s.phi_max_deg >= 0 && s.phi_max_deg <= 180))
+        finding("load_stage_calibration accepted", "a rotation range that does not hold home or exceeds 180 deg");
     }
   } catch (const std::runtime_error& e) {
     if (std::string(e.what()).find(path) == std::string::npos) {

@@ -3,6 +3,7 @@
 // extra bright blobs, markers hidden.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "rrr/vision/pose.hpp"
@@ -99,6 +100,58 @@ TEST(BadFrames, TwoPlatesInViewAreAmbiguous) {
   for (const auto& p : marker_image_truth(cfg, b))
     cfg.scene.strays.push_back(StrayBlob{p.x(), p.y(), cfg.scene.led_flux_e, led_sigma_px(cfg), led_sigma_px(cfg), 0});
   EXPECT_EQ(measure(render_frame(cfg, a, 5), cfg).status_text(), "no_pose: ambiguous (2 layout matches)");
+}
+
+// Three LEDs 120 deg apart on a circle: the layout matches in three rotations.
+RenderConfig equilateral_config() {
+  RenderConfig cfg = default_render_config();
+  cfg.scene.marker_layout_mm = {{0, 15}, {-15 * std::sqrt(3.0) / 2, -7.5}, {15 * std::sqrt(3.0) / 2, -7.5}};
+  return cfg;
+}
+
+Measurement measure_in_range(const cv::Mat& f, const RenderConfig& cfg, double phi_min_deg, double phi_max_deg) {
+  VisionModel model = model_of(cfg);
+  model.stage.phi_min_deg = phi_min_deg;
+  model.stage.phi_max_deg = phi_max_deg;
+  MeasureState st;
+  return measure_frame(f, model, st);
+}
+
+// What stays ambiguous is what the range cannot settle: with no range (a stage file without
+// phi_range_deg: the whole turn) all three rotations; with -90 .. 90 deg the two inside it.
+// Within -10 .. 10 deg one is left, even of a two-marker view (six pair matches 60 deg apart).
+TEST(BadFrames, SymmetricPlateIsAmbiguousOnlyWhereTheRangeHoldsMoreThanOneRotation) {
+  RenderConfig cfg = equilateral_config();
+  const double deg = 3.14159265358979323846 / 180;
+  const Pose home_ish{5, -3, 2 * deg}, sixty{5, -3, 60 * deg};
+  EXPECT_EQ(measure(render_frame(cfg, home_ish, 11), cfg).status_text(), "no_pose: ambiguous (3 layout matches)");
+  EXPECT_EQ(measure_in_range(render_frame(cfg, sixty, 12), cfg, -90, 90).status_text(),
+            "no_pose: ambiguous (2 layout matches)");
+  EXPECT_EQ(measure_in_range(render_frame(cfg, home_ish, 13), cfg, -90, 90).status_text(), "ok");
+  const Measurement in = measure_in_range(render_frame(cfg, home_ish, 14), cfg, -10, 10);
+  ASSERT_EQ(in.status_text(), "ok");
+  EXPECT_NEAR(in.X_stage_platform.phi_rad, home_ish.phi_rad, 1e-4);
+  // Outside the range, plus its margin, no rotation is the plate's.
+  EXPECT_EQ(measure_in_range(render_frame(cfg, sixty, 15), cfg, -10, 10).status_text(),
+            "no_pose: no layout match in the rotation range (3 outside phi -10..10 deg)");
+  cfg.scene.hidden_markers = {1};
+  const Measurement two = measure_in_range(render_frame(cfg, home_ish, 16), cfg, -10, 10);
+  ASSERT_EQ(two.status_text(), "two_markers");
+  EXPECT_FALSE(two.marker[1].found);
+  const auto uv = marker_image_truth(cfg, home_ish);
+  for (size_t k : {size_t(0), size_t(2)}) EXPECT_LT((two.marker[k].p_image_px - uv[k]).norm(), 0.05) << k;
+  EXPECT_NEAR(two.X_stage_platform.phi_rad, home_ish.phi_rad, 1e-3);
+  EXPECT_EQ(measure(render_frame(cfg, home_ish, 16), cfg).status_text(), "no_pose: ambiguous (3 marker pairs match)");
+}
+
+// The range breaks ties only: a plate whose sides differ is identified by the layout alone,
+// outside the range too (its pose is reported, not hidden).
+TEST(BadFrames, UniqueLayoutMatchOutsideTheRangeIsStillReported) {
+  const RenderConfig cfg = default_render_config();
+  const Pose pose{-20, 15, 0.4};
+  const Measurement m = measure_in_range(render_frame(cfg, pose, 17), cfg, -10, 10);
+  ASSERT_EQ(m.status_text(), "ok");
+  EXPECT_NEAR(m.X_stage_platform.phi_rad, 0.4, 1e-4);
 }
 
 TEST(BadFrames, OneMarkerHiddenGivesATwoMarkerPose) {

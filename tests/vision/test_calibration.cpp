@@ -4,8 +4,11 @@
 // The stage calibration takes images only: a wrong control model cannot enter it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Dense>
 
@@ -270,6 +273,57 @@ namespace {
 
 // A camera tilted 0.3 deg from the stage normal: eq. 11's affine map is off by tens of
 // micrometres at the edge of the square; the plate's homography keeps the pose within 1 um.
+// The plate one builds first, three LEDs 120 deg apart on a circle, through `rrr calibrate
+// stage`'s path: its sides are equal, so the canonical order is the noise's, and every home
+// frame must keep the first one's (averaging across orders would mix LEDs). The layout is the
+// truth's up to which LED is called marker 1; the check frames at +-8 deg are identified by the
+// rotation range; the range is written into the result.
+TEST(StageCalibration, EquilateralPlateWithTheRotationRange) {
+  RenderConfig cfg = default_render_config();
+  cfg.scene.marker_layout_mm = {{0, 15}, {-15 * std::sqrt(3.0) / 2, -7.5}, {15 * std::sqrt(3.0) / 2, -7.5}};
+  const double deg = 3.14159265358979323846 / 180;
+  DotPlate dp;
+  const std::vector<cv::Mat> plate{render_dot_plate(cfg, dp, 81), render_dot_plate(cfg, dp, 82)};
+  std::vector<cv::Mat> home, check;
+  for (int k = 0; k < 8; ++k) home.push_back(render_frame(cfg, {0, 0, 0}, 600 + std::uint64_t(k)));
+  const Pose poses[2] = {{40, -30, 8 * deg}, {-55, 20, -8 * deg}};
+  for (int k = 0; k < 2; ++k) check.push_back(render_frame(cfg, poses[k], 700 + std::uint64_t(k)));
+  DetectorConfig det;
+  det.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
+  const StageCalibrationResult r =
+      calibrate_stage(true_camera_calibration(cfg), PlateSpec{}, plate, home, check, det, false, -10, 10);
+  EXPECT_EQ(r.stage.phi_min_deg, -10.0);
+  EXPECT_EQ(r.stage.phi_max_deg, 10.0);
+  ASSERT_EQ(r.check_residual_rms_mm.size(), 2u);
+  double worst_um = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    double nearest = 1e9;
+    for (const auto& t : cfg.scene.marker_layout_mm) nearest = std::min(nearest, (r.stage.marker_layout_mm[k] - t).norm());
+    worst_um = std::max(worst_um, nearest * 1e3);
+  }
+  std::printf("equilateral plate: layout within %.3f um of the truth, check residuals %.3f, %.3f um\n", worst_um,
+              r.check_residual_rms_mm[0] * 1e3, r.check_residual_rms_mm[1] * 1e3);
+  EXPECT_LT(worst_um, 0.5);
+  // The pose does not depend on which LED is called marker 1: 2 um on one frame.
+  VisionModel model{r.camera, r.stage, MeasureConfig{}};
+  model.config.detector = det;
+  MeasureState st;
+  const Measurement m = measure_frame(render_frame(cfg, poses[0], 800), model, st);
+  ASSERT_EQ(m.status_text(), "ok");
+  EXPECT_LT(std::hypot(m.X_stage_platform.x_mm - poses[0].x_mm, m.X_stage_platform.y_mm - poses[0].y_mm), 2e-3);
+  EXPECT_NEAR(m.X_stage_platform.phi_rad, poses[0].phi_rad, 1e-4);
+  // Without the range the check frames cannot be told apart, and the calibration says so.
+  try {
+    calibrate_stage(true_camera_calibration(cfg), PlateSpec{}, plate, home, check, det, false);
+    ADD_FAILURE() << "calibrated without the range";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("check frame 0: no_pose: ambiguous (3 layout matches)"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(calibrate_stage(true_camera_calibration(cfg), PlateSpec{}, plate, home, check, det, false, 5, 10),
+               std::runtime_error);
+}
+
 TEST(StageCalibration, TiltedCameraIsTakenUpByTheHomography) {
   RenderConfig cfg = default_render_config();
   cfg.mount.tilt_x_rad = 0.3 * 3.14159265358979 / 180;

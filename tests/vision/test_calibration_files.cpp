@@ -8,12 +8,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "rrr/vision/camera_model.hpp"
+#include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
 #include "rrr/vision/stage_calibration.hpp"
 
@@ -139,6 +141,35 @@ TEST_F(CalibrationFiles, OpenCvTextLoadsWithEveryValue) {
   EXPECT_EQ(s.plate_dots, 361);
   EXPECT_EQ(s.layout_frames, 4);
   EXPECT_EQ(s.layout_residual_rms_mm, 2.5e-04);
+  // Written before the rotation range was: the whole turn, which measures as the file always has.
+  EXPECT_EQ(s.phi_min_deg, -180.0);
+  EXPECT_EQ(s.phi_max_deg, 180.0);
+  const StageCalibration r = load_stage_calibration(
+      write("range.yaml", replace_once(kStage, "mm_per_px:", "phi_range_deg: [ -7.5, 12.25 ]\nmm_per_px:")));
+  EXPECT_EQ(r.phi_min_deg, -7.5);
+  EXPECT_EQ(r.phi_max_deg, 12.25);
+}
+
+// A stage file without phi_range_deg (as every file written before it) still measures the
+// default scene's plate, whose sides differ, exactly as a file with the full turn does.
+TEST_F(CalibrationFiles, StageFileWithoutTheRotationRangeStillMeasures) {
+  const RenderConfig cfg = default_render_config();
+  save_stage_calibration(true_stage_calibration(cfg), (dir_ / "s.yaml").string());
+  std::ifstream in(dir_ / "s.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), old;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);)
+    if (line.find("phi_range_deg") == std::string::npos && line.find("rotation range") == std::string::npos)
+      old += line + "\n";
+  ASSERT_NE(old.size(), text.size());
+  VisionModel model{true_camera_calibration(cfg), load_stage_calibration(write("old.yaml", old)), MeasureConfig{}};
+  model.config.detector.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
+  EXPECT_EQ(model.stage.phi_min_deg, -180.0);
+  const Pose pose{-33, 41, 0.3};
+  MeasureState st;
+  const Measurement m = measure_frame(render_frame(cfg, pose, 21), model, st);
+  ASSERT_EQ(m.status_text(), "ok");
+  EXPECT_LT(std::hypot(m.X_stage_platform.x_mm - pose.x_mm, m.X_stage_platform.y_mm - pose.y_mm), 2e-3);
 }
 
 TEST_F(CalibrationFiles, WhatTheWritersWriteReadsBackBitForBit) {
@@ -167,6 +198,14 @@ TEST_F(CalibrationFiles, WhatTheWritersWriteReadsBackBitForBit) {
   for (size_t i = 0; i < s.marker_layout_mm.size(); ++i) EXPECT_EQ(s.marker_layout_mm[i], st.marker_layout_mm[i]);
   EXPECT_EQ(s.reference, st.reference);
   EXPECT_EQ(s.plate_dots, 361);
+  EXPECT_EQ(s.phi_min_deg, -180.0);
+  EXPECT_EQ(s.phi_max_deg, 180.0);
+  st.phi_min_deg = -10.123456789012345;
+  st.phi_max_deg = 0.1;
+  save_stage_calibration(st, (dir_ / "s2.yaml").string());
+  const StageCalibration s2 = load_stage_calibration((dir_ / "s2.yaml").string());
+  EXPECT_EQ(s2.phi_min_deg, st.phi_min_deg);
+  EXPECT_EQ(s2.phi_max_deg, st.phi_max_deg);
 }
 
 TEST_F(CalibrationFiles, FourDistortionCoefficientsAndNoHeaderLoad) {
@@ -288,6 +327,22 @@ TEST_F(CalibrationFiles, StageNegativeOrDegenerateValuesAreNamed) {
                 {"field 'pixel_to_stage': singular"});
   stage_refused(replace_once(kStage, "[ -9.5, -7., -9.5, 14., 19., -7. ]", "[ -9.5, -7., -9.5, -7., 19., -7. ]"),
                 {"field 'marker_layout' [1]: the same position as marker [0]"});
+}
+
+TEST_F(CalibrationFiles, StageRotationRangeFaultsAreNamed) {
+  auto with = [](const std::string& range) {
+    return replace_once(kStage, "mm_per_px:", "phi_range_deg: " + range + "\nmm_per_px:");
+  };
+  stage_refused(with("[ 1., 10. ]"), {"field 'phi_range_deg' [0]: the minimum must lie in [-180, 0] deg", "is 1"});
+  stage_refused(with("[ -10., -1. ]"), {"field 'phi_range_deg' [1]: the maximum must lie in [0, 180] deg", "is -1"});
+  stage_refused(with("[ -190., 10. ]"), {"field 'phi_range_deg' [0]", "is -190"});
+  stage_refused(with("[ -10., 200. ]"), {"field 'phi_range_deg' [1]", "is 200"});
+  stage_refused(with("[ -10., .nan ]"), {"field 'phi_range_deg' [1]: not finite"});
+  stage_refused(with("[ -10., ten ]"), {"field 'phi_range_deg' [1]: not a number: 'ten'"});
+  stage_refused(with("[ -10., 0., 10. ]"), {"field 'phi_range_deg': not a list of 2 numbers"});
+  stage_refused(with("10."), {"field 'phi_range_deg': not a list of 2 numbers"});
+  stage_refused(with("{ min: -10, max: 10 }"), {"field 'phi_range_deg': not a list of 2 numbers"});
+  stage_refused(with("[ -10., 10. ]") + "phi_range_deg: [ -5., 5. ]\n", {"field 'phi_range_deg': given twice"});
 }
 
 TEST_F(CalibrationFiles, StageMatricesOfTheWrongSizeAreNamed) {

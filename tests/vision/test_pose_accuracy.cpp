@@ -160,6 +160,97 @@ TEST(PoseAccuracy, ErrorAgainstTruthOverTheTestSquare) {
               "worst mean phi error %.2f urad\n", points, worst_mean_um, worst_single_um, worst_phi_urad);
 }
 
+// The plate one would build first: three LEDs 120 deg apart on a circle of radius 15 mm. Its
+// layout matches the blobs in three rotations, 120 deg apart.
+RenderConfig equilateral_render_config() {
+  RenderConfig cfg = default_render_config();
+  const double r_mm = 15, deg = 3.14159265358979323846 / 180;
+  cfg.scene.marker_layout_mm.clear();
+  for (double a_deg : {90.0, 210.0, 330.0})
+    cfg.scene.marker_layout_mm.emplace_back(r_mm * std::cos(a_deg * deg), r_mm * std::sin(a_deg * deg));
+  return cfg;
+}
+
+// The "must show" for symmetric plates: on the equilateral plate with the stage's
+// rotation range (phi -10 .. 10 deg) in its stage calibration, over the test square (7 x 7 grid
+// over [-75, 75]^2) at five orientations from -10 to 10 deg, in whole-frame and in tracking
+// mode: every frame identified (each marker within 0.05 px of its own LED's true image), the
+// mean of 12 frames within 1 um of the truth, and the repeatability (1-sigma of x and y over
+// the 12 frames, pooled over the poses) at most 0.5 um.
+TEST(PoseAccuracy, EquilateralPlateOverTheTestSquareInTheRotationRange) {
+  const RenderConfig cfg = equilateral_render_config();
+  VisionModel model = true_model(cfg);
+  model.stage.phi_min_deg = -10;
+  model.stage.phi_max_deg = 10;
+  for (const bool track : {false, true}) {
+    double worst_mean_um = 0, worst_single_um = 0, var_x = 0, var_y = 0, worst_sd_um = 0;
+    int points = 0, frames = 0, tracked = 0;
+    for (double phi_deg : {-10.0, -5.0, 0.0, 5.0, 10.0})
+      for (int i = 0; i < 7; ++i)
+        for (int j = 0; j < 7; ++j) {
+          const Pose truth{-75.0 + 25.0 * i, -75.0 + 25.0 * j, phi_deg * 3.14159265358979323846 / 180};
+          const auto uv = marker_image_truth(cfg, truth);
+          WindowedFrames wf(cfg, truth, false);
+          MeasureState st;
+          Stats ex, ey;
+          for (int k = 0; k < 12; ++k) {
+            const Measurement m = measure_frame(wf.render(truth, 50 + std::uint64_t(k)), model, st, track);
+            ASSERT_EQ(m.status, MeasureStatus::ok)
+                << m.status_text() << " at " << truth.x_mm << ", " << truth.y_mm << ", " << phi_deg << " deg";
+            for (size_t q = 0; q < 3; ++q)
+              ASSERT_LT((m.marker[q].p_image_px - uv[q]).norm(), 0.05) << "marker " << q << " misidentified";
+            ASSERT_EQ(m.tracked, track && k > 0);
+            const double dx = m.X_stage_platform.x_mm - truth.x_mm, dy = m.X_stage_platform.y_mm - truth.y_mm;
+            ex.add(dx);
+            ey.add(dy);
+            worst_single_um = std::max(worst_single_um, std::hypot(dx, dy) * 1e3);
+            ++frames;
+            tracked += m.tracked ? 1 : 0;
+          }
+          const double e = std::hypot(ex.mean(), ey.mean()) * 1e3;
+          EXPECT_LE(e, 1.0) << "at " << truth.x_mm << ", " << truth.y_mm << ", " << phi_deg << " deg";
+          worst_mean_um = std::max(worst_mean_um, e);
+          var_x += ex.sd() * ex.sd();
+          var_y += ey.sd() * ey.sd();
+          worst_sd_um = std::max(worst_sd_um, std::max(ex.sd(), ey.sd()) * 1e3);
+          ++points;
+        }
+    const double sd_x_um = std::sqrt(var_x / points) * 1e3, sd_y_um = std::sqrt(var_y / points) * 1e3;
+    std::printf("equilateral plate, %s, %d poses, %d frames (%d tracked), all identified: worst mean error "
+                "%.3f um, worst single frame %.3f um, repeatability 1-sigma x %.3f um, y %.3f um "
+                "(worst pose %.3f um)\n",
+                track ? "tracking" : "whole frame", points, frames, tracked, worst_mean_um, worst_single_um,
+                sd_x_um, sd_y_um, worst_sd_um);
+    EXPECT_LE(sd_x_um, 0.5);
+    EXPECT_LE(sd_y_um, 0.5);
+  }
+}
+
+// From tracking where the range alone cannot: with a range of -90 .. 90 deg two of the
+// equilateral plate's three rotations can lie in it (phi 60 deg matches at 60 and -60 deg, both
+// inside). The whole frame says ambiguous; tracking the plate there from home, 5 deg a frame,
+// keeps every marker's identity.
+TEST(PoseAccuracy, EquilateralPlateTrackedWhereTheRangeHoldsTwoRotations) {
+  const RenderConfig cfg = equilateral_render_config();
+  VisionModel model = true_model(cfg);
+  model.stage.phi_min_deg = -90;
+  model.stage.phi_max_deg = 90;
+  const double deg = 3.14159265358979323846 / 180;
+  const Pose there{12, -8, 60 * deg};
+  MeasureState fresh;
+  EXPECT_EQ(measure_frame(render_frame(cfg, there, 1), model, fresh).status_text(),
+            "no_pose: ambiguous (2 layout matches)");
+  MeasureState st;
+  for (int k = 0; k <= 12; ++k) {
+    const Pose truth{k * 1.0, -k * 8.0 / 12, 5.0 * k * deg};
+    const Measurement m = measure_frame(render_frame(cfg, truth, 10 + std::uint64_t(k)), model, st, true);
+    ASSERT_EQ(m.status_text(), "ok") << "frame " << k;
+    const auto uv = marker_image_truth(cfg, truth);
+    for (size_t q = 0; q < 3; ++q) ASSERT_LT((m.marker[q].p_image_px - uv[q]).norm(), 0.05) << "frame " << k;
+    EXPECT_NEAR(m.X_stage_platform.phi_rad, truth.phi_rad, 1e-4) << "frame " << k;
+  }
+}
+
 // Whole-frame detection and tracking return the same centroids on the same full frame.
 TEST(PoseAccuracy, WholeFrameAndTrackingAgree) {
   const RenderConfig cfg = default_render_config();

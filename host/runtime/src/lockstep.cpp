@@ -43,7 +43,7 @@ int follow_lockstep(lcm::LCM& lcm, Node& node, int idle_timeout_ms) {
     } else if (l.tick.tick != 0 && l.tick.tick < last_tick) {
       continue;
     }
-    rrr_msgs::sim_ack_t ack;
+    rrr_msgs::sim_ack_t ack{};
     ack.utime = l.tick.utime;
     ack.tick = l.tick.tick;
     ack.node = node.id();
@@ -60,7 +60,7 @@ LockstepMaster::LockstepMaster(lcm::LCM& lcm, std::vector<int8_t> nodes)
 }
 
 void LockstepMaster::on_ack(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-  rrr_msgs::sim_ack_t a;
+  rrr_msgs::sim_ack_t a{};
   if (a.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) != static_cast<int>(rbuf->data_size)) return;
   if (a.tick != tick_) return;
   acked_.insert(a.node);
@@ -71,7 +71,7 @@ bool LockstepMaster::tick(int64_t t_us, const std::vector<Node*>& local, int tim
   ++tick_;
   acked_.clear();
   remote_busy_ = false;
-  rrr_msgs::sim_tick_t t;
+  rrr_msgs::sim_tick_t t{};
   t.utime = t_us;
   t.tick = tick_;
   lcm_.publish(channels::kSimTick, &t);
@@ -113,7 +113,7 @@ bool LockstepMaster::roll_call(int timeout_ms) {
 }
 
 void LockstepMaster::stop() {
-  rrr_msgs::sim_tick_t t;
+  rrr_msgs::sim_tick_t t{};
   t.utime = -1;
   t.tick = ++tick_;
   lcm_.publish(channels::kSimTick, &t);
@@ -122,7 +122,11 @@ void LockstepMaster::stop() {
 std::string LockstepMaster::missing() const {
   std::string s;
   for (int8_t n : nodes_) {
-    if (!acked_.count(n)) s += (s.empty() ? "" : ",") + std::to_string(n);
+    if (acked_.count(n)) continue;
+    // Appended piece by piece: GCC 12 at -O3 warns on `"," + std::to_string(n)` (a false
+    // -Wrestrict, GCC PR105651), which -Werror makes a failed Release build.
+    if (!s.empty()) s += ',';
+    s += std::to_string(n);
   }
   return s;
 }

@@ -162,9 +162,12 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
                                        const std::vector<cv::Mat>& plate_images,
                                        const std::vector<cv::Mat>& home_frames,
                                        const std::vector<cv::Mat>& check_frames,
-                                       const DetectorConfig& detector, bool refine_distortion) {
+                                       const DetectorConfig& detector, bool refine_distortion,
+                                       double phi_min_deg, double phi_max_deg) {
   StageCalibrationResult res;
   res.camera = camera;
+  std::string why;
+  if (phi_range_fault(phi_min_deg, phi_max_deg, why) >= 0) throw std::runtime_error("rotation range: " + why);
   const int n_dots = plate.cols * plate.rows;
   if (plate_images.empty()) throw std::runtime_error("no plate image");
   // 1. Plate: dot centroids averaged over the plate frames, in grid order.
@@ -250,7 +253,7 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
 
   // 2. Layout from the home frames.
   if (home_frames.empty()) throw std::runtime_error("no home frames: the layout needs at least one");
-  std::vector<Eigen::Vector2d> acc(3, Eigen::Vector2d::Zero());
+  std::vector<Eigen::Vector2d> acc(3, Eigen::Vector2d::Zero()), first(3, Eigen::Vector2d::Zero());
   for (size_t f = 0; f < home_frames.size(); ++f) {
     std::vector<Blob> b;
     try {
@@ -263,7 +266,23 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
                                " marker-like blobs, need exactly 3");
     std::vector<Eigen::Vector2d> p;
     for (const auto& x : b) p.push_back(pixel_to_stage(st, undistort_pixel(res.camera, x.p_image_px)));
-    const auto order = canonical_marker_order(p);
+    std::vector<int> order{0, 1, 2};
+    if (f == 0) {
+      order = canonical_marker_order(p);
+      for (size_t k = 0; k < 3; ++k) first[k] = p[size_t(order[k])];
+    } else {
+      // Every home frame sees the LEDs where the first did (to the noise, ~1 um): each marker is
+      // the blob nearest its place there. On a plate with equal sides the canonical order is
+      // decided by noise and may differ between frames; averaging across orders would mix LEDs.
+      for (size_t k = 0; k < 3; ++k) {
+        size_t best = 0;
+        for (size_t i = 1; i < 3; ++i)
+          if ((p[i] - first[k]).norm() < (p[best] - first[k]).norm()) best = i;
+        order[k] = int(best);
+      }
+      if (order[0] == order[1] || order[0] == order[2] || order[1] == order[2])
+        throw std::runtime_error("home frame " + std::to_string(f) + ": the LEDs are not where home frame 0 saw them");
+    }
     for (size_t k = 0; k < 3; ++k) acc[k] += p[size_t(order[k])];
   }
   Eigen::Vector2d centre(0, 0);
@@ -274,6 +293,8 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
   st.marker_layout_mm.clear();
   for (const auto& a : acc) st.marker_layout_mm.push_back(a - centre);
   st.layout_frames = int(home_frames.size());
+  st.phi_min_deg = phi_min_deg;
+  st.phi_max_deg = phi_max_deg;
   res.home_mm = centre;
 
   // 3. Check frames: the layout must fit rigidly everywhere.

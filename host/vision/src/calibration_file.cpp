@@ -31,7 +31,14 @@ std::string show(double v) {
   return o.str();
 }
 
-std::string idx(int i) { return "[" + std::to_string(i) + "]"; }
+// Built in place: GCC 12 at -O3 warns on `"[" + std::to_string(i)` (a false -Wrestrict,
+// GCC PR105651), which -Werror makes a failed Release build.
+std::string idx(int i) {
+  std::string s(1, '[');
+  s += std::to_string(i);
+  s += ']';
+  return s;
+}
 std::string idx(int r, int c) { return idx(r) + idx(c); }
 
 }  // namespace
@@ -202,6 +209,15 @@ Eigen::VectorXd CalibrationFile::vector(const std::string& key, int min_n, int m
   return v;
 }
 
+Eigen::VectorXd CalibrationFile::list(const std::string& key, int n) const {
+  const YAML::Node l = need(key);
+  if (!l.IsSequence() || l.size() != static_cast<std::size_t>(n))
+    fail(key, "not a list of " + std::to_string(n) + " numbers ([ a, b ])");
+  Eigen::VectorXd v(n);
+  for (int i = 0; i < n; ++i) v(i) = element(l[static_cast<std::size_t>(i)], key, idx(i));
+  return v;
+}
+
 namespace {
 
 // Every exception a load can raise becomes one std::runtime_error naming the file.
@@ -275,8 +291,9 @@ StageCalibration load_stage_calibration(const std::string& path) {
     const detail::CalibrationFile f(path, "stage calibration");
     // Only this project writes the format: a misspelt stage_homography must not silently fall
     // back to the affine map.
-    f.refuse_unknown_keys({"pixel_to_stage", "marker_layout", "stage_homography", "mm_per_px", "reference",
-                           "plate_residual_rms_mm", "layout_residual_rms_mm", "plate_dots", "layout_frames"});
+    f.refuse_unknown_keys({"pixel_to_stage", "marker_layout", "stage_homography", "phi_range_deg", "mm_per_px",
+                           "reference", "plate_residual_rms_mm", "layout_residual_rms_mm", "plate_dots",
+                           "layout_frames"});
     StageCalibration st;
     st.pixel_to_stage = f.matrix("pixel_to_stage", 2, 3);
     if (!(std::abs(st.pixel_to_stage.leftCols<2>().determinant()) > 0))
@@ -293,6 +310,15 @@ StageCalibration load_stage_calibration(const std::string& path) {
       st.homography = f.matrix("stage_homography", 3, 3);
       if (!(std::abs(st.homography.determinant()) > 0)) f.fail("stage_homography", "singular (determinant 0)");
       st.has_homography = true;
+    }
+    // Absent: the range is not known, and the whole turn keeps the file measuring as before.
+    if (f.has("phi_range_deg")) {
+      const Eigen::VectorXd r = f.list("phi_range_deg", 2);
+      std::string why;
+      const int bad = phi_range_fault(r(0), r(1), why);
+      if (bad >= 0) f.fail("phi_range_deg", detail::idx(bad), why);
+      st.phi_min_deg = r(0);
+      st.phi_max_deg = r(1);
     }
     // Written for the reader; derived from pixel_to_stage, so only checked for sense.
     if (f.has("mm_per_px") && !(f.number("mm_per_px") > 0)) f.fail("mm_per_px", "must be positive");
@@ -328,6 +354,8 @@ void save_stage_calibration(const StageCalibration& st, const std::string& path)
     fs.writeComment("[x y w]^T = stage_homography [u v 1]^T: used instead of pixel_to_stage (camera tilt)");
     fs << "stage_homography" << H;
   }
+  fs.writeComment("the platform's rotation range about home, deg: which marker is which on a symmetric plate");
+  fs << "phi_range_deg" << "[:" << st.phi_min_deg << st.phi_max_deg << "]";
   fs << "mm_per_px" << mm_per_px(st);
   fs << "reference" << st.reference;
   fs << "plate_residual_rms_mm" << st.plate_residual_rms_mm;

@@ -39,6 +39,9 @@ class CalibrationFile {
   Eigen::MatrixXd matrix(const std::string& key, int rows, int cols, int max_free = 1024) const;
   // An !!opencv-matrix of 1 x n or n x 1, n in [min_n, max_n].
   Eigen::VectorXd vector(const std::string& key, int min_n, int max_n) const;
+  // A plain YAML list of exactly n finite numbers ("key: [ a, b ]", as cv::FileStorage writes
+  // a "[:" sequence).
+  Eigen::VectorXd list(const std::string& key, int n) const;
 
   [[noreturn]] void fail(const std::string& key, const std::string& why) const;
   [[noreturn]] void fail(const std::string& key, const std::string& index, const std::string& why) const;

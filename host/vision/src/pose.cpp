@@ -68,6 +68,8 @@ std::vector<int> canonical_marker_order(const std::vector<Eigen::Vector2d>& p) {
 
 namespace {
 
+constexpr double kTwoPi = 2 * 3.14159265358979323846;
+
 double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 
 void fail(Measurement& m, const std::string& why) {
@@ -108,16 +110,73 @@ bool side_matches(const std::vector<Eigen::Vector2d>& blob_stage_mm, const std::
   return std::abs((blob_stage_mm[i] - blob_stage_mm[j]).norm() - (layout_mm[a] - layout_mm[b]).norm()) < tol_mm;
 }
 
+// Where a match's rotation may lie: |remainder(phi - centre_rad, 2 pi)| <= half_width_rad.
+struct PhiWindow {
+  double centre_rad = 0, half_width_rad = kTwoPi;
+  bool holds(double phi_rad) const { return std::abs(std::remainder(phi_rad - centre_rad, kTwoPi)) <= half_width_rad; }
+};
+
+// The stage calibration's rotation range, widened by the margin.
+PhiWindow range_window(const VisionModel& model) {
+  const double deg = kTwoPi / 360;
+  return {0.5 * (model.stage.phi_min_deg + model.stage.phi_max_deg) * deg,
+          0.5 * (model.stage.phi_max_deg - model.stage.phi_min_deg) * deg + model.config.phi_range_margin_rad};
+}
+
+// The layout matches found in one pass, sorted into tiers (see identify): how many there are in
+// all, how many within the rotation range, and how many of those near the tracked phi; the last
+// match of each tier.
+template <class Match>
+struct Matches {
+  int all = 0, in_range = 0, near_track = 0;
+  Match last{}, last_in_range{}, last_near_track{};
+  void add(const Match& m, double phi_rad, const PhiWindow& range, const PhiWindow* track) {
+    ++all;
+    last = m;
+    if (!range.holds(phi_rad)) return;
+    ++in_range;
+    last_in_range = m;
+    if (!track || !track->holds(phi_rad)) return;
+    ++near_track;
+    last_near_track = m;
+  }
+  // The one match that is the plate, or nullptr (`count` says how many remain in question).
+  const Match* pick(int& count) const {
+    count = all;
+    if (all == 1) return &last;  // the layout alone says which marker is which
+    count = in_range;
+    if (in_range == 1) return &last_in_range;
+    if (in_range > 1 && near_track == 1) return &last_near_track;
+    return nullptr;
+  }
+};
+
+// Rotation of the layout onto blobs `match` (the closed form of fit_rigid).
+double match_phi(const std::vector<Eigen::Vector2d>& ps, const std::vector<Eigen::Vector2d>& L, const size_t match[3]) {
+  const Eigen::Vector2d lc = (L[0] + L[1] + L[2]) / 3.0, pc = (ps[match[0]] + ps[match[1]] + ps[match[2]]) / 3.0;
+  double sdot = 0, scross = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    const Eigen::Vector2d a = L[k] - lc, b = ps[match[k]] - pc;
+    sdot += a.dot(b);
+    scross += cross(a, b);
+  }
+  return std::atan2(scross, sdot);
+}
+
 // Three markers: the ordered blob triples whose three sides are the layout's and whose
-// triangle has the layout's handedness. Returns how many there are; `match` is the last one
-// (blob index per layout entry).
-int match_triangle(const std::vector<Eigen::Vector2d>& blob_stage_mm, const std::vector<Eigen::Vector2d>& layout_mm,
-                   double tol_mm, size_t match[3]) {
+// triangle has the layout's handedness (a mirror image never matches), each with the rotation
+// it implies.
+struct TriangleMatch {
+  size_t blob[3] = {0, 0, 0};  // per layout entry
+};
+Matches<TriangleMatch> match_triangle(const std::vector<Eigen::Vector2d>& blob_stage_mm,
+                                      const std::vector<Eigen::Vector2d>& layout_mm, double tol_mm,
+                                      const PhiWindow& range, const PhiWindow* track) {
   const auto& L = layout_mm;
   const auto& ps = blob_stage_mm;
   const size_t nb = ps.size();
   const double hand = cross(L[1] - L[0], L[2] - L[0]);
-  int matches = 0;
+  Matches<TriangleMatch> out;
   for (size_t i = 0; i < nb; ++i)
     for (size_t j = 0; j < nb; ++j) {
       if (j == i || !side_matches(ps, L, tol_mm, i, j, 0, 1)) continue;
@@ -125,27 +184,27 @@ int match_triangle(const std::vector<Eigen::Vector2d>& blob_stage_mm, const std:
         if (k == i || k == j || !side_matches(ps, L, tol_mm, i, k, 0, 2) || !side_matches(ps, L, tol_mm, j, k, 1, 2))
           continue;
         if (cross(ps[j] - ps[i], ps[k] - ps[i]) * hand <= 0) continue;
-        ++matches;
-        match[0] = i;
-        match[1] = j;
-        match[2] = k;
+        const TriangleMatch m{{i, j, k}};
+        out.add(m, match_phi(ps, L, m.blob), range, track);
       }
     }
-  return matches;
+  return out;
 }
 
 // Two markers: a blob pair whose distance is one of the layout's sides; its direction fixes
-// which end is which up to 180 deg, settled by the orientation prior (within max_offset_rad).
-// Returns how many pairs match; the last one is blobs (i, j) as layout markers (a, b).
+// which end is which up to 180 deg, settled by the orientation prior (within max_offset_rad),
+// and on a symmetric plate by the range and the track as for three. Each match is blobs (i, j)
+// as layout markers (a, b).
 struct PairMatch {
   size_t blob_i = 0, blob_j = 0, marker_a = 0, marker_b = 0;
 };
-int match_pair(const std::vector<Eigen::Vector2d>& blob_stage_mm, const std::vector<Eigen::Vector2d>& layout_mm,
-               double tol_mm, double phi_prior_rad, double max_offset_rad, PairMatch& match) {
+Matches<PairMatch> match_pair(const std::vector<Eigen::Vector2d>& blob_stage_mm,
+                              const std::vector<Eigen::Vector2d>& layout_mm, double tol_mm, double phi_prior_rad,
+                              double max_offset_rad, const PhiWindow& range, const PhiWindow* track) {
   const auto& L = layout_mm;
   const auto& ps = blob_stage_mm;
   const size_t nl = L.size(), nb = ps.size();
-  int matches = 0;
+  Matches<PairMatch> out;
   for (size_t a = 0; a < nl; ++a)
     for (size_t b = a + 1; b < nl; ++b) {
       for (size_t i = 0; i < nb; ++i)
@@ -153,22 +212,27 @@ int match_pair(const std::vector<Eigen::Vector2d>& blob_stage_mm, const std::vec
           if (i == j || !side_matches(ps, L, tol_mm, i, j, a, b)) continue;
           const Eigen::Vector2d dl = L[b] - L[a], dp = ps[j] - ps[i];
           const double phi = std::atan2(cross(dl, dp), dl.dot(dp));
-          const double off = std::abs(std::remainder(phi - phi_prior_rad, 2 * 3.14159265358979));
+          const double off = std::abs(std::remainder(phi - phi_prior_rad, kTwoPi));
           if (off > max_offset_rad) continue;
-          ++matches;
-          match = {i, j, a, b};
+          out.add({i, j, a, b}, phi, range, track);
         }
     }
-  return matches;
+  return out;
 }
 
-// Identification: which blobs are which markers. Returns false (and sets the reason) when no
-// unique assignment exists.
-bool identify(const VisionModel& model, const std::vector<Blob>& blobs, double phi_prior,
+// Identification: which blobs are which markers. A match the layout alone makes unique is
+// taken. Of several, only those whose rotation lies within the stage's range (plus
+// phi_range_margin_rad) can be the plate; of several still, when `tracking` (phi_prior is then
+// the last pose's phi) the only one within track_max_phi_step_rad of it. Returns false (and
+// sets the reason) when no unique assignment exists.
+bool identify(const VisionModel& model, const std::vector<Blob>& blobs, double phi_prior, bool tracking,
               Measurement& m) {
   const auto& L = model.stage.marker_layout_mm;
   const size_t nl = L.size(), nb = blobs.size();
   const double tol = model.config.layout_tolerance_mm;
+  const PhiWindow range = range_window(model);
+  const PhiWindow track{phi_prior, model.config.track_max_phi_step_rad};
+  const PhiWindow* near = tracking ? &track : nullptr;
   std::vector<Eigen::Vector2d> ps(nb), pu(nb);
   for (size_t i = 0; i < nb; ++i) {
     pu[i] = undistort_pixel(model.camera, blobs[i].p_image_px);
@@ -183,33 +247,42 @@ bool identify(const VisionModel& model, const std::vector<Blob>& blobs, double p
     mk.sigma_px = blobs[i].centroid_sigma_px;
     mk.flux_dn = blobs[i].flux_dn;
   };
+  auto none_in_range = [&](int all) {
+    std::ostringstream o;
+    o << "no layout match in the rotation range (" << all << " outside phi " << model.stage.phi_min_deg << ".."
+      << model.stage.phi_max_deg << " deg)";
+    fail(m, o.str());
+    return false;
+  };
   if (nl == 3 && nb >= 3) {
-    size_t best[3] = {0, 0, 0};
-    const int matches = match_triangle(ps, L, tol, best);
-    if (matches == 1) {
-      for (size_t k = 0; k < 3; ++k) set_marker(k, best[k]);
+    const auto tri = match_triangle(ps, L, tol, range, near);
+    int count = 0;
+    if (const TriangleMatch* t = tri.pick(count)) {
+      for (size_t k = 0; k < 3; ++k) set_marker(k, t->blob[k]);
       return true;
     }
-    if (matches > 1) {
-      fail(m, "ambiguous (" + std::to_string(matches) + " layout matches)");
+    if (count > 1) {
+      fail(m, "ambiguous (" + std::to_string(count) + " layout matches)");
       return false;
     }
+    if (tri.all > 0) return none_in_range(tri.all);
   }
   if (nb < 2) {
     fail(m, "fewer than two markers");
     return false;
   }
-  PairMatch pair;
-  const int matches = match_pair(ps, L, tol, phi_prior, model.config.max_phi_offset_rad, pair);
-  if (matches == 1) {
-    set_marker(pair.marker_a, pair.blob_i);
-    set_marker(pair.marker_b, pair.blob_j);
+  const auto pairs = match_pair(ps, L, tol, phi_prior, model.config.max_phi_offset_rad, range, near);
+  int count = 0;
+  if (const PairMatch* p = pairs.pick(count)) {
+    set_marker(p->marker_a, p->blob_i);
+    set_marker(p->marker_b, p->blob_j);
     return true;
   }
-  if (matches > 1) {
-    fail(m, "ambiguous (" + std::to_string(matches) + " marker pairs match)");
+  if (count > 1) {
+    fail(m, "ambiguous (" + std::to_string(count) + " marker pairs match)");
     return false;
   }
+  if (pairs.all > 0) return none_in_range(pairs.all);
   fail(m, "no layout match (" + std::to_string(nb) + " blobs)");
   return false;
 }
@@ -258,7 +331,7 @@ bool try_track(const cv::Mat& frame, const VisionModel& model, MeasureState& st,
     if (!f) return false;
   // The windows hold one blob each; they must still form the plate, in the same order.
   Measurement t = m;
-  if (!identify(model, st.detection.blobs, st.last_phi_rad, t)) return false;
+  if (!identify(model, st.detection.blobs, st.last_phi_rad, true, t)) return false;
   for (size_t k = 0; k < t.marker.size(); ++k)
     if ((t.marker[k].p_image_px - st.detection.blobs[k].p_image_px).norm() > 1e-9) return false;
   m = t;
@@ -310,8 +383,9 @@ Measurement measure_frame(const cv::Mat& frame, const VisionModel& model, Measur
   } else if (d.blobs.empty()) {
     fail(m, "no marker-like blobs (" + rejected_text(d) + ")");
   } else {
-    const double prior = track && st.have_track ? st.last_phi_rad : model.config.phi_prior_rad;
-    if (identify(model, d.blobs, prior, m)) solve_pose(model, m);
+    const bool tracking = track && st.have_track;
+    const double prior = tracking ? st.last_phi_rad : model.config.phi_prior_rad;
+    if (identify(model, d.blobs, prior, tracking, m)) solve_pose(model, m);
   }
   m.rejected = d.bright_regions - m.markers;
   remember(m, st);

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -22,6 +24,27 @@ Eigen::Vector2d pixel_to_stage(const StageCalibration& stage, const Eigen::Vecto
     return {q.x() / q.z(), q.y() / q.z()};
   }
   return stage.pixel_to_stage * Eigen::Vector3d(p.x(), p.y(), 1);
+}
+
+int phi_range_fault(double lo, double hi, std::string& why) {
+  // The layout is read at home (phi 0), so the range holds 0; phi is reported in (-180, 180]
+  // deg, and a range past that would wrap onto itself.
+  auto show = [](double v) {
+    std::ostringstream o;
+    o.precision(17);
+    o << v;
+    return o.str();
+  };
+  if (!(std::isfinite(lo) && lo >= -180 && lo <= 0)) {
+    why = "the minimum must lie in [-180, 0] deg (the range holds home, 0), is " + show(lo);
+    return 0;
+  }
+  if (!(std::isfinite(hi) && hi >= 0 && hi <= 180)) {
+    why = "the maximum must lie in [0, 180] deg (the range holds home, 0), is " + show(hi);
+    return 1;
+  }
+  why.clear();
+  return -1;
 }
 
 Eigen::Matrix3d fit_homography(const std::vector<Eigen::Vector2d>& pu, const std::vector<Eigen::Vector2d>& ps) {

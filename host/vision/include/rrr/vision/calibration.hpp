@@ -64,20 +64,24 @@ struct StageCalibrationResult {
 //     residual aspect ratio of the intrinsics);
 //  2. frames of the platform at its home position (joints at their home switches) give the
 //     layout: LED positions relative to their centroid, axes of the platform frame = stage axes
-//     at home, markers in canonical order (canonical_marker_order);
+//     at home, markers in canonical order (canonical_marker_order; on a plate whose sides are
+//     equal the first home frame's order, which the other frames follow by position);
 //  3. optional check frames at other poses give the rigid-fit residual (layout consistency).
 // Step 1 also fits the plate's homography (StageCalibration::homography), which takes up a
 // tilt of the camera that the affine map cannot. With refine_distortion, step 1 first refits
 // k1, k2, p1, p2 (fx, fy, cx, cy and k3 kept) by Gauss-Newton on the plate: the plate lies in the very plane the markers move in and its 289
 // dots are centred to ~0.006 px, where Zhang's board corners (~0.05 px, other planes) leave
 // errors of several micrometres at the corners of the square. Use the returned camera with
-// the returned stage calibration.
+// the returned stage calibration. [phi_min_deg, phi_max_deg] is the stage's rotation range
+// about home, written into the result (StageCalibration::phi_min_deg) and used for the check
+// frames, which a symmetric plate needs.
 // Throws std::runtime_error naming the image and the problem.
 StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
                                        const std::vector<cv::Mat>& plate_images,
                                        const std::vector<cv::Mat>& home_frames,
                                        const std::vector<cv::Mat>& check_frames,
                                        const DetectorConfig& detector = {},
-                                       bool refine_distortion = true);
+                                       bool refine_distortion = true, double phi_min_deg = -180,
+                                       double phi_max_deg = 180);
 
 }  // namespace rrr::vision

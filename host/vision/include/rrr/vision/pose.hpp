@@ -29,6 +29,15 @@ struct MeasureConfig {
   // is taken (the last pose's phi when tracking); it must be within max_phi_offset_rad of it.
   double phi_prior_rad = 0;
   double max_phi_offset_rad = 1.5;
+  // When the layout matches the blobs in more than one way (a symmetric plate: three LEDs 120
+  // deg apart match in three rotations), only the matches whose rotation lies within the stage
+  // calibration's phi range, widened by this margin on each side, can be the plate. A layout
+  // with k-fold symmetry is identified when range + 2 margins < 360/k deg (two markers: 180/k).
+  double phi_range_margin_rad = 0.0872664626;  // 5 deg
+  // Tracking, when several matches remain within the range: the only one within this of the
+  // last pose's phi is taken. Under half of 60 deg, the closest two matches of a two-marker
+  // view of an equilateral plate, so at most one is ever that near.
+  double track_max_phi_step_rad = 0.5;
   // Tracking: half-size of the search window around each marker's last position, px. A marker
   // may move about this minus 12 px between frames (2 mm at 0.1 mm/px) and still be tracked.
   int track_half_window_px = 32;
@@ -101,8 +110,10 @@ void tracking_windows(const MeasureConfig& config, const MeasureState& state, st
 Pose fit_rigid(const std::vector<Eigen::Vector2d>& layout_mm,
                const std::vector<Eigen::Vector2d>& observed_stage_mm, double* residual_rms_mm);
 
-// Canonical order of a three-LED plate: marker k is the vertex opposite the k-th longest side
-// (the layout's side lengths must differ). Returns the permutation of the three inputs.
+// Canonical order of a three-LED plate: marker k is the vertex opposite the k-th longest side.
+// Where sides are equal (an equilateral or isosceles plate) the noise decides between them; the
+// measurement then tells the markers apart by the stage's rotation range (MeasureConfig).
+// Returns the permutation of the three inputs.
 std::vector<int> canonical_marker_order(const std::vector<Eigen::Vector2d>& p);
 
 }  // namespace rrr::vision

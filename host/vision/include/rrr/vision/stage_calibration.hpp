@@ -25,6 +25,13 @@ struct StageCalibration {
   Eigen::Matrix3d homography = Eigen::Matrix3d::Identity();
   // LED positions in the platform frame, mm, in the order the measurement reports them.
   std::vector<Eigen::Vector2d> marker_layout_mm;
+  // The platform's rotation range, phi about its home orientation (where the layout is read),
+  // deg as in the file (key phi_range_deg), -180 <= min <= 0 <= max <= 180. It settles which
+  // marker is which when the layout alone cannot (three LEDs 120 deg apart on a circle match in
+  // three rotations): see MeasureConfig in pose.hpp. A file without the key says nothing about
+  // the range, so the default is the whole turn, which keeps such files measuring as before.
+  double phi_min_deg = -180;
+  double phi_max_deg = 180;
   // Provenance and quality, written by the calibration and carried along.
   std::string reference = "";          // what physical reference defined the stage frame
   double plate_residual_rms_mm = 0;    // RMS residual of the dot-plate fit
@@ -40,13 +47,18 @@ double mm_per_px(const StageCalibration& stage);
 // pixel_to_stage.
 Eigen::Vector2d pixel_to_stage(const StageCalibration& stage, const Eigen::Vector2d& p_undist_px);
 
+// The rule for a rotation range [min_deg, max_deg] (StageCalibration::phi_min_deg): -1 when it
+// holds, else the index of the bound that breaks it (0 min, 1 max) with the reason in `why`.
+int phi_range_fault(double phi_min_deg, double phi_max_deg, std::string& why);
+
 // Least-squares plane homography (h33 = 1, linear in the other eight, on centred and scaled
 // coordinates) from undistorted pixels to stage points; n >= 4.
 Eigen::Matrix3d fit_homography(const std::vector<Eigen::Vector2d>& p_undist_px,
                                const std::vector<Eigen::Vector2d>& p_stage_mm);
 
 // OpenCV FileStorage YAML: pixel_to_stage (2x3), marker_layout (Nx2, mm), the optional
-// stage_homography (3x3) and the provenance fields above. Throws std::runtime_error naming the file and the key on a malformed file.
+// stage_homography (3x3), the optional phi_range_deg ([min, max], deg, -180 <= min <= 0 <= max
+// <= 180) and the provenance fields above. Throws std::runtime_error naming the file and the key on a malformed file.
 StageCalibration load_stage_calibration(const std::string& path);
 void save_stage_calibration(const StageCalibration& stage, const std::string& path);
 
