@@ -11,6 +11,9 @@ packages=(
   libeigen3-dev libopencv-dev libyaml-cpp-dev libcli11-dev
   # kinematic self-calibration: nonlinear least squares with automatic derivatives
   libceres-dev
+  # industrial cameras (GigE Vision, USB3 Vision) through Aravis; its pkg-config file needs
+  # libusb's, and aravis-tools has arv-viewer-0.8 and the fake GigE camera
+  libaravis-dev aravis-tools libusb-1.0-0-dev
   # messages: library, lcm-gen, the Java jar for lcm-spy, and a JDK to build the types' jar
   liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
   # tests and benchmarks
