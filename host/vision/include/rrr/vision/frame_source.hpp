@@ -31,6 +31,27 @@ struct Frame {
   // Only the windows asked for by read_windows() hold this exposure's pixels; the rest are
   // undefined until complete() (region-of-interest readout).
   bool windows_only = false;
+  // The capture stamp in the host's wall clock (runtime::wall_clock_us), if the source has one
+  // of its own: a camera's timestamp mapped to host time. Used in place of the delivery time.
+  std::optional<std::int64_t> capture_wall_us;
+  // Bits per pixel the sensor delivers in a CV_16U frame (12 for Mono12, right-aligned); 0 if
+  // the source does not say (the container's depth).
+  int sensor_bits = 0;
+};
+
+// A camera's health as its source counts it, for the vision service's status. Counters only
+// grow while the process runs; `connected` is false while the camera is lost and being reopened.
+struct SourceStatus {
+  bool connected = true;
+  std::uint64_t frames_completed = 0;    // buffers that arrived whole
+  std::uint64_t frames_incomplete = 0;   // buffers that arrived with missing packets, timed out or
+                                         // were aborted: counted, never measured
+  std::uint64_t underruns = 0;           // frames the camera sent while no buffer was free
+  std::uint64_t missing_packets = 0;     // packets still missing when a frame was given up
+  std::uint64_t resend_requests = 0;
+  std::uint64_t resent_packets = 0;
+  std::uint64_t reconnects = 0;          // times the camera was reopened after a loss
+  std::string state;                     // short words: "streaming", "lost: <why>", "reopening"
 };
 
 // "" if `image` is a usable frame of width x height (0: any size), otherwise the reason.
@@ -59,6 +80,9 @@ class FrameSource {
   virtual void read_windows(const std::vector<cv::Rect>& windows) { (void)windows; }
   // The rest of a windows_only frame, the same exposure: afterwards every pixel is defined.
   virtual void complete(Frame& f) { f.windows_only = false; }
+  // A camera's counters (SourceStatus), or nothing for sources without any (files, video, the
+  // synthetic camera).
+  virtual std::optional<SourceStatus> status() const { return std::nullopt; }
 };
 
 class ImageFileSource : public FrameSource {
