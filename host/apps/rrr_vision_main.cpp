@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
     if (!stage_file.empty()) p.model.stage = rrr::vision::load_stage_calibration(stage_file);
     p.track = !no_track;
     p.pose_channel = pose_channel;
+    p.source_name = source;
     if (!common.lockstep) p.wall_clock_us = rrr::runtime::wall_clock_us;
     std::unique_ptr<rrr::vision::FrameSource> src;
     const int w = p.model.camera.image_width, h = p.model.camera.image_height;

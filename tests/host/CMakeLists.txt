@@ -32,3 +32,11 @@ if(TARGET rrr-controller AND TARGET rrr-vision)
   rrr_strict(rrr_test_bad_files)
   gtest_discover_tests(rrr_test_bad_files TEST_PREFIX bad_files. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180)
 endif()
+
+# The vision service's status message: a scripted source's counters, loss and return at once.
+if(TARGET rrr::vision_node)
+  add_executable(rrr_test_vision_status test_vision_status.cpp)
+  target_link_libraries(rrr_test_vision_status PRIVATE rrr::vision_node GTest::gtest_main)
+  rrr_strict(rrr_test_vision_status)
+  gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+endif()

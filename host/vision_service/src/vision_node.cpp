@@ -1,5 +1,7 @@
 #include "rrr/vision_service/vision_node.hpp"
 
+#include <algorithm>
+#include <optional>
 #include <utility>
 
 #include "rrr/host/convert.hpp"
@@ -48,7 +50,11 @@ rrr_msgs::pose_measurement_t to_message(const vision::Measurement& m, int64_t ca
 }
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision::FrameSource> source)
-    : lcm_(lcm), p_(std::move(p)), source_(std::move(source)) {}
+    : lcm_(lcm), p_(std::move(p)), source_(std::move(source)) {
+  status_.source = p_.source_name;
+  status_.connected = 1;
+  status_.state = "starting";
+}
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p)
     : VisionNode(lcm, p, std::make_unique<sim::SceneCamera>(lcm, p.camera)) {}
@@ -64,6 +70,7 @@ void VisionNode::tick(int64_t t_us) {
     windows_.clear();
   }
   source_->read_windows(windows_);
+  update_status(t_us);
   vision::Frame f;
   if (!source_->next_before(t_us, f)) return;
   int64_t capture_us = 0;
@@ -71,11 +78,18 @@ void VisionNode::tick(int64_t t_us) {
   publish(m, capture_us, t_us);
 }
 
-// Lockstep: the capture stamp is the exposure's, if the source knows it, else the tick's. Real
-// time: the frame is stamped when the source has delivered it, as a camera driver stamps a
+// A source with a capture stamp of its own in host time (a camera's timestamp, mapped) is
+// stamped with it. Otherwise, lockstep: the exposure's stamp if the source knows it, else the
+// tick's; real time: when the source has delivered the frame, as a camera driver stamps a
 // received frame (again after complete(), which delivers the rest).
 vision::Measurement VisionNode::measure(vision::Frame& f, int64_t& capture_us, int64_t t_us) {
-  auto stamp = [&] { capture_us = p_.wall_clock_us ? p_.wall_clock_us() : f.exposure_us.value_or(t_us); };
+  auto stamp = [&] {
+    if (f.capture_wall_us) {
+      capture_us = *f.capture_wall_us;
+    } else {
+      capture_us = p_.wall_clock_us ? p_.wall_clock_us() : f.exposure_us.value_or(t_us);
+    }
+  };
   stamp();
   vision::Measurement m;
   if (!f.reason.empty()) {
@@ -104,6 +118,44 @@ void VisionNode::publish(const vision::Measurement& m, int64_t capture_us, int64
   const int64_t now = p_.wall_clock_us ? p_.wall_clock_us() : t_us;
   const auto msg = to_message(m, capture_us, ++seq_, now - capture_us);
   lcm_.publish(p_.pose_channel, &msg);
+  ++status_.frames_measured;
+  if (msg.status == rrr_msgs::pose_measurement_t::STATUS_NO_POSE) {
+    ++status_.no_pose;
+  } else {
+    ++status_.poses_ok;
+  }
+  status_.worst_processing_us = std::max(status_.worst_processing_us, msg.processing_us);
+}
+
+// The source's counters into vision_status_t, read every 10 ms of the node's clock (not at every
+// tick: the state is a string), published on its period or at once when the camera's connection
+// changes.
+void VisionNode::update_status(int64_t t_us) {
+  constexpr int64_t kPollUs = 10'000;
+  if (t_us < next_poll_us_) return;
+  next_poll_us_ = t_us + kPollUs;
+  const std::optional<vision::SourceStatus> s = source_->status();
+  const int8_t connected = s ? (s->connected ? 1 : 0) : 1;
+  const bool changed = connected != status_.connected;
+  status_.connected = connected;
+  status_.has_camera_counters = s ? 1 : 0;
+  if (s) {
+    status_.state = s->state;
+    status_.frames_completed = static_cast<int64_t>(s->frames_completed);
+    status_.frames_incomplete = static_cast<int64_t>(s->frames_incomplete);
+    status_.underruns = static_cast<int64_t>(s->underruns);
+    status_.missing_packets = static_cast<int64_t>(s->missing_packets);
+    status_.resend_requests = static_cast<int64_t>(s->resend_requests);
+    status_.resent_packets = static_cast<int64_t>(s->resent_packets);
+    status_.reconnects = static_cast<int64_t>(s->reconnects);
+  } else {
+    status_.state = "running";
+  }
+  if (p_.status_channel.empty() || (!changed && t_us < next_status_us_)) return;
+  next_status_us_ = t_us + p_.status_period_us;
+  status_.utime = p_.wall_clock_us ? p_.wall_clock_us() : t_us;
+  ++status_.seq;
+  lcm_.publish(p_.status_channel, &status_);
 }
 
 }  // namespace rrr::vision_service

@@ -18,6 +18,7 @@
 #include "rrr/vision/frame_source.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr_msgs/pose_measurement_t.hpp"
+#include "rrr_msgs/vision_status_t.hpp"
 
 namespace rrr::vision_service {
 
@@ -30,6 +31,11 @@ struct VisionNodeParams {
   // Poses out. Renamed to put something between the service and the rest (a recorder, a
   // fault-injection proxy in the tests).
   std::string pose_channel = channels::kPose;
+  // The service's health (vision_status_t): every status_period_us of the node's clock, and at
+  // once when the camera is lost or back. Empty channel: none published.
+  std::string status_channel = channels::kVisionStatus;
+  int64_t status_period_us = 500'000;
+  std::string source_name = "synthetic";   // what vision_status_t.source says
   // The simulator's camera, for the constructor without a source only (the in-process World
   // builds its vision service that way); remove both once World passes its own camera.
   sim::SceneCameraParams camera{};
@@ -56,12 +62,14 @@ class VisionNode : public runtime::Node {
   bool wants_tick() const override { return source_->waiting(); }
 
   uint64_t frames() const { return frames_; }
+  const rrr_msgs::vision_status_t& status() const { return status_; }
   const vision::Measurement& last() const { return last_; }
   vision::FrameSource& source() { return *source_; }
 
  private:
   vision::Measurement measure(vision::Frame& f, int64_t& capture_us, int64_t t_us);
   void publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us);
+  void update_status(int64_t t_us);
 
   lcm::LCM& lcm_;
   VisionNodeParams p_;
@@ -71,6 +79,9 @@ class VisionNode : public runtime::Node {
   std::vector<cv::Rect> windows_;
   int64_t seq_ = 0;
   uint64_t frames_ = 0;
+  rrr_msgs::vision_status_t status_{};
+  int64_t next_status_us_ = 0;
+  int64_t next_poll_us_ = 0;
 };
 
 }  // namespace rrr::vision_service
