@@ -27,6 +27,9 @@ class CalibrationFile {
   void refuse_unknown_keys(const std::vector<std::string>& known) const;
 
   bool has(const std::string& key) const;
+  // The raw node of a top-level key (empty if absent), for a map that its reader walks itself
+  // (host/vision_aravis's `acquisition:`).
+  YAML::Node node(const std::string& key) const { return root_[key]; }
   // A finite number. The optional form returns `fallback` when the key is absent.
   double number(const std::string& key) const;
   double number(const std::string& key, double fallback) const;
