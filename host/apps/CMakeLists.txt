@@ -14,6 +14,6 @@ rrr_strict(rrr-serial-bridge)
 
 if(TARGET rrr_vision_node)
   add_executable(rrr-vision rrr_vision_main.cpp)
-  target_link_libraries(rrr-vision PRIVATE rrr_vision_node CLI11::CLI11)
+  target_link_libraries(rrr-vision PRIVATE rrr_vision_node rrr::camera_cli CLI11::CLI11)
   rrr_strict(rrr-vision)
 endif()

@@ -1,10 +1,12 @@
 // rrr-vision: the vision service. Frames from the synthetic camera (the simulator's scene
-// channel), image files, a video file or a V4L2 device; poses out on RRR_POSE.
+// channel), an industrial camera through Aravis (GigE Vision, USB3 Vision), image files, a video
+// file or a V4L2 device; poses out on RRR_POSE, its health on RRR_VISION_STATUS.
 #include <iostream>
 
 #include <CLI/CLI.hpp>
 
 #include "app_common.hpp"
+#include "camera_options.hpp"
 #include "rrr/sim/scene_camera.hpp"
 #include "rrr/vision_service/vision_node.hpp"
 
@@ -18,8 +20,10 @@ int main(int argc, char** argv) {
   std::string scene_channel = rrr::channels::kSimScene, pose_channel = rrr::channels::kPose;
   app.add_option("--camera", camera_file, "Camera calibration (OpenCV YAML); default: the synthetic camera's");
   app.add_option("--stage", stage_file, "Stage calibration (OpenCV YAML); default: the synthetic scene's");
-  app.add_option("--source", source, "synthetic | video:PATH | device:/dev/videoN | files")
+  app.add_option("--source", source, "synthetic | aravis:ID | video:PATH | device:/dev/videoN | files")
       ->capture_default_str();
+  rrr::camera_cli::CameraOptions camera_options;
+  rrr::camera_cli::add_camera_options(app, camera_options);
   app.add_option("--images", images, "Image files, with --source files");
   app.add_flag("--no-track", no_track, "Measure every frame over the whole frame");
   app.add_option("--scene-channel", scene_channel, "Channel of the synthetic camera's scenes")->capture_default_str();
@@ -38,6 +42,10 @@ int main(int argc, char** argv) {
       rrr::sim::SceneCameraParams cam = p.camera;
       cam.scene_channel = scene_channel;
       src = std::make_unique<rrr::sim::SceneCamera>(lcm, cam);
+    } else if (const auto id = rrr::camera_cli::aravis_id(source)) {
+      auto cam = rrr::camera_cli::open_camera(*id, rrr::camera_cli::acquisition_settings(camera_file, camera_options),
+                                              p.model.camera, std::cerr);
+      src = std::move(cam);
     } else if (source == "files") {
       src = std::make_unique<rrr::vision::ImageFileSource>(images, w, h);
     } else if (source.rfind("video:", 0) == 0 || source.rfind("device:", 0) == 0) {

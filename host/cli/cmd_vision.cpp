@@ -8,8 +8,11 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <opencv2/imgcodecs.hpp>
 
+#include "camera_options.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "rrr/vision/calibration.hpp"
@@ -143,7 +146,8 @@ void run_render(const RenderArgs& a) {
 // ---- measure ----
 
 struct MeasureArgs {
-  std::string camera, stage, out, video, plot;
+  std::string camera, stage, out, video, plot, source;
+  camera_cli::CameraOptions camera_options;
   double true_x_mm = NAN, true_y_mm = NAN;
   bool track = false;
   double gain = -1, threshold = -1;
@@ -184,13 +188,30 @@ void run_measure(const MeasureArgs& a) {
     model.config.detector.fixed_threshold = true;
     model.config.detector.threshold_dn = a.threshold;
   }
-  if (a.images.empty() && a.video.empty()) throw UsageError("give IMAGES... or --video");
+  std::optional<std::string> camera_id;
+  try {
+    if (!a.source.empty()) camera_id = camera_cli::aravis_id(a.source);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--source: ") + e.what());
+  }
+  if (!a.source.empty() && !camera_id) throw UsageError("--source must be aravis:ID (got '" + a.source + "')");
+  if (int(!a.images.empty()) + int(!a.video.empty()) + int(camera_id.has_value()) != 1)
+    throw UsageError("give one of IMAGES..., --video or --source aravis:ID");
+  if (camera_id && a.frames < 1) throw UsageError("--source aravis:ID needs --frames N (a camera never ends)");
   if (!a.plot.empty() && (a.out.empty() || a.out == "-")) throw UsageError("--plot needs --out FILE.csv");
   std::ostringstream csv;
   csv << "image,x_mm,y_mm,phi_rad,markers,status,u1_px,v1_px,u2_px,v2_px,u3_px,v3_px\n";
   MeasureState state;
   std::unique_ptr<FrameSource> src;
-  if (!a.video.empty()) {
+  if (camera_id) {
+    try {
+      auto cam = camera_cli::open_camera(*camera_id, camera_cli::acquisition_settings(a.camera, a.camera_options),
+                                         model.camera, std::cerr);
+      src = std::move(cam);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  } else if (!a.video.empty()) {
     auto v = std::make_unique<VideoSource>(a.video, model.camera.image_width, model.camera.image_height);
     if (!v->is_open()) throw UsageError("cannot open video " + a.video);
     src = std::move(v);
@@ -199,8 +220,20 @@ void run_measure(const MeasureArgs& a) {
   }
   Frame f;
   long n = 0, ok = 0;
-  const long total = a.video.empty() ? long(a.images.size()) : a.frames;
-  while ((a.frames < 0 || n < a.frames) && src->next(f)) {
+  const long total = !a.images.empty() ? long(a.images.size()) : a.frames;
+  int misses = 0;  // a camera's frame timeouts in a row
+  while (a.frames < 0 || n < a.frames) {
+    if (!src->next(f)) {
+      if (!camera_id) break;
+      if (++misses >= 3) {
+        const auto st = src->status();
+        throw std::runtime_error("camera " + *camera_id + " gave no frame for 3 timeouts in a row (" +
+                                 (st ? st->state : std::string("no status")) + ") after " + std::to_string(n) +
+                                 " frames");
+      }
+      continue;
+    }
+    misses = 0;
     Measurement m;
     if (!f.reason.empty()) {
       m.marker.assign(3, MarkerMeasurement{});
@@ -292,6 +325,47 @@ struct CalStageArgs {
   double pitch_mm = 10, gain = -1;
   bool no_refine = false;
   std::vector<std::string> plate, home, check;
+  int frames = 12;  // taken from a camera for each of --plate, --home, --check given as aravis:ID
+  camera_cli::CameraOptions camera_options;
+};
+
+// The frames of one of calibrate stage's sets: image files, or `frames` taken from a camera
+// (aravis:ID, opened once for every set that names it). From a terminal it waits for Enter
+// first, so that the plate or the platform can be put in place.
+class StageFrames {
+ public:
+  StageFrames(const CalStageArgs& a, const CameraCalibration& cam) : a_(a), cam_(cam) {}
+  std::vector<cv::Mat> get(const std::vector<std::string>& list, const char* what, const char* put) {
+    std::optional<std::string> id;
+    try {
+      for (const auto& e : list)
+        if (camera_cli::aravis_id(e) && list.size() != 1)
+          throw std::invalid_argument("aravis:ID must be the only entry of its set");
+      if (list.size() == 1) id = camera_cli::aravis_id(list[0]);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string(what) + ": " + e.what());
+    }
+    if (!id) return read_images(list, what);
+    if (!src_ || src_->id() != *id) {
+      try {
+        src_ = camera_cli::open_camera(*id, camera_cli::acquisition_settings(a_.camera, a_.camera_options), cam_,
+                                       std::cerr);
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+      }
+    }
+    if (isatty(STDIN_FILENO)) {
+      std::cerr << "calibrate stage: " << put << ", then press Enter" << std::flush;
+      std::string line;
+      std::getline(std::cin, line);
+    }
+    return camera_cli::take_frames(*src_, a_.frames, what, std::cerr);
+  }
+
+ private:
+  const CalStageArgs& a_;
+  const CameraCalibration& cam_;
+  std::unique_ptr<AravisSource> src_;
 };
 
 void run_calibrate_stage(const CalStageArgs& a) {
@@ -314,12 +388,17 @@ void run_calibrate_stage(const CalStageArgs& a) {
     throw UsageError("--phi-range-deg must be two numbers 'min,max', got '" + a.phi_range_deg + "'");
   std::string why;
   if (phi_range_fault(phi_min_deg, phi_max_deg, why) >= 0) throw UsageError("--phi-range-deg: " + why);
-  std::cerr << "calibrate stage: " << a.plate.size() << " plate, " << a.home.size() << " home, " << a.check.size()
-            << " check frames\n";
+  if (a.frames < 1) throw UsageError("--frames must be at least 1");
+  StageFrames sets(a, cam);
+  const auto plate_frames = sets.get(a.plate, "plate image", "put the reference dot plate in the marker plane");
+  const auto home_frames = sets.get(a.home, "home frame", "put the platform at home");
+  const auto check_frames = sets.get(a.check, "check frame", "move the platform to the check pose");
+  std::cerr << "calibrate stage: " << plate_frames.size() << " plate, " << home_frames.size() << " home, "
+            << check_frames.size() << " check frames\n";
   StageCalibrationResult r;
   try {
-    r = calibrate_stage(cam, plate, read_images(a.plate, "plate image"), read_images(a.home, "home frame"),
-                        read_images(a.check, "check frame"), det, !a.no_refine, phi_min_deg, phi_max_deg);
+    r = calibrate_stage(cam, plate, plate_frames, home_frames, check_frames, det, !a.no_refine, phi_min_deg,
+                        phi_max_deg);
   } catch (const std::runtime_error& e) {
     throw UsageError(e.what());
   }
@@ -379,6 +458,8 @@ void register_vision_commands(CLI::App& app) {
   c_m->add_option("--gain-e-per-dn", ma->gain, "Sensor gain for the centroid weights (default: camera file)");
   c_m->add_option("--threshold", ma->threshold, "Fixed threshold, counts (default: automatic)");
   c_m->add_option("--video", ma->video, "Video file or V4L2 device (/dev/videoN) instead of IMAGES");
+  c_m->add_option("--source", ma->source, "aravis:ID: an industrial camera instead of IMAGES (needs --frames)");
+  camera_cli::add_camera_options(*c_m, ma->camera_options);
   c_m->add_option("--frames", ma->frames, "Stop after this many frames");
   c_m->add_option("--out", ma->out, "CSV file to write (default: stdout)");
   c_m->add_option("--plot", ma->plot, "Repeatability figure (PNG) of the frames, needs --out");
@@ -403,11 +484,11 @@ void register_vision_commands(CLI::App& app) {
   auto* c_cs = c_cal->add_subcommand(
       "stage", "Stage calibration: pixel_to_stage from the reference dot plate, marker layout from home frames");
   c_cs->add_option("--camera", sa->camera, "Camera calibration (OpenCV YAML)")->required();
-  c_cs->add_option("--plate", sa->plate, "Frames of the reference dot plate in the marker plane")->required();
+  c_cs->add_option("--plate", sa->plate, "Frames of the reference dot plate in the marker plane (or aravis:ID)")->required();
   c_cs->add_option("--plate-grid", sa->grid, "Plate dots COLSxROWS")->capture_default_str();
   c_cs->add_option("--pitch-mm", sa->pitch_mm, "Plate pitch, mm")->capture_default_str();
-  c_cs->add_option("--home", sa->home, "Frames of the platform at its home position")->required();
-  c_cs->add_option("--check", sa->check, "Frames at other poses (rigid-fit residual check)");
+  c_cs->add_option("--home", sa->home, "Frames of the platform at its home position (or aravis:ID)")->required();
+  c_cs->add_option("--check", sa->check, "Frames at other poses (rigid-fit residual check; or aravis:ID)");
   c_cs->add_option("--gain-e-per-dn", sa->gain, "Sensor gain for the centroid weights (default: camera file)");
   c_cs->add_flag("--no-refine-distortion", sa->no_refine, "Keep the camera's distortion as it is");
   c_cs->add_option("--phi-range-deg", sa->phi_range_deg,
@@ -415,6 +496,8 @@ void register_vision_commands(CLI::App& app) {
                    "the LEDs of a symmetric plate apart). Default: what the shipped geometry reaches over the "
                    "test square")
       ->capture_default_str();
+  c_cs->add_option("--frames", sa->frames, "Frames taken for each set given as aravis:ID")->capture_default_str();
+  camera_cli::add_camera_options(*c_cs, sa->camera_options);
   c_cs->add_option("--out", sa->out, "Stage file to write (OpenCV YAML)")->required();
   c_cs->add_option("--out-camera", sa->out_camera, "Camera file with the distortion refined on the plate");
   c_cs->callback([sa] { run_calibrate_stage(*sa); });
