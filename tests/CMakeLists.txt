@@ -4,7 +4,7 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 include(GoogleTest)
 
-foreach(sub common target firmware vision sim calibration host controller system fuzz)
+foreach(sub common target firmware vision aravis sim calibration host controller system fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -1,7 +1,8 @@
 # Industrial cameras through Aravis 0.8 (GigE Vision, USB3 Vision) as a vision::FrameSource.
 # Its own layer so that host/vision, the simulator and the tests never need Aravis or glib.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+# GLOBAL: the tests drive the fake cameras through Aravis directly.
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET GLOBAL aravis-0.8)
 find_package(Threads REQUIRED)
 
 add_library(rrr_vision_aravis

@@ -344,7 +344,10 @@ struct AravisSource::Impl {
 
   void run_worker() {
     using namespace std::chrono;
-    const int64_t lost_after_us = settings.frame_timeout_us * settings.lost_after_timeouts;
+    // A slow free-running camera is not a lost one: never less than three frame periods.
+    int64_t lost_after_us = settings.frame_timeout_us * settings.lost_after_timeouts;
+    if (current && current->readback.frame_rate_hz && *current->readback.frame_rate_hz > 0)
+      lost_after_us = std::max(lost_after_us, int64_t(3e6 / *current->readback.frame_rate_hz));
     std::uint64_t last_events = ~0ull;
     int64_t last_progress_us = steady_us();
     while (true) {

@@ -1,0 +1,31 @@
+# Tests of host/vision_aravis on Aravis' fake cameras: the in-process Fake (no network at all:
+# GigEVision and USB3Vision are disabled first) and ArvGvFakeCamera serving real GigE Vision
+# packets, only ever inside a private network namespace that the test makes for itself.
+add_library(rrr_aravis_test_plate STATIC led_plate.cpp)
+target_link_libraries(rrr_aravis_test_plate PUBLIC rrr::vision rrr::vision_node PkgConfig::ARAVIS)
+target_include_directories(rrr_aravis_test_plate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+rrr_strict(rrr_aravis_test_plate)
+
+add_executable(rrr_test_aravis_fake test_aravis_fake.cpp)
+target_link_libraries(rrr_test_aravis_fake PRIVATE rrr::vision_aravis rrr_aravis_test_plate rrr::runtime GTest::gtest_main)
+rrr_strict(rrr_test_aravis_fake)
+gtest_discover_tests(rrr_test_aravis_fake DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+# The no-allocation-per-frame promise, counted by a replaced operator new: its own binary.
+add_executable(rrr_test_aravis_alloc test_aravis_alloc.cpp)
+target_link_libraries(rrr_test_aravis_alloc PRIVATE rrr::vision_aravis PkgConfig::ARAVIS GTest::gtest_main)
+rrr_strict(rrr_test_aravis_alloc)
+gtest_discover_tests(rrr_test_aravis_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+# ArvGvFakeCamera on lo, inside the private namespace scripts/in_netns.sh makes (the tests also
+# refuse to run anywhere else). One ctest entry per test, each its own namespace.
+add_executable(rrr_test_aravis_gv test_aravis_gv.cpp)
+target_link_libraries(rrr_test_aravis_gv PRIVATE rrr::vision_aravis rrr_aravis_test_plate GTest::gtest_main)
+rrr_strict(rrr_test_aravis_gv)
+foreach(t Mono8PoseWithinOneMicrometreOverGvsp Mono16PoseWithinOneMicrometreOverGvsp
+          OnePercentPacketLossNeverGivesAWrongPose TenPercentPacketLossNeverGivesAWrongPose
+          CameraStoppedAndStartedAgainIsReopened)
+  add_test(NAME aravis_gv.${t}
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_aravis_gv> --gtest_filter=GvFake.${t})
+  set_tests_properties(aravis_gv.${t} PROPERTIES TIMEOUT 60)
+endforeach()
