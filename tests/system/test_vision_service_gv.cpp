@@ -1,0 +1,261 @@
+// The vision service as a process (rrr-vision --source aravis:127.0.0.1) against a GigE Vision
+// camera: ArvGvFakeCamera served from this test on `lo`, its pictures the LED plate rendered at
+// a pose the test chose. Poses and the service's status are read on LCM (udpm, ttl=0). The
+// camera is then stopped and started again: the service must say it lost the camera, publish
+// no pose until it is back, then say so and measure again.
+// NETWORK SAFETY: runs only in a private network namespace (scripts/in_netns.sh), where lo is
+// the only interface up; the camera is opened by address, never discovered.
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <arv.h>
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "led_plate.hpp"
+#include "rrr/runtime/channels.hpp"
+#include "rrr/vision/camera_model.hpp"
+#include "rrr/vision/stage_calibration.hpp"
+#include "rrr_msgs/pose_measurement_t.hpp"
+#include "rrr_msgs/vision_status_t.hpp"
+
+extern char** environ;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Empty when only lo is up and this is not PID 1's network namespace.
+std::string network_unsafe() {
+  std::error_code ec;
+  if (std::filesystem::read_symlink("/proc/self/ns/net", ec) == std::filesystem::read_symlink("/proc/1/ns/net", ec))
+    return "in PID 1's network namespace";
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return "getifaddrs failed";
+  std::string why;
+  for (ifaddrs* a = list; a && why.empty(); a = a->ifa_next)
+    if (std::string(a->ifa_name) != "lo" && (a->ifa_flags & IFF_UP)) why = std::string("interface ") + a->ifa_name + " is up";
+  freeifaddrs(list);
+  return why;
+}
+
+struct Bus {
+  std::vector<std::pair<Clock::time_point, rrr_msgs::pose_measurement_t>> poses;
+  std::vector<std::pair<Clock::time_point, rrr_msgs::vision_status_t>> status;
+  void on_pose(const lcm::ReceiveBuffer*, const std::string&, const rrr_msgs::pose_measurement_t* m) {
+    poses.push_back({Clock::now(), *m});
+  }
+  void on_status(const lcm::ReceiveBuffer*, const std::string&, const rrr_msgs::vision_status_t* m) {
+    status.push_back({Clock::now(), *m});
+  }
+};
+
+// The GigE Vision camera: serving while it exists.
+struct Camera {
+  explicit Camera(rrr::vision::test::LedPlate& plate) {
+    gv = arv_gv_fake_camera_new_full("lo", "SVC01", nullptr);
+    if (gv) arv_fake_camera_set_fill_pattern(arv_gv_fake_camera_get_fake_camera(gv), rrr::vision::test::fill_led_plate, &plate);
+  }
+  ~Camera() {
+    if (gv) g_object_unref(gv);
+  }
+  bool running() const { return gv && arv_gv_fake_camera_is_running(gv); }
+  ArvGvFakeCamera* gv = nullptr;
+};
+
+// Starts a program of this build with `args`; its pid.
+pid_t spawn(const std::string& bin, std::vector<std::string> args) {
+  args.insert(args.begin(), bin);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, bin.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  return pid;
+}
+
+double error_um(const rrr_msgs::pose_measurement_t& m) {
+  return rrr::vision::test::LedPlate::error_um(rrr::Pose{m.x_nm * 1e-6, m.y_nm * 1e-6, m.phi_nrad * 1e-9});
+}
+
+// Error of the mean pose of poses[from, to), um, and the worst single one.
+std::pair<double, double> errors_um(const std::vector<std::pair<Clock::time_point, rrr_msgs::pose_measurement_t>>& poses,
+                                    size_t from, size_t to) {
+  double x = 0, y = 0, phi = 0, worst = 0;
+  for (size_t i = from; i < to; ++i) {
+    x += poses[i].second.x_nm * 1e-6;
+    y += poses[i].second.y_nm * 1e-6;
+    phi += poses[i].second.phi_nrad * 1e-9;
+    worst = std::max(worst, error_um(poses[i].second));
+  }
+  const double n = static_cast<double>(to - from);
+  return {rrr::vision::test::LedPlate::error_um(rrr::Pose{x / n, y / n, phi / n}), worst};
+}
+
+TEST(VisionServiceGv, MeasuresTheCameraAndSaysWhenItIsLostAndBack) {
+  const std::string why = network_unsafe();
+  if (!why.empty()) GTEST_FAIL() << "refusing to run a GigE Vision test: " << why << " (run under scripts/in_netns.sh)";
+  arv_disable_interface("USB3Vision");
+  arv_disable_interface("Fake");
+
+  rrr::vision::test::LedPlate plate(8, 4);
+  const std::string dir = std::string(RRR_TEST_DIR) + "/vision_service_gv";
+  std::filesystem::create_directories(dir);
+  rrr::vision::save_camera_calibration(plate.model.camera, dir + "/camera.yaml");
+  rrr::vision::save_stage_calibration(plate.model.stage, dir + "/stage.yaml");
+
+  const char* url = "udpm://239.255.76.67:7667?ttl=0";
+  lcm::LCM lcm(url);
+  ASSERT_TRUE(lcm.good());
+  Bus bus;
+  lcm.subscribe(rrr::channels::kPose, &Bus::on_pose, &bus);
+  lcm.subscribe(rrr::channels::kVisionStatus, &Bus::on_status, &bus);
+  auto pump_until = [&](double s, auto done) {
+    const auto t_end = Clock::now() + std::chrono::duration<double>(s);
+    while (Clock::now() < t_end && !done()) lcm.handleTimeout(50);
+    return done();
+  };
+
+  auto cam = std::make_unique<Camera>(plate);
+  ASSERT_TRUE(cam->running()) << "the fake GigE Vision camera did not start on lo";
+
+  const std::string roi = "0,0," + std::to_string(plate.width()) + "," + std::to_string(plate.height());
+  const pid_t pid = spawn(RRR_VISION_BIN, {"--lcm-url", url, "--source", "aravis:127.0.0.1", "--camera",
+                                          dir + "/camera.yaml", "--stage", dir + "/stage.yaml", "--roi", roi,
+                                          "--frame-rate-hz", "10", "--duration", "60", "--no-rt"});
+  ASSERT_GT(pid, 0);
+  struct Reap {
+    pid_t pid;
+    ~Reap() {
+      kill(pid, SIGTERM);
+      int st = 0;
+      waitpid(pid, &st, 0);
+    }
+  } reap{pid};
+
+  // Streaming: 12 poses, their mean within 1 um of the truth.
+  auto ok_poses = [&](size_t from) {
+    size_t n = 0;
+    for (size_t i = from; i < bus.poses.size(); ++i) n += bus.poses[i].second.status == rrr_msgs::pose_measurement_t::STATUS_OK;
+    return n;
+  };
+  ASSERT_TRUE(pump_until(30, [&] { return ok_poses(0) >= 12; })) << "poses: " << bus.poses.size();
+  for (const auto& [t, m] : bus.poses) ASSERT_EQ(m.status, rrr_msgs::pose_measurement_t::STATUS_OK);
+  const auto [mean_err, worst] = errors_um(bus.poses, 0, bus.poses.size());
+  std::printf("streaming: %zu poses, error of the mean %.3f um, worst single %.3f um\n", bus.poses.size(), mean_err,
+              worst);
+  EXPECT_LT(mean_err, rrr::vision::test::kTolUm);
+  ASSERT_FALSE(bus.status.empty());
+  EXPECT_EQ(bus.status.back().second.connected, 1);
+  EXPECT_EQ(bus.status.back().second.source, "aravis:127.0.0.1");
+  EXPECT_EQ(bus.status.back().second.has_camera_counters, 1);
+  EXPECT_GT(bus.status.back().second.frames_completed, 0);
+
+  // Stopped: the service says so.
+  const auto t_stop = Clock::now();
+  cam.reset();
+  auto lost_at = [&]() -> std::optional<size_t> {
+    for (size_t i = 0; i < bus.status.size(); ++i)
+      if (bus.status[i].first > t_stop && bus.status[i].second.connected == 0) return i;
+    return std::nullopt;
+  };
+  ASSERT_TRUE(pump_until(20, [&] { return lost_at().has_value(); })) << "the service never said the camera was lost";
+  const auto lost = bus.status[*lost_at()];
+  std::printf("lost: said %.1f s after the stop (%s)\n",
+              std::chrono::duration<double>(lost.first - t_stop).count(), lost.second.state.c_str());
+
+  // Started again after 2 s down: back, reconnect counted, poses again.
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  while (lcm.handleTimeout(0) > 0) {
+  }
+  const auto t_start = Clock::now();
+  const size_t poses_before = bus.poses.size();
+  for (size_t i = 0; i < bus.poses.size(); ++i)
+    EXPECT_LT(bus.poses[i].first, lost.first) << "pose " << i << " published while the camera was lost";
+  cam = std::make_unique<Camera>(plate);
+  ASSERT_TRUE(cam->running());
+  auto back_at = [&]() -> std::optional<size_t> {
+    for (size_t i = 0; i < bus.status.size(); ++i)
+      if (bus.status[i].first > t_start && bus.status[i].second.connected == 1) return i;
+    return std::nullopt;
+  };
+  ASSERT_TRUE(pump_until(30, [&] { return back_at().has_value() && ok_poses(poses_before) >= 12; }))
+      << "not back: " << bus.poses.size() - poses_before << " poses since the restart";
+  const auto back = bus.status[*back_at()];
+  std::printf("back: said %.1f s after the restart, %lld reconnects\n",
+              std::chrono::duration<double>(back.first - t_start).count(),
+              static_cast<long long>(back.second.reconnects));
+  EXPECT_GE(back.second.reconnects, 1);
+  for (size_t i = poses_before; i < bus.poses.size(); ++i)
+    EXPECT_EQ(bus.poses[i].second.status, rrr_msgs::pose_measurement_t::STATUS_OK);
+  const auto [mean_after, worst_after] = errors_um(bus.poses, poses_before, bus.poses.size());
+  std::printf("after the restart: %zu poses, error of the mean %.3f um, worst single %.3f um\n",
+              bus.poses.size() - poses_before, mean_after, worst_after);
+  EXPECT_LT(mean_after, rrr::vision::test::kTolUm);
+}
+
+// `rrr measure --source aravis:ADDRESS --frames 12`: the same camera through the command line,
+// the CSV's mean pose within 1 um of the truth; and a camera that is not there is an error.
+TEST(VisionServiceGv, MeasureCommandTakesItsFramesFromTheCamera) {
+  const std::string why = network_unsafe();
+  if (!why.empty()) GTEST_FAIL() << "refusing to run a GigE Vision test: " << why << " (run under scripts/in_netns.sh)";
+  arv_disable_interface("USB3Vision");
+  arv_disable_interface("Fake");
+  rrr::vision::test::LedPlate plate(8, 4);
+  const std::string dir = std::string(RRR_TEST_DIR) + "/measure_gv";
+  std::filesystem::create_directories(dir);
+  rrr::vision::save_camera_calibration(plate.model.camera, dir + "/camera.yaml");
+  rrr::vision::save_stage_calibration(plate.model.stage, dir + "/stage.yaml");
+  Camera cam(plate);
+  ASSERT_TRUE(cam.running());
+  const std::string roi = "0,0," + std::to_string(plate.width()) + "," + std::to_string(plate.height());
+  auto run = [&](const std::string& source) {
+    const pid_t pid = spawn(RRR_BIN, {"measure", "--camera", dir + "/camera.yaml", "--stage", dir + "/stage.yaml",
+                                      "--source", source, "--frames", "12", "--track", "--roi", roi, "--out",
+                                      dir + "/poses.csv"});
+    int st = -1;
+    if (pid > 0) waitpid(pid, &st, 0);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  ASSERT_EQ(run("aravis:127.0.0.1"), 0);
+  std::ifstream in(dir + "/poses.csv");
+  std::string line;
+  std::getline(in, line);  // header
+  double x = 0, y = 0, phi = 0;
+  int n = 0;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string name, xs, ys, ps, markers, status;
+    std::getline(ss, name, ',');
+    std::getline(ss, xs, ',');
+    std::getline(ss, ys, ',');
+    std::getline(ss, ps, ',');
+    std::getline(ss, markers, ',');
+    std::getline(ss, status, ',');
+    ASSERT_EQ(status, "ok") << line;
+    x += std::stod(xs);
+    y += std::stod(ys);
+    phi += std::stod(ps);
+    ++n;
+  }
+  ASSERT_EQ(n, 12);
+  const double err = rrr::vision::test::LedPlate::error_um(rrr::Pose{x / n, y / n, phi / n});
+  std::printf("rrr measure: 12 frames from the camera, error of the mean %.3f um\n", err);
+  EXPECT_LT(err, rrr::vision::test::kTolUm);
+  // Nobody at 127.0.0.2: an error (exit 1), not a CSV of nothing.
+  EXPECT_EQ(run("aravis:127.0.0.2"), 1);
+}
+
+}  // namespace
