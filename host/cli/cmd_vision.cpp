@@ -287,17 +287,55 @@ std::vector<cv::Mat> read_images(const std::vector<std::string>& paths, const ch
 }
 
 struct CalCameraArgs {
-  std::string board = "9x6", out;
+  std::string board = "9x6", out, source;
   double square_mm = 25;
   bool circles = false;
+  int views = 15;
   std::vector<std::string> images;
+  camera_cli::CameraOptions camera_options;
 };
+
+// Board views from a camera: one frame per view, Enter between views from a terminal (to move
+// the board), each written beside --out as a PNG so that the calibration can be redone.
+std::vector<cv::Mat> board_views_from_camera(const CalCameraArgs& a, const std::string& id,
+                                             std::vector<std::string>& names) {
+  CameraCalibration any;
+  any.image_width = 0;  // the camera's own size: there is no calibration yet
+  std::unique_ptr<AravisSource> src;
+  try {
+    src = camera_cli::open_camera(id, camera_cli::acquisition_settings("", a.camera_options), any, std::cerr);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  std::vector<cv::Mat> views;
+  for (int v = 1; v <= a.views; ++v) {
+    if (isatty(STDIN_FILENO)) {
+      std::cerr << "calibrate camera: put the board in view " << v << "/" << a.views << ", then press Enter"
+                << std::flush;
+      std::string line;
+      std::getline(std::cin, line);
+    }
+    views.push_back(camera_cli::take_frames(*src, 1, "board view " + std::to_string(v), std::cerr).front());
+    names.push_back(sibling(a.out, "-view" + std::to_string(v) + ".png"));
+    write_image(names.back(), views.back());
+  }
+  return views;
+}
 
 void run_calibrate_camera(const CalCameraArgs& a) {
   const auto [cols, rows] = parse_grid(a.board, "--board");
   BoardSpec spec{a.circles ? BoardSpec::Kind::circles : BoardSpec::Kind::chessboard, cols, rows, a.square_mm};
-  std::vector<std::string> unreadable;
-  const auto imgs = read_images(a.images, "image", &unreadable);
+  std::optional<std::string> camera_id;
+  try {
+    if (!a.source.empty()) camera_id = camera_cli::aravis_id(a.source);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--source: ") + e.what());
+  }
+  if (!a.source.empty() && !camera_id) throw UsageError("--source must be aravis:ID (got '" + a.source + "')");
+  if (camera_id.has_value() == !a.images.empty()) throw UsageError("give IMAGES... or --source aravis:ID");
+  if (a.views < 3) throw UsageError("--views must be at least 3");
+  std::vector<std::string> unreadable, names = a.images;
+  const auto imgs = camera_id ? board_views_from_camera(a, *camera_id, names) : read_images(a.images, "image", &unreadable);
   CameraCalibrationResult r;
   try {
     r = calibrate_camera(imgs, spec, [](int done, int total) {
@@ -315,8 +353,8 @@ void run_calibrate_camera(const CalCameraArgs& a) {
             << fmt(r.camera.dist[2], "%.6f") << " " << fmt(r.camera.dist[3], "%.6f") << " "
             << fmt(r.camera.dist[4], "%.6f") << "\n";
   for (size_t i = 0; i < r.used.size() && i < r.per_view_rms_px.size(); ++i)
-    std::cout << "view," << csv_field(a.images[size_t(r.used[i])]) << "," << fmt(r.per_view_rms_px[i], "%.4f") << "\n";
-  for (int k : r.not_found) std::cout << "board_not_found," << csv_field(a.images[size_t(k)]) << "\n";
+    std::cout << "view," << csv_field(names[size_t(r.used[i])]) << "," << fmt(r.per_view_rms_px[i], "%.4f") << "\n";
+  for (int k : r.not_found) std::cout << "board_not_found," << csv_field(names[size_t(k)]) << "\n";
   std::cout << "written," << csv_field(a.out) << "\n";
 }
 
@@ -477,7 +515,10 @@ void register_vision_commands(CLI::App& app) {
   c_cc->add_option("--square-mm", ca->square_mm, "Square side (or circle pitch), mm")->capture_default_str();
   c_cc->add_flag("--circles", ca->circles, "Symmetric circle grid instead of a chessboard");
   c_cc->add_option("--out", ca->out, "Camera file to write (OpenCV YAML)")->required();
-  c_cc->add_option("IMAGES", ca->images, "Board images")->required();
+  c_cc->add_option("IMAGES", ca->images, "Board images");
+  c_cc->add_option("--source", ca->source, "aravis:ID: take the board views from a camera instead of IMAGES");
+  c_cc->add_option("--views", ca->views, "Board views taken with --source (Enter between them)")->capture_default_str();
+  camera_cli::add_camera_options(*c_cc, ca->camera_options);
   c_cc->callback([ca] { run_calibrate_camera(*ca); });
 
   auto sa = std::make_shared<CalStageArgs>();
