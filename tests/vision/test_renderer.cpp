@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <vector>
 
 #include "rrr/vision/renderer.hpp"
 
@@ -76,6 +78,61 @@ TEST(Renderer, BackgroundNoiseMatchesTheSensorModel) {
   const auto uv = marker_image_truth(cfg, {0, 0, 0})[0];
   cv::minMaxLoc(render_frame(cfg, {0, 0, 0}, 3, cv::Rect(int(uv.x()) - 5, int(uv.y()) - 5, 11, 11)), nullptr, &mx);
   EXPECT_NEAR(mx, 10000 / 0.5 + 100, 4 * 8 / 0.5);
+}
+
+// Frames rendered with consecutive seeds (k, k+1, ...) carry independent noise: the same
+// pixel's deviation from its expected level is uncorrelated between frames k and k+1, and its
+// temporal variance is the shot + read + quantisation noise of the sensor model. Tests that
+// average over frames of seeds k, k+1, ... (repeatability, Cramer-Rao, photon transfer) rely on
+// it. A static 16-bit scene at 0.5 e-/DN, so quantisation is negligible; seeds from three bases
+// the other tests use. Measured: |r| <= 0.0022, variance / model 0.998-1.007.
+TEST(Renderer, ConsecutiveSeedsGiveIndependentNoise) {
+  RenderConfig cfg = default_render_config();
+  cfg.sensor.bit_depth = 16;
+  cfg.sensor.gain_e_per_dn = 0.5;
+  cfg.sensor.black_level_dn = 100;
+  const Pose pose{0, 0, 0};
+  const auto uv = marker_image_truth(cfg, pose)[0];
+  const cv::Rect roi(int(uv.x()) - 48, int(uv.y()) - 48, 96, 96);  // a spot and background
+  const cv::Mat E = expected_electrons(cfg, pose, roi);
+  const double g = cfg.sensor.gain_e_per_dn, rn = cfg.sensor.read_noise_e;
+  constexpr int kFrames = 24;
+  for (const std::uint64_t base : {1ull, 1000ull, 7000ull}) {
+    std::vector<cv::Mat> f;
+    for (int k = 0; k < kFrames; ++k) {
+      cv::Mat d;
+      render_frame(cfg, pose, base + std::uint64_t(k), roi).convertTo(d, CV_64F);
+      f.push_back(d);
+    }
+    double sxy = 0, sxx = 0, syy = 0, var_ratio = 0;
+    for (int j = 0; j < roi.height; ++j)
+      for (int i = 0; i < roi.width; ++i) {
+        const double e = E.at<double>(j, i);
+        const double mu_dn = e / g + cfg.sensor.black_level_dn;
+        const double var_dn2 = (e + rn * rn) / (g * g) + 1.0 / 12;
+        double s = 0, ss = 0;
+        for (int k = 0; k < kFrames; ++k) {
+          const double x = f[size_t(k)].at<double>(j, i);
+          s += x;
+          ss += x * x;
+          if (k + 1 < kFrames) {
+            const double a = x - mu_dn, b = f[size_t(k + 1)].at<double>(j, i) - mu_dn;
+            sxy += a * b;
+            sxx += a * a;
+            syy += b * b;
+          }
+        }
+        var_ratio += (ss - s * s / kFrames) / (kFrames - 1) / var_dn2;
+      }
+    const double r = sxy / std::sqrt(sxx * syy);
+    var_ratio /= roi.area();
+    // 96 x 96 px x 23 pairs: the correlation's sd is 0.0014, the variance ratio's 0.0031.
+    std::printf("seeds %llu..%llu: lag-1 correlation of a pixel's noise %+.4f, temporal variance / "
+                "model %.4f\n", static_cast<unsigned long long>(base),
+                static_cast<unsigned long long>(base + kFrames - 1), r, var_ratio);
+    EXPECT_LT(std::abs(r), 0.01) << "seeds from " << base;
+    EXPECT_NEAR(var_ratio, 1.0, 0.015) << "seeds from " << base;
+  }
 }
 
 TEST(Renderer, NoiseFreeSpotIsCentredOnTheTruth) {
