@@ -26,7 +26,13 @@ int main(int argc, char** argv) {
   app.add_option("--pose-channel", pose_channel, "Channel the poses are published on")->capture_default_str();
   return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
     auto p = rrr::vision_service::default_sim_params();
-    if (!camera_file.empty()) p.model.camera = rrr::vision::load_camera_calibration(camera_file);
+    if (!camera_file.empty()) {
+      p.model.camera = rrr::vision::load_camera_calibration(camera_file);
+      // The file's gain (given, or measured by `rrr calibrate stage` from its home frames) and
+      // bit depth: the centroid's weights and the saturation checks need them.
+      p.model.config.detector.gain_e_per_dn = p.model.camera.gain_e_per_dn;
+      p.model.config.detector.sensor_bits = p.model.camera.sensor_bits;
+    }
     if (!stage_file.empty()) p.model.stage = rrr::vision::load_stage_calibration(stage_file);
     p.track = !no_track;
     p.pose_channel = pose_channel;

@@ -73,9 +73,10 @@ struct RenderArgs {
 
 void run_render(const RenderArgs& a) {
   RenderConfig cfg = default_render_config();
-  if (a.bits != 8 && a.bits != 16) throw UsageError("--bits must be 8 or 16");
+  if (a.bits != 8 && a.bits != 12 && a.bits != 16) throw UsageError("--bits must be 8, 12 or 16");
   cfg.sensor.bit_depth = a.bits;
-  // 16-bit: full well lands just above 65535 counts, so the ADC clips first, as in 8-bit.
+  // 12-, 16-bit: full well lands just above full scale, so the ADC clips first, as in 8-bit.
+  if (a.bits == 12) cfg.sensor.gain_e_per_dn = cfg.sensor.full_well_e / 4125.0;
   if (a.bits == 16) cfg.sensor.gain_e_per_dn = cfg.sensor.full_well_e / 66000.0;
   if (a.blur_px >= 0) cfg.scene.blur_sigma_px = a.blur_px;
   if (a.flux_e >= 0) cfg.scene.led_flux_e = a.flux_e;
@@ -180,6 +181,7 @@ void run_measure(const MeasureArgs& a) {
   if (model.stage.marker_layout_mm.size() != 3)
     throw UsageError(a.stage + ": marker_layout must hold 3 markers for this command's CSV");
   model.config.detector.gain_e_per_dn = a.gain >= 0 ? a.gain : model.camera.gain_e_per_dn;
+  model.config.detector.sensor_bits = model.camera.sensor_bits;
   if (a.threshold >= 0) {
     model.config.detector.fixed_threshold = true;
     model.config.detector.threshold_dn = a.threshold;
@@ -324,9 +326,15 @@ void run_calibrate_stage(const CalStageArgs& a) {
     throw UsageError(e.what());
   }
   save_stage_calibration(r.stage, a.out);
-  if (!a.no_refine) save_camera_calibration(r.camera, a.out_camera);
+  // The camera file also carries the gain the home frames measured, if it had none.
+  if (!a.out_camera.empty()) save_camera_calibration(r.camera, a.out_camera);
   const auto& M = r.stage.pixel_to_stage;
   std::cout << "plate_dots," << r.stage.plate_dots << "\n";
+  if (r.gain.ok)
+    std::cout << "sensor_gain_e_per_dn_measured," << fmt(r.gain.gain_e_per_dn, "%.4f") << " +- "
+              << fmt(r.gain.gain_rel_sigma * 100, "%.1f") << " %\n";
+  else if (!r.gain.reason.empty())
+    std::cerr << "calibrate stage: gain not measured: " << r.gain.reason << "\n";
   std::cout << "plate_residual_rms_um_before_refinement," << fmt(r.plate_residual_rms_before_mm * 1e3, "%.3f") << "\n";
   std::cout << "plate_residual_rms_um," << fmt(r.stage.plate_residual_rms_mm * 1e3, "%.3f") << "\n";
   std::cout << "plate_residual_max_um," << fmt(r.plate_residual_max_mm * 1e3, "%.3f") << "\n";
@@ -341,7 +349,7 @@ void run_calibrate_stage(const CalStageArgs& a) {
   std::cout << "layout_residual_rms_um," << fmt(r.stage.layout_residual_rms_mm * 1e3, "%.3f") << "\n";
   std::cout << "phi_range_deg," << fmt(r.stage.phi_min_deg) << " " << fmt(r.stage.phi_max_deg) << "\n";
   std::cout << "written," << csv_field(a.out) << "\n";
-  if (!a.no_refine) std::cout << "written," << csv_field(a.out_camera) << "\n";
+  if (!a.out_camera.empty()) std::cout << "written," << csv_field(a.out_camera) << "\n";
 }
 
 }  // namespace
@@ -354,7 +362,7 @@ void register_vision_commands(CLI::App& app) {
   c_r->add_option("--pose", ra->pose, "Platform pose x_mm,y_mm,phi_rad")->capture_default_str();
   c_r->add_option("--seed", ra->seed, "Noise seed (frame k of --count uses seed + k)")->capture_default_str();
   c_r->add_option("--count", ra->count, "Frames to write (FILE-0000.png ...)")->capture_default_str();
-  c_r->add_option("--bits", ra->bits, "Output depth, 8 or 16")->capture_default_str();
+  c_r->add_option("--bits", ra->bits, "Output depth, 8, 12 (right-aligned in 16-bit images) or 16")->capture_default_str();
   c_r->add_option("--target", ra->target, "leds, plate (reference dot plate) or board (chessboard views)")
       ->capture_default_str();
   c_r->add_option("--hide", ra->hide, "Markers (1..3) not drawn");
@@ -408,7 +416,9 @@ void register_vision_commands(CLI::App& app) {
   c_cs->add_option("--pitch-mm", sa->pitch_mm, "Plate pitch, mm")->capture_default_str();
   c_cs->add_option("--home", sa->home, "Frames of the platform at its home position")->required();
   c_cs->add_option("--check", sa->check, "Frames at other poses (rigid-fit residual check)");
-  c_cs->add_option("--gain-e-per-dn", sa->gain, "Sensor gain for the centroid weights (default: camera file)");
+  c_cs->add_option("--gain-e-per-dn", sa->gain,
+                   "Sensor gain for the centroid weights (default: camera file; neither: measured from the home "
+                   "frames by photon transfer)");
   c_cs->add_flag("--no-refine-distortion", sa->no_refine, "Keep the camera's distortion as it is");
   c_cs->add_option("--phi-range-deg", sa->phi_range_deg,
                    "The stage's rotation range about home, deg, 'min,max' (written to the stage file; it tells "
@@ -416,7 +426,9 @@ void register_vision_commands(CLI::App& app) {
                    "test square")
       ->capture_default_str();
   c_cs->add_option("--out", sa->out, "Stage file to write (OpenCV YAML)")->required();
-  c_cs->add_option("--out-camera", sa->out_camera, "Camera file with the distortion refined on the plate");
+  c_cs->add_option("--out-camera", sa->out_camera,
+                   "Camera file with the distortion refined on the plate and, if none was given, the gain the "
+                   "home frames measured");
   c_cs->callback([sa] { run_calibrate_stage(*sa); });
 }
 

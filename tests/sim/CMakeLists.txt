@@ -4,7 +4,8 @@ rrr_strict(rrr_test_sim)
 gtest_discover_tests(rrr_test_sim DISCOVERY_TIMEOUT 30)
 
 add_executable(rrr_test_sim_camera test_scene_camera.cpp)
-target_link_libraries(rrr_test_sim_camera PRIVATE rrr::sim_camera GTest::gtest_main)
+# With the vision service (VisionNode) too: the scene camera's frames measured by the service.
+target_link_libraries(rrr_test_sim_camera PRIVATE rrr::sim_camera rrr::vision_node GTest::gtest_main)
 rrr_strict(rrr_test_sim_camera)
 gtest_discover_tests(rrr_test_sim_camera DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 

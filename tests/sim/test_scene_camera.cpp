@@ -1,5 +1,7 @@
 // The simulator's camera (host/sim/scene_camera.hpp): frames rendered from the scenes on the
-// scene channel, measured by the vision library as any camera's frames would be.
+// scene channel, measured by the vision library as any camera's frames would be, and by the
+// vision service (VisionNode) at 12 bits.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -9,6 +11,7 @@
 
 #include "rrr/sim/scene_camera.hpp"
 #include "rrr/vision/pose.hpp"
+#include "rrr/vision_service/vision_node.hpp"
 
 namespace rrr::sim {
 namespace {
@@ -123,6 +126,78 @@ TEST(SceneCamera, RendersOnlyTheWindowsAskedForUntilCompleted) {
   cam.complete(f);
   EXPECT_FALSE(f.windows_only);
   EXPECT_EQ(cv::norm(f.image, truth, cv::NORM_INF), 0.0);
+}
+
+
+// A 12-bit scene camera: the renderer's 0..4095 right-aligned in CV_16U, as a Mono12 camera,
+// and the frame says its depth (Frame::sensor_bits), which the detector needs for its full scale
+// and contrast floor.
+vision::RenderConfig twelve_bit_scene() {
+  vision::RenderConfig cfg = vision::default_render_config();
+  cfg.sensor.bit_depth = 12;
+  cfg.sensor.gain_e_per_dn = cfg.sensor.full_well_e / 4125;  // full well just above 4095, as `rrr render --bits 12`
+  return cfg;
+}
+
+TEST(SceneCamera, TwelveBitFramesAreRightAlignedAndSayTheirDepth) {
+  lcm::LCM lcm("memq://");
+  SceneCameraParams p;
+  p.scene = twelve_bit_scene();
+  SceneCamera cam(lcm, p);
+  publish(lcm, scene(1000, 20.0, -30.0, 0.04, 61));
+  vision::Frame f;
+  ASSERT_TRUE(cam.next(f));
+  EXPECT_EQ(f.image.type(), CV_16UC1);
+  EXPECT_EQ(f.sensor_bits, 12);
+  double mx = 0;
+  cv::minMaxLoc(f.image, nullptr, &mx);
+  EXPECT_GT(mx, 1000);
+  EXPECT_LE(mx, 4095);
+  vision::VisionModel model = model_of(p.scene);
+  model.config.detector.sensor_bits = f.sensor_bits;
+  vision::MeasureState st;
+  const vision::Measurement m = vision::measure_frame(f.image, model, st);
+  ASSERT_EQ(m.status, vision::MeasureStatus::ok) << m.status_text();
+  std::printf("12-bit scene camera: error x %.3f um, y %.3f um\n", (m.X_stage_platform.x_mm - 20.0) * 1e3,
+              (m.X_stage_platform.y_mm + 30.0) * 1e3);
+  EXPECT_NEAR(m.X_stage_platform.x_mm, 20.0, 3e-3);
+  EXPECT_NEAR(m.X_stage_platform.y_mm, -30.0, 3e-3);
+}
+
+// The vision service on a 12-bit scene camera: with the detector's sensor_bits left 0 it takes
+// each frame's word for the depth, and measures every pose within a few micrometres (one frame's
+// noise is 0.3 um); a camera file's depth wins over the source's (here a wrong 16: no pose).
+TEST(VisionNode, MeasuresTwelveBitSceneCameraFramesWithinAFewMicrometres) {
+  for (const int configured_bits : {0, 16}) {
+    lcm::LCM lcm("memq://");
+    vision_service::VisionNodeParams p = vision_service::default_sim_params();
+    p.camera.scene = twelve_bit_scene();
+    p.model.camera = vision::true_camera_calibration(p.camera.scene);
+    p.model.stage = vision::true_stage_calibration(p.camera.scene);
+    p.model.config.detector.gain_e_per_dn = p.model.camera.gain_e_per_dn;
+    p.model.config.detector.sensor_bits = configured_bits;
+    vision_service::VisionNode node(lcm, p);
+    double worst_um = 0;
+    for (int k = 0; k < 6; ++k) {
+      const double x = -30.0 + 9.0 * k, y = 15.0 - 5.0 * k, phi = 0.01 * k;
+      const int64_t t = 10000 * (k + 1);
+      publish(lcm, scene(t, x, y, phi, 70 + k));
+      node.tick(t + 1);
+      ASSERT_EQ(node.frames(), uint64_t(k + 1));
+      const vision::Measurement& m = node.last();
+      if (configured_bits == 16) {
+        EXPECT_EQ(m.status, vision::MeasureStatus::no_pose) << "frame " << k;
+        continue;
+      }
+      ASSERT_EQ(m.status, vision::MeasureStatus::ok) << "frame " << k << ": " << m.status_text();
+      worst_um = std::max({worst_um, std::abs(m.X_stage_platform.x_mm - x) * 1e3,
+                           std::abs(m.X_stage_platform.y_mm - y) * 1e3});
+    }
+    if (configured_bits == 0) {
+      std::printf("vision node, 12-bit scene camera: worst error over 6 poses %.3f um\n", worst_um);
+      EXPECT_LT(worst_um, 3.0);
+    }
+  }
 }
 
 }  // namespace

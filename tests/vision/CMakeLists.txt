@@ -7,6 +7,7 @@ add_executable(rrr_test_vision
   test_calibration.cpp
   test_frame_source.cpp
   test_calibration_files.cpp
+  test_photon_transfer.cpp
 )
 target_link_libraries(rrr_test_vision PRIVATE rrr::vision rrr::common GTest::gtest_main)
 # The calibration-file tests also replay the fuzz target's seeds (regressions included).
@@ -33,4 +34,9 @@ if(TARGET rrr)
            COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_render_measure
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_measure.cmake)
   set_tests_properties(vision_cli_render_measure PROPERTIES TIMEOUT 60)
+  # 12-bit frames through `rrr calibrate stage` (gain measured from the home frames) and measure.
+  add_test(NAME vision_cli_calibrate_stage_12bit
+           COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_stage_12bit
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_stage_12bit.cmake)
+  set_tests_properties(vision_cli_calibrate_stage_12bit PROPERTIES TIMEOUT 180)
 endif()

@@ -1,15 +1,9 @@
-# End to end through the `rrr` executable: render frames (one with a marker hidden), add a file
-# that is not an image, measure them all, and check every CSV row. Run by ctest with
-# -DRRR=<path to rrr> -DDIR=<scratch directory>.
+# End to end through the `rrr` executable: render frames (one with a marker hidden, one 16-bit,
+# one 12-bit), add a file that is not an image, measure them all, and check every CSV row. Run
+# by ctest with -DRRR=<path to rrr> -DDIR=<scratch directory>.
 file(REMOVE_RECURSE ${DIR})
 file(MAKE_DIRECTORY ${DIR})
-function(run)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${err}")
-  endif()
-  set(out "${out}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/cli_run.cmake)
 run(${RRR} render --pose 10,-20,0.05 --seed 3 --out ${DIR}/f.png)
 run(${RRR} render --pose 10,-20,0.05 --seed 4 --hide 2 --out ${DIR}/h.png)
 run(${RRR} render --pose 10,-20,0.05 --seed 5 --bits 16 --out ${DIR}/g.png)
@@ -38,5 +32,27 @@ if(NOT h MATCHES "h\\.png,(10\\.00|9\\.99)[0-9]*,(-20\\.00|-19\\.99)[0-9]*,[0-9.
 endif()
 if(NOT g MATCHES "g\\.png,(10\\.00|9\\.99)[0-9]*,(-20\\.00|-19\\.99)[0-9]*,[0-9.]+,3,ok,")
   message(FATAL_ERROR "16-bit row: ${g}")
+endif()
+# 12-bit (right-aligned in a 16-bit PNG): its camera file says sensor_bit_depth 12, and
+# without that key the same frame gives no pose (the 8-bit contrast floor x 257 lies above
+# 4095).
+run(${RRR} render --pose 10,-20,0.05 --seed 6 --bits 12 --out ${DIR}/t.png)
+file(READ ${DIR}/t-camera.yaml cam12)
+if(NOT cam12 MATCHES "sensor_bit_depth: 12")
+  message(FATAL_ERROR "12-bit camera file without sensor_bit_depth: 12:\n${cam12}")
+endif()
+run(${RRR} measure --camera ${DIR}/t-camera.yaml --stage ${DIR}/t-stage.yaml ${DIR}/t.png)
+string(REPLACE "\n" ";" lines "${out}")
+list(GET lines 1 t)
+if(NOT t MATCHES "t\\.png,(10\\.00|9\\.99)[0-9]*,(-20\\.00|-19\\.99)[0-9]*,0\\.(0499|0500|0501)[0-9]*,3,ok,")
+  message(FATAL_ERROR "12-bit row: ${t}")
+endif()
+string(REGEX REPLACE "sensor_bit_depth: 12\n" "" cam_no_bits "${cam12}")
+file(WRITE ${DIR}/t-camera-no-bits.yaml "${cam_no_bits}")
+run(${RRR} measure --camera ${DIR}/t-camera-no-bits.yaml --stage ${DIR}/t-stage.yaml ${DIR}/t.png)
+string(REPLACE "\n" ";" lines "${out}")
+list(GET lines 1 t)
+if(NOT t MATCHES "t\\.png,,,,0,no_pose")
+  message(FATAL_ERROR "12-bit frame read as 16-bit should give no pose: ${t}")
 endif()
 file(REMOVE_RECURSE ${DIR})

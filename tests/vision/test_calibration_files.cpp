@@ -176,9 +176,11 @@ TEST_F(CalibrationFiles, WhatTheWritersWriteReadsBackBitForBit) {
   CameraCalibration cam = default_render_config().camera;
   cam.dist = {-0.123456789012345, 0.0234567890123456, 1e-4, -2e-4, 3.3e-3};
   cam.gain_e_per_dn = 0.37;
+  cam.sensor_bits = 12;
   cam.avg_reprojection_error_px = 0.0987654321;
   save_camera_calibration(cam, (dir_ / "c.yaml").string());
   const CameraCalibration c = load_camera_calibration((dir_ / "c.yaml").string());
+  EXPECT_EQ(c.sensor_bits, 12);
   EXPECT_EQ(c.fx_px, cam.fx_px);
   EXPECT_EQ(c.cy_px, cam.cy_px);
   for (size_t i = 0; i < 5; ++i) EXPECT_EQ(c.dist[i], cam.dist[i]) << i;
@@ -260,6 +262,9 @@ TEST_F(CalibrationFiles, CameraNegativeOrZeroValuesAreNamed) {
                  {"field 'avg_reprojection_error': negative"});
   camera_refused(replace_once(kCamera, "sensor_gain_e_per_dn: 2.5", "sensor_gain_e_per_dn: -1"),
                  {"field 'sensor_gain_e_per_dn': negative"});
+  for (const char* bad : {"12.5", "17", "-8"})
+    camera_refused(replace_once(kCamera, "sensor_gain_e_per_dn: 2.5", std::string("sensor_gain_e_per_dn: 2.5\nsensor_bit_depth: ") + bad),
+                   {"field 'sensor_bit_depth': must be a whole number of bits, 1..16"});
 }
 
 TEST_F(CalibrationFiles, CameraMatricesOfTheWrongSizeOrTypeAreNamed) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "rrr/vision/photon_transfer.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
 
@@ -123,6 +124,55 @@ TEST(PoseAccuracy, CentroidNearCramerRaoWithoutKnownGain) {
               ev.sd(), crb, eu.sd() / crb, ev.sd() / crb);
   EXPECT_LE(eu.sd(), 1.4 * crb);
   EXPECT_LE(ev.sd(), 1.4 * crb);
+}
+
+// The gain not given but measured by photon transfer from 128 frames of the static scene (what
+// calibrate_stage does with its home frames; 8 bits need that many for a 1-sigma under 2 %):
+// the centroid is back at the bound. The centroid hardly depends on the gain's last few %:
+// the figures with the renderer's own gain are printed beside.
+TEST(PoseAccuracy, CentroidNearCramerRaoWithTheGainMeasuredByPhotonTransfer) {
+  const RenderConfig cfg = default_render_config();
+  const Pose truth{-50.0, 60.0, -0.1};
+  const auto uv_true = marker_image_truth(cfg, truth);
+  cv::Rect around;  // the three LEDs and background about them
+  for (const auto& p : uv_true) {
+    const cv::Rect r(int(p.x()) - 60, int(p.y()) - 60, 121, 121);
+    around = around.area() ? (around | r) : r;
+  }
+  std::vector<cv::Mat> still;
+  for (int k = 0; k < 128; ++k) still.push_back(render_frame(cfg, truth, 500 + std::uint64_t(k), around));
+  const GainEstimate g = estimate_gain_photon_transfer(still);
+  ASSERT_TRUE(g.ok) << g.reason;
+  std::printf("photon transfer, 128 frames: gain %.3f e-/DN (renderer %.1f, %+.2f %%, fit sigma %.2f %%)\n", g.gain_e_per_dn,
+              cfg.sensor.gain_e_per_dn, 100 * (g.gain_e_per_dn / cfg.sensor.gain_e_per_dn - 1), 100 * g.gain_rel_sigma);
+  EXPECT_NEAR(g.gain_e_per_dn / cfg.sensor.gain_e_per_dn, 1.0, 0.05);
+  // The same 1,000 frames (consecutive seeds, independent noise) with the measured gain and,
+  // beside it, the renderer's.
+  for (const double gain : {g.gain_e_per_dn, cfg.sensor.gain_e_per_dn}) {
+    VisionModel model = true_model(cfg);
+    model.config.detector.gain_e_per_dn = gain;
+    WindowedFrames wf(cfg, truth, false);
+    MeasureState st;
+    Stats eu[3], ev[3];
+    for (int k = 0; k < 1000; ++k) {
+      const Measurement m = measure_frame(wf.render(truth, 20000 + std::uint64_t(k)), model, st, true);
+      ASSERT_EQ(m.status, MeasureStatus::ok) << m.status_text();
+      for (size_t i = 0; i < 3; ++i) {
+        eu[i].add(m.marker[i].p_image_px.x() - uv_true[i].x());
+        ev[i].add(m.marker[i].p_image_px.y() - uv_true[i].y());
+      }
+    }
+    const bool measured = gain == g.gain_e_per_dn;
+    for (int i = 0; i < 3; ++i) {
+      const double crb = centroid_crb_px(cfg, truth, i);
+      std::printf("gain %s (%.3f): marker %d centroid sd u %.5f v %.5f px, CRB %.5f px, ratio %.3f %.3f\n",
+                  measured ? "measured" : "given", gain, i + 1, eu[i].sd(), ev[i].sd(), crb, eu[i].sd() / crb,
+                  ev[i].sd() / crb);
+      if (!measured) continue;
+      EXPECT_LE(eu[i].sd(), 1.1 * crb);
+      EXPECT_LE(ev[i].sd(), 1.1 * crb);
+    }
+  }
 }
 
 // The error against the true pose anywhere on the 150 mm test square, lens distortion on and

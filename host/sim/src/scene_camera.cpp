@@ -33,12 +33,14 @@ bool SceneCamera::next_before(int64_t t_us, vision::Frame& out) {
   seed_ = static_cast<uint64_t>(newest.noise_seed);
   apply_occlusions(newest);
   const cv::Size size(p_.scene.camera.image_width, p_.scene.camera.image_height);
-  const int type = p_.scene.sensor.bit_depth == 16 ? CV_16UC1 : CV_8UC1;
+  const int type = p_.scene.sensor.bit_depth > 8 ? CV_16UC1 : CV_8UC1;
   if (frame_.size() != size || frame_.type() != type) frame_ = cv::Mat::zeros(size, type);
   out = vision::Frame{};
   out.index = newest.seq;
   out.name = "scene:" + std::to_string(newest.seq);
   out.exposure_us = newest.utime;
+  // Above 8 bits the renderer writes 0..2^bits - 1 right-aligned in CV_16U, as a Mono12 camera.
+  out.sensor_bits = p_.scene.sensor.bit_depth > 8 ? p_.scene.sensor.bit_depth : 0;
   if (!windows_.empty()) {
     // Only the windows the measurement reads first, exactly (render_frame gives exactly the full
     // frame's pixels in a window); the rest on complete() if the measurement needs it.

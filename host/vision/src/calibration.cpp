@@ -33,7 +33,12 @@ CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, con
     if (size.area() == 0) size = g.size();
     if (g.size() != size) throw std::runtime_error("calibration images differ in size");
     if (g.channels() == 3) cv::cvtColor(g, g, cv::COLOR_BGR2GRAY);
-    if (g.depth() == CV_16U) g.convertTo(g, CV_8U, 1.0 / 257);
+    if (g.depth() == CV_16U) {
+      // Scaled by the frame's own maximum: a 12-bit sensor's 0..4095 would otherwise be 0..16.
+      double mx = 0;
+      cv::minMaxLoc(g, nullptr, &mx);
+      g.convertTo(g, CV_8U, 255.0 / std::max(mx, 1.0));
+    }
     std::vector<cv::Point2f> corners;
     bool found = false;
     if (board.kind == BoardSpec::Kind::chessboard) {
@@ -162,10 +167,11 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
                                        const std::vector<cv::Mat>& plate_images,
                                        const std::vector<cv::Mat>& home_frames,
                                        const std::vector<cv::Mat>& check_frames,
-                                       const DetectorConfig& detector, bool refine_distortion,
+                                       DetectorConfig detector, bool refine_distortion,
                                        double phi_min_deg, double phi_max_deg) {
   StageCalibrationResult res;
   res.camera = camera;
+  if (detector.sensor_bits == 0) detector.sensor_bits = camera.sensor_bits;
   std::string why;
   if (phi_range_fault(phi_min_deg, phi_max_deg, why) >= 0) throw std::runtime_error("rotation range: " + why);
   const int n_dots = plate.cols * plate.rows;
@@ -251,8 +257,16 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
   st.reference = "dot plate " + std::to_string(plate.cols) + "x" + std::to_string(plate.rows) + " pitch " +
                  std::to_string(plate.pitch_mm) + " mm: origin its centre dot, +x its rows";
 
-  // 2. Layout from the home frames.
+  // 2. Layout from the home frames. They are frames of one static scene, so when the gain is
+  // not given they measure it too (photon transfer): the centroid's weights need it.
   if (home_frames.empty()) throw std::runtime_error("no home frames: the layout needs at least one");
+  if (detector.gain_e_per_dn <= 0 && home_frames.size() >= 2) {
+    res.gain = estimate_gain_photon_transfer(home_frames, detector.sensor_bits);
+    if (res.gain.ok) {
+      detector.gain_e_per_dn = res.gain.gain_e_per_dn;
+      res.camera.gain_e_per_dn = res.gain.gain_e_per_dn;
+    }
+  }
   std::vector<Eigen::Vector2d> acc(3, Eigen::Vector2d::Zero()), first(3, Eigen::Vector2d::Zero());
   for (size_t f = 0; f < home_frames.size(); ++f) {
     std::vector<Blob> b;

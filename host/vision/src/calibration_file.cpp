@@ -268,6 +268,10 @@ CameraCalibration load_camera_calibration(const std::string& path) {
     if (cam.avg_reprojection_error_px < 0) f.fail("avg_reprojection_error", "negative");
     cam.gain_e_per_dn = f.number("sensor_gain_e_per_dn", 0.0);
     if (cam.gain_e_per_dn < 0) f.fail("sensor_gain_e_per_dn", "negative");
+    const double bits = f.number("sensor_bit_depth", 0.0);
+    if (bits != std::floor(bits) || bits < 0 || bits > 16)
+      f.fail("sensor_bit_depth", "must be a whole number of bits, 1..16 (0: the image's), is " + detail::show(bits));
+    cam.sensor_bits = static_cast<int>(bits);
     return cam;
   });
 }
@@ -282,6 +286,7 @@ void save_camera_calibration(const CameraCalibration& cam, const std::string& pa
      << "camera_matrix" << K << "distortion_coefficients" << D
      << "avg_reprojection_error" << cam.avg_reprojection_error_px;
   if (cam.gain_e_per_dn > 0) fs << "sensor_gain_e_per_dn" << cam.gain_e_per_dn;
+  if (cam.sensor_bits > 0) fs << "sensor_bit_depth" << cam.sensor_bits;
 }
 
 // ---- stage calibration file ----

@@ -9,11 +9,18 @@
 #endif
 
 namespace rrr::vision {
+
+double full_scale_dn(int cv_depth, int sensor_bits) {
+  const int container_bits = cv_depth == CV_8U ? 8 : 16;
+  if (sensor_bits > 0 && sensor_bits < container_bits) return std::ldexp(1.0, sensor_bits) - 1;
+  return container_bits == 8 ? 255.0 : 65535.0;
+}
+
 namespace {
 
 template <typename T>
-constexpr double full_scale() {
-  return sizeof(T) == 1 ? 255.0 : 65535.0;
+double full_scale(const DetectorConfig& cfg) {
+  return full_scale_dn(cv::DataType<T>::depth, cfg.sensor_bits);
 }
 
 // Index of the first pixel above `thr` in row[0, n), or n. SSE2 saturating subtraction tests
@@ -59,8 +66,8 @@ int first_above(const std::uint16_t* row, int n, int thr) {
 // Background median and noise from a sparse grid sample (every 16th pixel of every 16th row),
 // and the fraction of the sample at full scale.
 template <typename T>
-void estimate_background(const cv::Mat& f, DetectScratch& s, double& median, double& noise,
-                         double& saturated_fraction) {
+void estimate_background(const cv::Mat& f, double full_scale_dn, DetectScratch& s, double& median,
+                         double& noise, double& saturated_fraction) {
   if constexpr (sizeof(T) == 1) {
     // 8-bit: the same statistics from a 256-bin histogram (no sort, no passes over samples).
     std::uint32_t hist[256] = {};
@@ -74,7 +81,7 @@ void estimate_background(const cv::Mat& f, DetectScratch& s, double& median, dou
       median = noise = saturated_fraction = 0;
       return;
     }
-    saturated_fraction = double(hist[255]) / double(n);
+    saturated_fraction = double(hist[std::min(255, int(full_scale_dn))]) / double(n);
     std::uint32_t acc = 0;
     int med = 0;
     while (med < 255 && (acc += hist[med]) <= n / 2) ++med;
@@ -106,9 +113,10 @@ void estimate_background(const cv::Mat& f, DetectScratch& s, double& median, dou
     return;
   }
   const auto n = s.samples.size();
-  const int fs = static_cast<int>(full_scale<T>());
-  saturated_fraction =
-      static_cast<double>(std::count(s.samples.begin(), s.samples.end(), fs)) / static_cast<double>(n);
+  const int fs = static_cast<int>(full_scale_dn);
+  saturated_fraction = static_cast<double>(std::count_if(s.samples.begin(), s.samples.end(),
+                                                         [fs](int v) { return v >= fs; })) /
+                       static_cast<double>(n);
   std::nth_element(s.samples.begin(), s.samples.begin() + static_cast<long>(n / 2), s.samples.end());
   median = s.samples[n / 2];
   // Clipped standard deviation about the median: robust to the bright blobs, and unlike the
@@ -145,7 +153,7 @@ struct Region {
 // 8-connected flood fill of pixels above thr from (sx, sy), limited to `lim`.
 template <typename T>
 Region flood(const cv::Mat& f, int seed_x, int seed_y, double thr, double bg, const cv::Rect& lim,
-             DetectScratch& s) {
+             double fs, DetectScratch& s) {
   Region r;
   s.visited.assign(static_cast<size_t>(lim.area()), 0);
   s.stack.clear();
@@ -156,7 +164,6 @@ Region flood(const cv::Mat& f, int seed_x, int seed_y, double thr, double bg, co
   mark(seed_x, seed_y) = 1;
   r.x0 = r.x1 = seed_x;
   r.y0 = r.y1 = seed_y;
-  const double fs = full_scale<T>();
   while (!s.stack.empty()) {
     const auto [x, y] = s.stack.back();
     s.stack.pop_back();
@@ -393,10 +400,11 @@ void accept(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
 template <typename T>
 void detect_t(const cv::Mat& f, const DetectorConfig& cfg, DetectScratch& s, Detection& out) {
   double median = 0, noise = 0, sat = 0;
-  estimate_background<T>(f, s, median, noise, sat);
+  const double fs = full_scale<T>(cfg);
+  estimate_background<T>(f, fs, s, median, noise, sat);
   out.background_dn = median;
   out.noise_dn = noise;
-  const double scale = sizeof(T) == 1 ? 1.0 : 257.0;
+  const double scale = fs / 255.0;  // 1 for 8 bits, 16.06 for 12, 257 for 16
   out.threshold_dn = cfg.fixed_threshold
                          ? cfg.threshold_dn
                          : median + std::max(cfg.auto_k_sigma * noise, cfg.min_contrast_dn8 * scale);
@@ -404,7 +412,7 @@ void detect_t(const cv::Mat& f, const DetectorConfig& cfg, DetectScratch& s, Det
     out.check = FrameCheck::saturated;
     return;
   }
-  const int thr = static_cast<int>(std::min(std::floor(out.threshold_dn), full_scale<T>()));
+  const int thr = static_cast<int>(std::min(std::floor(out.threshold_dn), fs));
   const int stride = std::max(1, cfg.scan_stride_rows);
   const int half = cfg.max_extent_px;
   s.done.clear();
@@ -424,7 +432,7 @@ void detect_t(const cv::Mat& f, const DetectorConfig& cfg, DetectScratch& s, Det
       if (seen) continue;
       const cv::Rect lim = cv::Rect(x - half, y - half, 2 * half + 1, 2 * half + 1) &
                            cv::Rect(0, 0, f.cols, f.rows);
-      const Region reg = flood<T>(f, x, y, thr, median, lim, s);
+      const Region reg = flood<T>(f, x, y, thr, median, lim, fs, s);
       // Large regions block their whole search window so a flare is filled only once per row.
       s.done.push_back(reg.touches_window ? lim
                                           : cv::Rect(reg.x0, reg.y0, reg.x1 - reg.x0 + 1,
@@ -444,7 +452,8 @@ template <typename T>
 void windows_t(const cv::Mat& f, const DetectorConfig& cfg, const std::vector<cv::Rect>& windows,
                double bg, double noise, double thr_dn, DetectScratch& s, Detection& out,
                std::vector<bool>& found) {
-  const int thr = static_cast<int>(std::min(std::floor(thr_dn), full_scale<T>()));
+  const double fs = full_scale<T>(cfg);
+  const int thr = static_cast<int>(std::min(std::floor(thr_dn), fs));
   found.assign(windows.size(), false);
   const cv::Rect frame(0, 0, f.cols, f.rows);
   for (size_t k = 0; k < windows.size(); ++k) {
@@ -474,7 +483,7 @@ void windows_t(const cv::Mat& f, const DetectorConfig& cfg, const std::vector<cv
     if (bx < 0) continue;
     // Everything stays inside the window: a blob that reaches its edge, or whose refinement
     // would read beyond it, is "not found" and the caller searches the whole frame.
-    const Region reg = flood<T>(f, bx, by, thr, bg, w, s);
+    const Region reg = flood<T>(f, bx, by, thr, bg, w, fs, s);
     const size_t before = out.blobs.size();
     out.blobs.pop_back();
     accept<T>(f, reg, noise, cfg, w, out);

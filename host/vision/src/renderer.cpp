@@ -141,9 +141,9 @@ void apply_vignetting(const RenderConfig& cfg, cv::Mat& E, const cv::Rect& roi) 
 cv::Mat apply_sensor(const RenderConfig& cfg, const cv::Mat& E, const cv::Rect& roi,
                      std::uint64_t seed, std::uint64_t stream) {
   const SensorModel& s = cfg.sensor;
-  if (s.bit_depth != 8 && s.bit_depth != 16)
-    throw std::invalid_argument("sensor bit_depth must be 8 or 16");
-  const double max_dn = s.bit_depth == 8 ? 255.0 : 65535.0;
+  if (s.bit_depth != 8 && s.bit_depth != 10 && s.bit_depth != 12 && s.bit_depth != 14 && s.bit_depth != 16)
+    throw std::invalid_argument("sensor bit_depth must be 8, 10, 12, 14 or 16");
+  const double max_dn = std::ldexp(1.0, s.bit_depth) - 1;  // right-aligned in CV_16U above 8
   cv::Mat out(roi.height, roi.width, s.bit_depth == 8 ? CV_8U : CV_16U);
   const std::uint64_t W = static_cast<std::uint64_t>(cfg.camera.image_width);
   for (int j = 0; j < roi.height; ++j) {
@@ -249,6 +249,8 @@ double centroid_crb_px(const RenderConfig& cfg, const Pose& X, int marker) {
 CameraCalibration true_camera_calibration(const RenderConfig& cfg) {
   CameraCalibration cam = cfg.camera;
   cam.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
+  // Only a depth narrower than its container needs saying (0: the image's, 8 or 16 bits).
+  cam.sensor_bits = cfg.sensor.bit_depth == 8 || cfg.sensor.bit_depth == 16 ? 0 : cfg.sensor.bit_depth;
   return cam;
 }
 

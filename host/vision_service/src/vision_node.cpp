@@ -12,6 +12,7 @@ VisionNodeParams default_sim_params() {
   VisionNodeParams p;
   p.model.camera = vision::true_camera_calibration(p.camera.scene);
   p.model.stage = vision::true_stage_calibration(p.camera.scene);
+  // detector.sensor_bits stays 0: the scene camera says its depth with every frame.
   return p;
 }
 
@@ -48,7 +49,7 @@ rrr_msgs::pose_measurement_t to_message(const vision::Measurement& m, int64_t ca
 }
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision::FrameSource> source)
-    : lcm_(lcm), p_(std::move(p)), source_(std::move(source)) {}
+    : lcm_(lcm), p_(std::move(p)), source_(std::move(source)), configured_bits_(p_.model.config.detector.sensor_bits) {}
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p)
     : VisionNode(lcm, p, std::make_unique<sim::SceneCamera>(lcm, p.camera)) {}
@@ -83,6 +84,9 @@ vision::Measurement VisionNode::measure(vision::Frame& f, int64_t& capture_us, i
     m.reason = f.reason;
     return m;
   }
+  // The sensor's bit depth: the camera file's (sensor_bit_depth) when it gives one, else what
+  // the source says of this frame (a Mono12 camera, the scene camera above 8 bits).
+  p_.model.config.detector.sensor_bits = configured_bits_ > 0 ? configured_bits_ : f.sensor_bits;
   if (f.windows_only) {
     // Only the tracking windows hold pixels: keep the result if tracking answered from them
     // alone (it then read nothing else), else get the whole frame and measure it.

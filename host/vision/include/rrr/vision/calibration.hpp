@@ -12,6 +12,7 @@
 
 #include "rrr/vision/camera_model.hpp"
 #include "rrr/vision/detector.hpp"
+#include "rrr/vision/photon_transfer.hpp"
 #include "rrr/vision/stage_calibration.hpp"
 
 namespace rrr::vision {
@@ -54,6 +55,10 @@ struct StageCalibrationResult {
   double plate_residual_max_mm = 0;
   Eigen::Vector2d home_mm{0, 0};           // LED centroid at home, stage frame
   std::vector<double> check_residual_rms_mm;  // rigid-fit residual per check frame
+  // The gain measured from the home frames (photon transfer) when the detector was not given
+  // one and there are at least 2 home frames; when ok, also in camera.gain_e_per_dn and used
+  // for the home and check frames.
+  GainEstimate gain;
 };
 
 // Stage calibration (the paper's hand-eye step, solved as the planar problem it is):
@@ -80,7 +85,7 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
                                        const std::vector<cv::Mat>& plate_images,
                                        const std::vector<cv::Mat>& home_frames,
                                        const std::vector<cv::Mat>& check_frames,
-                                       const DetectorConfig& detector = {},
+                                       DetectorConfig detector = {},
                                        bool refine_distortion = true, double phi_min_deg = -180,
                                        double phi_max_deg = 180);
 

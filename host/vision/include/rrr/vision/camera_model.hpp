@@ -22,6 +22,10 @@ struct CameraCalibration {
   // Sensor gain, e- per count, when known (key sensor_gain_e_per_dn; 0 = unknown). Not part of
   // the intrinsics: the centroid's noise weights use it (DetectorConfig::gain_e_per_dn).
   double gain_e_per_dn = 0;
+  // The ADC's bit depth when it is not the image container's (key sensor_bit_depth, 1..16;
+  // 0 = the container's): a 12-bit sensor delivers 0..4095 in 16-bit images
+  // (DetectorConfig::sensor_bits).
+  int sensor_bits = 0;
 };
 
 // Normalized (ideal pinhole) coordinates -> distorted normalized coordinates.
@@ -37,7 +41,7 @@ Eigen::Vector2d undistort_pixel(const CameraCalibration& cam, const Eigen::Vecto
 
 // OpenCV FileStorage YAML with the keys of OpenCV's calibration sample: image_width,
 // image_height, camera_matrix (3x3), distortion_coefficients (5x1), avg_reprojection_error;
-// plus the optional sensor_gain_e_per_dn.
+// plus the optional sensor_gain_e_per_dn and sensor_bit_depth.
 // Throws std::runtime_error naming the file and the key on any missing or malformed entry.
 CameraCalibration load_camera_calibration(const std::string& path);
 void save_camera_calibration(const CameraCalibration& cam, const std::string& path);

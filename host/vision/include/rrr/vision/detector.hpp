@@ -14,11 +14,17 @@
 
 namespace rrr::vision {
 
+// The ADC's full scale in a frame's counts: 2^sensor_bits - 1 for a sensor narrower than the
+// container (10, 12, 14 bits right-aligned in CV_16U), else the container's (255 for CV_8U,
+// 65535 for CV_16U). sensor_bits 0: the container's.
+double full_scale_dn(int cv_depth, int sensor_bits);
+
 struct DetectorConfig {
   bool fixed_threshold = false;
   double threshold_dn = 0;            // fixed mode: a pixel above this is "bright"
   // Automatic mode: background median + max(auto_k_sigma * noise, min_contrast), estimated from
-  // a sparse sample of the frame. min_contrast is in 8-bit counts (x 257 for 16-bit frames).
+  // a sparse sample of the frame. min_contrast is in 8-bit counts (x full scale / 255: 257 for
+  // 16-bit frames, 16.06 for 12-bit).
   double auto_k_sigma = 8;
   double min_contrast_dn8 = 20;
   // Coarse scan: only every scan_stride_rows-th row is read in full. Any bright blob whose
@@ -34,7 +40,13 @@ struct DetectorConfig {
   double saturated_frame_fraction = 0.02;  // sampled pixels at full scale: "saturated frame"
   // Sensor gain, e- per count, for the noise model of the centroid weights (0: unknown, the
   // weights then assume background-limited noise).
+  // Unknown: estimate_gain_photon_transfer (photon_transfer.hpp) measures it from frames of a
+  // static scene; calibrate_stage does so from its home frames.
   double gain_e_per_dn = 0;
+  // The ADC's bit depth: 0 for the container's (8 for CV_8U, 16 for CV_16U); 10, 12 or 14 for a
+  // sensor delivered right-aligned in CV_16U (0..2^bits - 1). Sets full scale for the
+  // saturation checks and the scale of min_contrast_dn8.
+  int sensor_bits = 0;
   int refine_iterations = 8;
 };
 

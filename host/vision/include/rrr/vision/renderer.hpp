@@ -26,7 +26,7 @@ struct CameraMount {
 };
 
 struct SensorModel {
-  int bit_depth = 8;                  // 8 (CV_8U) or 16 (CV_16U)
+  int bit_depth = 8;                  // 8 (CV_8U); 10, 12, 14 or 16 (CV_16U, right-aligned)
   double full_well_e = 10000;         // electrons; charge beyond it is lost
   double gain_e_per_dn = 38;          // electrons per output count: full well lands above
                                       // 255 counts, so the ADC clips first, as on real cameras
@@ -87,8 +87,9 @@ cv::Mat expected_electrons(const RenderConfig& cfg, const Pose& X_stage_platform
 // scene's photon count, background, read noise and quantisation (as additive gain^2/12).
 double centroid_crb_px(const RenderConfig& cfg, const Pose& X_stage_platform, int marker);
 
-// Files describing the rendered camera and stage: the true intrinsics, and the exact
-// pixel_to_stage and layout (exact when the camera is not tilted).
+// Files describing the rendered camera and stage: the true intrinsics, gain and (for 10, 12
+// and 14 bits) the sensor's bit depth, and the exact pixel_to_stage and layout (exact when the
+// camera is not tilted).
 CameraCalibration true_camera_calibration(const RenderConfig& cfg);
 StageCalibration true_stage_calibration(const RenderConfig& cfg);
 

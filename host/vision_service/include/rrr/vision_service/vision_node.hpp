@@ -22,7 +22,9 @@
 namespace rrr::vision_service {
 
 struct VisionNodeParams {
-  vision::VisionModel model{};         // camera and stage calibration, measurement config
+  // Camera and stage calibration, measurement config. model.config.detector.sensor_bits 0: each
+  // frame's Frame::sensor_bits (the source's word); otherwise it wins over the source's.
+  vision::VisionModel model{};
   bool track = true;                   // tracking mode after the first full-frame find
   // Wall clock for real-time runs (capture stamp when a frame arrives, processing time);
   // empty in lockstep, where both follow the simulated clock.
@@ -69,6 +71,7 @@ class VisionNode : public runtime::Node {
   vision::MeasureState state_;
   vision::Measurement last_;
   std::vector<cv::Rect> windows_;
+  int configured_bits_ = 0;  // p.model.config.detector.sensor_bits as given: 0 = the source's
   int64_t seq_ = 0;
   uint64_t frames_ = 0;
 };

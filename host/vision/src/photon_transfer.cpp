@@ -1,0 +1,177 @@
+#include "rrr/vision/photon_transfer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "rrr/vision/detector.hpp"
+
+namespace rrr::vision {
+namespace {
+
+struct PixelStats {
+  double mean_dn;
+  double var_dn2;  // unbiased sample variance over the frames
+};
+
+template <typename T>
+void pixel_stats(const std::vector<cv::Mat>& frames, double fs, std::vector<PixelStats>& out) {
+  const int rows = frames[0].rows, cols = frames[0].cols;
+  const double n = double(frames.size());
+  out.reserve(size_t(rows) * size_t(cols));
+  std::vector<const T*> row(frames.size());
+  for (int y = 0; y < rows; ++y) {
+    for (size_t f = 0; f < frames.size(); ++f) row[f] = frames[f].ptr<T>(y);
+    for (int x = 0; x < cols; ++x) {
+      double s = 0, ss = 0;
+      bool clipped = false;
+      for (size_t f = 0; f < frames.size(); ++f) {
+        const double v = row[f][x];
+        clipped = clipped || v <= 0 || v >= fs;
+        s += v;
+        ss += v * v;
+      }
+      if (clipped) continue;
+      const double m = s / n;
+      out.push_back({m, std::max(0.0, (ss - s * m) / (n - 1))});
+    }
+  }
+}
+
+}  // namespace
+
+GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, int sensor_bits) {
+  GainEstimate g;
+  g.frames = int(frames.size());
+  if (frames.size() < 2) {
+    g.reason = "photon transfer needs at least 2 frames of the static scene";
+    return g;
+  }
+  for (const auto& f : frames)
+    if (f.empty() || f.channels() != 1 || (f.depth() != CV_8U && f.depth() != CV_16U) ||
+        f.size() != frames[0].size() || f.depth() != frames[0].depth()) {
+      g.reason = "photon transfer needs mono 8- or 16-bit frames of one size and depth";
+      return g;
+    }
+  const double fs = full_scale_dn(frames[0].depth(), sensor_bits);
+  std::vector<PixelStats> px;
+  if (frames[0].depth() == CV_8U)
+    pixel_stats<std::uint8_t>(frames, fs, px);
+  else
+    pixel_stats<std::uint16_t>(frames, fs, px);
+  if (px.size() < 100) {
+    g.reason = "photon transfer: fewer than 100 unclipped pixels";
+    return g;
+  }
+  const double dof = double(frames.size() - 1);
+
+  // The background: most pixels of a frame of LEDs. Its mode is the median of the means; its
+  // pixels (means within 6 sigma of the mean's noise) form one point of the line. Binning
+  // them by their noisy means instead would spread the one level over neighbouring bins at
+  // the background's variance and flatten the line there.
+  std::vector<double> tmp;
+  tmp.reserve(px.size());
+  for (const auto& p : px) tmp.push_back(p.mean_dn);
+  std::nth_element(tmp.begin(), tmp.begin() + long(tmp.size() / 2), tmp.end());
+  const double bg_mean = tmp[tmp.size() / 2];
+  tmp.clear();
+  for (const auto& p : px)
+    if (std::abs(p.mean_dn - bg_mean) < 3) tmp.push_back(p.var_dn2);  // first look: near the mode
+  if (tmp.empty()) tmp.push_back(0.25);
+  std::nth_element(tmp.begin(), tmp.begin() + long(tmp.size() / 2), tmp.end());
+  const double bg_var = std::max(tmp[tmp.size() / 2], 1.0 / 12);
+  const double cut = bg_mean + 6 * std::sqrt(bg_var / double(frames.size())) + 0.5;
+
+  struct Bin {
+    double n = 0, sm = 0, sv = 0;
+  };
+  Bin bg;
+  double hi = cut;
+  for (const auto& p : px)
+    if (p.mean_dn <= cut) {
+      if (p.mean_dn >= 2 * bg_mean - cut) {
+        bg.n += 1;
+        bg.sm += p.mean_dn;
+        bg.sv += p.var_dn2;
+      }
+    } else {
+      hi = std::max(hi, p.mean_dn);
+    }
+  constexpr int kBins = 64;
+  std::vector<Bin> bins(kBins);
+  const double width = (hi - cut) / kBins;
+  int signal_px = 0;
+  if (width > 0)
+    for (const auto& p : px)
+      if (p.mean_dn > cut) {
+        const int k = std::min(kBins - 1, int((p.mean_dn - cut) / width));
+        bins[size_t(k)].n += 1;
+        bins[size_t(k)].sm += p.mean_dn;
+        bins[size_t(k)].sv += p.var_dn2;
+        ++signal_px;
+      }
+  if (signal_px < 50 || hi - bg_mean < 10 * std::sqrt(bg_var)) {
+    g.reason = "photon transfer: no spread of levels (" + std::to_string(signal_px) +
+               " pixels above the background): the scene needs its LEDs on";
+    return g;
+  }
+  bins.push_back(bg);
+
+  // Weighted least squares of var = a + b mean over the points, weights the inverse variance of
+  // each point's mean variance, 2 var^2 / (n dof), from the line of the previous pass.
+  double a = bg.n > 0 ? bg.sv / bg.n : bg_var, b = 0;
+  double info_b = 0;
+  int used_px = 0;
+  double mmin = 0, mmax = 0;
+  int above_1dn = 0;  // points whose variance is at least 1 DN^2
+  for (const auto& bn : bins) above_1dn += bn.n >= 3 && bn.sv / bn.n >= 1.0;
+  for (int pass = 0; pass < 4; ++pass) {
+    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    used_px = 0;
+    mmin = 1e300;
+    mmax = -1e300;
+    for (const auto& bn : bins) {
+      if (bn.n < 3) continue;
+      const double x = bn.sm / bn.n, y = bn.sv / bn.n;
+      const double pred = pass == 0 ? y : std::max(a + b * x, 1e-6);
+      // Within 4 sigma of full scale some frames would clip unseen: the variance is short there.
+      if (x + 4 * std::sqrt(std::max(pred, 0.0)) >= fs || x - 4 * std::sqrt(std::max(pred, 0.0)) <= 0) continue;
+      // Below 1 DN of noise the quantisation makes the variance a step function of the level,
+      // not the line (an 8-bit background at 0.4 DN): such points are left out when the line
+      // has enough above them, and otherwise keep the weight of a 1 DN^2 one, no more.
+      if (pass > 0 && pred < 1.0 && above_1dn >= 8) continue;
+      const double wv = std::max(pred, 1.0);
+      const double w = bn.n * dof / (2 * wv * wv);
+      sw += w;
+      sx += w * x;
+      sy += w * y;
+      sxx += w * x * x;
+      sxy += w * x * y;
+      used_px += int(bn.n);
+      mmin = std::min(mmin, x);
+      mmax = std::max(mmax, x);
+    }
+    const double det = sw * sxx - sx * sx;
+    if (!(det > 0)) {
+      g.reason = "photon transfer: too few levels for a line";
+      return g;
+    }
+    b = (sw * sxy - sx * sy) / det;
+    a = (sy - b * sx) / sw;
+    info_b = det / sw;  // 1 / var(b)
+  }
+  if (!(b > 0)) {
+    g.reason = "photon transfer: the variance does not grow with the level";
+    return g;
+  }
+  g.ok = true;
+  g.gain_e_per_dn = 1 / b;
+  g.gain_rel_sigma = 1 / std::sqrt(info_b) / b;
+  g.offset_var_dn2 = a;
+  g.mean_min_dn = mmin;
+  g.mean_max_dn = mmax;
+  g.pixels = used_px;
+  return g;
+}
+
+}  // namespace rrr::vision
