@@ -50,6 +50,10 @@ TEST(PhotonTransfer, GainWithinFivePercentOfTheRenderersOverGainsAndBitDepths) {
     // (scatter over 20 seed sets; 2 % at 12 bits and 0.5 e-/DN, where full scale holds only
     // 2,047 e-), so 64. 8-bit at 20-38 e-/DN has only the ~70 px per LED whose noise exceeds
     // 1 DN (below it the quantisation bends the line): 3.8-4.7 % from 32 frames, so 256.
+    // Every case shares seeds 100, 101, ...: one noise draw, so the errors move together.
+    // It sits high (+1.7..+3.6 %): the first 32 frames' bright pixels have a temporal
+    // variance 2.7 sigma below the model's (0.970). Over 20 other sets the 16-bit estimate
+    // averages -0.29 % (sd 1.25 %), and over 300 sets that variance averages 0.9995.
     const int frames = c.bits == 8 ? 256 : 64;
     const GainEstimate g = estimate_gain_photon_transfer(static_frames(cfg, frames, 100), c.bits);
     ASSERT_TRUE(g.ok) << c.bits << " bits, gain " << c.gain << ": " << g.reason;
