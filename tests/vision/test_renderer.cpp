@@ -135,6 +135,60 @@ TEST(Renderer, ConsecutiveSeedsGiveIndependentNoise) {
   }
 }
 
+// The same for the LEDs' bright pixels (> 1,000 e-), where the gain's photon transfer reads
+// its slope: 100 sets of 64 frames of consecutive seeds (1 + 1000 j + k). Their temporal
+// variance against the model averages 1 and scatters from set to set as independent frames
+// would (sqrt(2 / 63 / n_px)): frames that shared noise would make it short and widen it.
+// Measured (300 sets): mean 0.9995, sd 0.0119 against 0.0111.
+TEST(Renderer, ConsecutiveSeedsGiveIndependentNoiseInTheBrightPixels) {
+  RenderConfig cfg = default_render_config();
+  cfg.sensor.bit_depth = 16;
+  cfg.sensor.gain_e_per_dn = 1;
+  const double s = led_sigma_px(cfg);
+  cfg.scene.led_flux_e = 0.6 * cfg.sensor.full_well_e * 2 * M_PI * s * s;  // peak 60 % of full well
+  const Pose pose{0, 0, 0};
+  std::vector<cv::Rect> rois;
+  std::vector<cv::Mat> E;
+  for (const auto& p : marker_image_truth(cfg, pose)) {
+    rois.emplace_back(int(p.x()) - 12, int(p.y()) - 12, 25, 25);
+    E.push_back(expected_electrons(cfg, pose, rois.back()));
+  }
+  constexpr int kFrames = 64, kSets = 100;
+  const double rn2 = cfg.sensor.read_noise_e * cfg.sensor.read_noise_e;
+  double sum = 0, sum2 = 0;
+  int n_px = 0;
+  for (int set = 0; set < kSets; ++set) {
+    double ratio = 0;
+    n_px = 0;
+    for (size_t w = 0; w < rois.size(); ++w) {
+      std::vector<cv::Mat> f;
+      for (int k = 0; k < kFrames; ++k) f.push_back(render_frame(cfg, pose, 1 + 1000 * std::uint64_t(set) + std::uint64_t(k), rois[w]));
+      for (int j = 0; j < rois[w].height; ++j)
+        for (int i = 0; i < rois[w].width; ++i) {
+          const double e = E[w].at<double>(j, i);
+          if (e < 1000) continue;
+          double sm = 0, ss = 0;
+          for (const cv::Mat& fr : f) {
+            const double x = fr.at<std::uint16_t>(j, i);
+            sm += x;
+            ss += x * x;
+          }
+          ratio += (ss - sm * sm / kFrames) / (kFrames - 1) / (e + rn2 + 1.0 / 12);
+          ++n_px;
+        }
+    }
+    ratio /= n_px;
+    sum += ratio;
+    sum2 += ratio * ratio;
+  }
+  const double mean = sum / kSets, sd = std::sqrt(sum2 / kSets - mean * mean);
+  const double sd_independent = std::sqrt(2.0 / (kFrames - 1) / n_px);
+  std::printf("bright pixels (%d px), %d sets of %d consecutive seeds: temporal variance / model mean %.4f, "
+              "sd %.4f (independent frames: %.4f)\n", n_px, kSets, kFrames, mean, sd, sd_independent);
+  EXPECT_NEAR(mean, 1.0, 4 * sd_independent / std::sqrt(double(kSets)));
+  EXPECT_LT(sd, 1.35 * sd_independent);
+}
+
 TEST(Renderer, NoiseFreeSpotIsCentredOnTheTruth) {
   const RenderConfig cfg = default_render_config();
   const Pose pose{-60, 45, -0.2};
