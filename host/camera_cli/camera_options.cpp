@@ -80,7 +80,15 @@ std::unique_ptr<vision::AravisSource> open_camera(const std::string& id, const v
                                 std::to_string(r.roi.height_px) + " frames, but the camera calibration is for " +
                                 std::to_string(cam.image_width) + "x" + std::to_string(cam.image_height) +
                                 ": set the region of interest it was calibrated at (--roi or acquisition.roi)");
+  if (cam.sensor_bits > 0 && cam.sensor_bits != r.sensor_bits)
+    throw std::invalid_argument("camera " + id + " delivers " + r.pixel_format + " (" + std::to_string(r.sensor_bits) +
+                                " bits), but the camera calibration says sensor_bit_depth " +
+                                std::to_string(cam.sensor_bits) + ": set the pixel format it was calibrated with");
   return src;
+}
+
+int detector_bits(const vision::CameraCalibration& cam, const vision::AravisSource& src) {
+  return cam.sensor_bits > 0 ? cam.sensor_bits : src.readback().sensor_bits;
 }
 
 std::vector<cv::Mat> take_frames(vision::AravisSource& src, int n, const std::string& what, std::ostream& log) {

@@ -38,10 +38,14 @@ std::optional<std::string> aravis_id(const std::string& spec);
 vision::AcquisitionSettings acquisition_settings(const std::string& camera_file, const CameraOptions& o);
 
 // Opens the camera and checks that its frames are the size the camera calibration was made at
-// (std::invalid_argument if not, or if the camera cannot do a setting: CameraSettingError's
-// text). std::runtime_error if the camera cannot be opened. Says on `log` what it opened.
+// and at the bit depth it says, if it says one (std::invalid_argument if not, or if the camera
+// cannot do a setting: CameraSettingError's text). std::runtime_error if the camera cannot be opened. Says on `log` what it opened.
 std::unique_ptr<vision::AravisSource> open_camera(const std::string& id, const vision::AcquisitionSettings& s,
                                                   const vision::CameraCalibration& cam, std::ostream& log);
+
+// The bit depth the detector is to assume: the calibration's, else the camera's pixel format's
+// (12 for Mono12, right-aligned in 16 bits).
+int detector_bits(const vision::CameraCalibration& cam, const vision::AravisSource& src);
 
 // n whole frames from a camera, copied out of its buffers (a calibration keeps them), with
 // progress on `log`. std::runtime_error if the camera gives none for lost_after_timeouts
