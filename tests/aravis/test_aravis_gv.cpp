@@ -2,7 +2,7 @@
 // packets, the camera served from this process on `lo`, or (RRR_ARAVIS_GV_CAMERA=<address>)
 // by rrr_aravis_fake_gv_server in another namespace across a veth pair (test_gv_veth.sh).
 // NETWORK SAFETY: every test first checks that it runs in a private network namespace holding
-// nothing but lo (and, across the veth, only the test's own link), and refuses to run otherwise;
+// nothing up but lo (and, across the veth, the test's own link), and refuses to run otherwise;
 // run it under scripts/in_netns.sh. No discovery is ever run: the camera is opened by address.
 #include <chrono>
 #include <cstdio>
@@ -11,6 +11,8 @@
 #include <fstream>
 #include <set>
 #include <thread>
+#include <ifaddrs.h>
+#include <net/if.h>
 #include <unistd.h>
 
 #include <arv.h>
@@ -37,17 +39,25 @@ std::string external_camera() {
 }
 
 // Empty if this process may send GigE Vision packets: it is not in PID 1's network namespace
-// nor its parent's, and the only interfaces are lo and (veth mode) the driver's own link.
+// nor its parent's, and the only interfaces up are lo and (veth mode) the driver's own link.
 std::string network_unsafe() {
   const std::string self = netns_of("self");
   if (self.empty()) return "cannot read /proc/self/ns/net";
   if (self == netns_of("1")) return "in PID 1's network namespace";
   if (self == netns_of(std::to_string(getppid()))) return "in the parent's network namespace";
   const char* allowed_link = std::getenv("RRR_ARAVIS_GV_LINK");
-  for (const auto& e : std::filesystem::directory_iterator("/sys/class/net")) {
-    const std::string n = e.path().filename().string();
-    if (n != "lo" && !(allowed_link && n == allowed_link)) return "interface " + n + " present";
+  // Asked of the kernel (netlink), not of /sys, which shows the namespace it was mounted in.
+  // Some kernels put down devices (ifb0, sit0) in every new namespace: allowed while down.
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return "getifaddrs failed";
+  std::string why;
+  for (ifaddrs* a = list; a && why.empty(); a = a->ifa_next) {
+    const std::string n = a->ifa_name;
+    if (n == "lo" || (allowed_link && n == allowed_link)) continue;
+    if (a->ifa_flags & IFF_UP) why = "interface " + n + " is up";
   }
+  freeifaddrs(list);
+  if (!why.empty()) return why;
   return "";
 }
 
@@ -178,8 +188,12 @@ TEST_F(GvFake, Mono16PoseWithinOneMicrometreOverGvsp) {
 
 // Lost GVSP packets: a frame with a hole is resent (not by this fake, which ignores resend
 // requests) or counted as incomplete; it is never measured, so no delivered pose is wrong.
+// The packets are 65000 bytes (lo's MTU is 64 KiB; a real link would use 9000-byte jumbo
+// frames): 65 packets a frame, so about half the frames survive 1 % loss whole; at 10 % about
+// 1 in 1000 does. The fake never answers a resend request.
 void lossy_run(GvFake& t, double ratio, bool resend) {
   AcquisitionSettings s = GvFake::settings("Mono8", 20);
+  s.packet_size_bytes = 65000;
   s.packet_resend = resend;
   s.frame_retention_us = 60'000;
   s.lost_after_timeouts = 20;  // a lossy link is not a lost camera
@@ -205,6 +219,9 @@ void lossy_run(GvFake& t, double ratio, bool resend) {
   if (resend) {
     EXPECT_GT(st.resend_requests, before.resend_requests);
   }
+  if (ratio < 0.05) {
+    EXPECT_GT(r.poses, 0);  // whole frames still come through, and are measured
+  }
 }
 
 TEST_F(GvFake, OnePercentPacketLossNeverGivesAWrongPose) {
@@ -227,12 +244,13 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
   ASSERT_EQ(r.bad, 0);
   const auto t_stop = Clock::now();
   stop_camera();
-  // Frames stop at once; the source notices within lost_after_timeouts x frame_timeout.
+  // Frames stop at once (those already received may still come out); the source notices
+  // within lost_after_timeouts x frame_timeout.
   Frame f;
   int delivered_while_down = 0;
   double t_disconnected = -1;
   while (seconds_since(t_stop) < 5) {
-    if (src.next(f)) ++delivered_while_down;
+    src.next(f);
     if (!src.status()->connected) {
       t_disconnected = seconds_since(t_stop);
       break;
@@ -249,6 +267,8 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
     worst_call_s = std::max(worst_call_s, seconds_since(t0));
   }
   EXPECT_FALSE(src.status()->connected);
+  const auto counted_while_down = *src.status();
+  EXPECT_GE(counted_while_down.frames_completed, 5u);  // counters never go back while it is away
   const auto t_start = Clock::now();
   start_camera(0.0);
   double t_back = -1;

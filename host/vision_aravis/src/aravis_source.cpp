@@ -312,19 +312,19 @@ struct AravisSource::Impl {
     return s;
   }
 
-  // Tears a session down; `alive`: the camera still answers (stop acquisition first; against
+  void add_counters(ArvStream* st) {  // with m held
+    const StreamCounters c = counters_of(st);
+    base.completed += c.completed, base.failures += c.failures, base.underruns += c.underruns;
+    base.missing += c.missing, base.resend_requests += c.resend_requests, base.resent += c.resent;
+  }
+
+  // Tears a session down (its counters already in `base`, or no longer wanted); `alive`: the camera still answers (stop acquisition first; against
   // a dead GigE camera that alone times out after 2.5 s, so it is skipped).
   void close_session(Session* s, bool alive) {
     if (s->camera && s->stream && alive) {
       GError* e = nullptr;
       arv_camera_stop_acquisition(s->camera, &e);
       g_clear_error(&e);
-    }
-    if (s->stream) {
-      const StreamCounters c = counters_of(s->stream);
-      std::lock_guard<std::mutex> lk(m);
-      base.completed += c.completed, base.failures += c.failures, base.underruns += c.underruns;
-      base.missing += c.missing, base.resend_requests += c.resend_requests, base.resent += c.resent;
     }
     g_clear_object(&s->stream);  // joins the stream thread, frees the pushed buffers
     if (s->camera && s->lost_handler) g_signal_handler_disconnect(arv_camera_get_device(s->camera), s->lost_handler);
@@ -333,11 +333,13 @@ struct AravisSource::Impl {
   }
 
   // Takes the current session away from the measuring thread, waits until no pop runs on it.
+  // Its counters join `base` here, so status() never goes back while it is torn down.
   Session* retire(const std::string& why) {
     std::unique_lock<std::mutex> lk(m);
     Session* s = current;
     current = nullptr;
     state = "lost: " + why;
+    if (s && s->stream) add_counters(s->stream);
     session_cv.wait(lk, [&] { return s == nullptr || s->users.load() == 0; });
     return s;
   }
