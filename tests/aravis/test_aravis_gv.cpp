@@ -7,18 +7,14 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <set>
 #include <thread>
-#include <ifaddrs.h>
-#include <net/if.h>
 #include <unistd.h>
 
 #include <arv.h>
 #include <gtest/gtest.h>
 
 #include "led_plate.hpp"
+#include "netns_guard.hpp"
 #include "rrr/vision/aravis_source.hpp"
 
 namespace rrr::vision {
@@ -27,38 +23,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::string netns_of(const std::string& pid) {
-  std::error_code ec;
-  return std::filesystem::read_symlink("/proc/" + pid + "/ns/net", ec).string();
-}
-
 // The camera address given by the veth driver, or empty (serve one here on lo).
 std::string external_camera() {
   const char* a = std::getenv("RRR_ARAVIS_GV_CAMERA");
   return a ? a : "";
-}
-
-// Empty if this process may send GigE Vision packets: it is not in PID 1's network namespace
-// nor its parent's, and the only interfaces up are lo and (veth mode) the driver's own link.
-std::string network_unsafe() {
-  const std::string self = netns_of("self");
-  if (self.empty()) return "cannot read /proc/self/ns/net";
-  if (self == netns_of("1")) return "in PID 1's network namespace";
-  if (self == netns_of(std::to_string(getppid()))) return "in the parent's network namespace";
-  const char* allowed_link = std::getenv("RRR_ARAVIS_GV_LINK");
-  // Asked of the kernel (netlink), not of /sys, which shows the namespace it was mounted in.
-  // Some kernels put down devices (ifb0, sit0) in every new namespace: allowed while down.
-  ifaddrs* list = nullptr;
-  if (getifaddrs(&list) != 0) return "getifaddrs failed";
-  std::string why;
-  for (ifaddrs* a = list; a && why.empty(); a = a->ifa_next) {
-    const std::string n = a->ifa_name;
-    if (n == "lo" || (allowed_link && n == allowed_link)) continue;
-    if (a->ifa_flags & IFF_UP) why = "interface " + n + " is up";
-  }
-  freeifaddrs(list);
-  if (!why.empty()) return why;
-  return "";
 }
 
 class GvFake : public ::testing::Test {
@@ -74,7 +42,7 @@ class GvFake : public ::testing::Test {
     delete plate16;
   }
   void SetUp() override {
-    const std::string why = network_unsafe();
+    const std::string why = test::network_unsafe();
     if (!why.empty()) GTEST_FAIL() << "refusing to run GigE Vision tests: " << why << " (run under scripts/in_netns.sh)";
     camera = external_camera();
     if (camera.empty()) {
