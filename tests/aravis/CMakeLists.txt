@@ -39,3 +39,9 @@ add_test(NAME aravis_gv.veth_two_namespaces
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_gv_veth.sh
                  $<TARGET_FILE:rrr_aravis_fake_gv_server> $<TARGET_FILE:rrr_test_aravis_gv>)
 set_tests_properties(aravis_gv.veth_two_namespaces PROPERTIES TIMEOUT 60)
+
+# Arrival-to-pose through AravisSource beside the measurement alone (not in ctest).
+add_executable(rrr_bench_aravis bench_aravis.cpp)
+target_link_libraries(rrr_bench_aravis PRIVATE rrr::vision_aravis rrr_aravis_test_plate rrr::runtime benchmark::benchmark)
+set_source_files_properties(bench_aravis.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+rrr_strict(rrr_bench_aravis)
