@@ -24,7 +24,7 @@ target_link_libraries(rrr_test_aravis_gv PRIVATE rrr::vision_aravis rrr_aravis_t
 rrr_strict(rrr_test_aravis_gv)
 foreach(t Mono8PoseWithinOneMicrometreOverGvsp Mono16PoseWithinOneMicrometreOverGvsp
           OnePercentPacketLossNeverGivesAWrongPose TenPercentPacketLossNeverGivesAWrongPose
-          CameraStoppedAndStartedAgainIsReopened)
+          CameraStoppedAndStartedAgainIsReopened ControlLostIsSeenWithoutTheWatchdog)
   add_test(NAME aravis_gv.${t}
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_aravis_gv> --gtest_filter=GvFake.${t})
   set_tests_properties(aravis_gv.${t} PROPERTIES TIMEOUT 60)

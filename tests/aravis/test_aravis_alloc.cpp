@@ -1,7 +1,7 @@
 // AravisSource's next() hands out frames without allocating in the calling thread once it runs:
 // every frame wraps a buffer of the preallocated pool, and the previous one goes back to the
-// stream. Counted with a replaced global operator new (so this test is its own binary), in the
-// calling thread only: Aravis' stream thread and the source's worker are not the measuring
+// stream. Counted with a replaced global operator new and an interposed malloc/calloc/realloc
+// (glib's and Aravis' own allocations; so this test is its own binary), in the calling thread only: Aravis' stream thread and the source's worker are not the measuring
 // thread. On the in-process Fake camera, with GigEVision and USB3Vision disabled.
 #include <atomic>
 #include <cstdio>
@@ -24,6 +24,28 @@ void* counted_alloc(std::size_t n) {
   throw std::bad_alloc();
 }
 }  // namespace
+
+// C allocations too (glib's, Aravis'): malloc and friends interposed for this binary, counted in
+// the calling thread only, then passed to glibc's own.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+std::atomic<long> g_c_allocations{0};
+thread_local bool t_counting_c = false;
+void* malloc(std::size_t n) {
+  if (t_counting_c) g_c_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t k, std::size_t n) {
+  if (t_counting_c) g_c_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) {
+  if (t_counting_c) g_c_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+}
 
 void* operator new(std::size_t n) { return counted_alloc(n); }
 void* operator new[](std::size_t n) { return counted_alloc(n); }
@@ -50,9 +72,21 @@ long allocations_in(F&& f) {
   return g_allocations.load();
 }
 
-TEST(AravisAllocation, TheCounterSeesAnAllocation) {
+// malloc, calloc and realloc calls made while f runs (operator new's malloc included).
+template <class F>
+long c_allocations_in(F&& f) {
+  g_c_allocations = 0;
+  t_counting_c = true;
+  f();
+  t_counting_c = false;
+  return g_c_allocations.load();
+}
+
+TEST(AravisAllocation, TheCountersSeeAnAllocation) {
   const long n = allocations_in([] { std::vector<int> v(16); (void)v; });
   EXPECT_EQ(n, 1);
+  const long c = c_allocations_in([] { g_free(g_malloc(64)); });
+  EXPECT_EQ(c, 1);
 }
 
 TEST(AravisAllocation, NoAllocationPerFrameInTheCallingThread) {
@@ -72,9 +106,17 @@ TEST(AravisAllocation, NoAllocationPerFrameInTheCallingThread) {
     for (int k = 0; k < 100; ++k) got += src.next(f) ? 1 : 0;
     got += src.next_before(0, f) ? 1 : 0;  // the try-pop path too
   });
-  std::printf("%d frames, %ld allocations in the calling thread\n", got, n);
+  int got_c = 0;
+  const long c = c_allocations_in([&] {
+    for (int k = 0; k < 100; ++k) got_c += src.next(f) ? 1 : 0;
+    got_c += src.next_before(0, f) ? 1 : 0;
+  });
+  std::printf("%d frames, %ld operator new in the calling thread; %d frames, %ld malloc/calloc/realloc\n", got, n,
+              got_c, c);
   EXPECT_GE(got, 100);
   EXPECT_EQ(n, 0);
+  EXPECT_GE(got_c, 100);
+  EXPECT_EQ(c, 0);
   EXPECT_EQ(f.image.cols, 640);
 }
 

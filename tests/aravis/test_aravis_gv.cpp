@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
+#include <vector>
 #include <unistd.h>
 
 #include <arv.h>
@@ -227,12 +228,23 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
   print("after stop", *src.status());
   ASSERT_GT(t_disconnected, 0) << "never reported disconnected";
   // The measuring thread never blocks longer than a frame timeout while the camera is away.
+  // Down for 3 s in all: the old session is torn down meanwhile (each state printed with its
+  // time since the stop).
   double worst_call_s = 0;
-  const auto t_down = Clock::now();
-  while (seconds_since(t_down) < 1.0) {
+  std::vector<std::string> states{src.status()->state};
+  auto note_state = [&] {
+    if (const std::string st = src.status()->state; st != states.back()) {
+      states.push_back(st);
+      std::printf("  %.2f s after the stop: '%s'\n", seconds_since(t_stop), st.c_str());
+    }
+  };
+  // RRR_ARAVIS_DOWN_S=<s> keeps it down longer, to watch the teardown against a dead camera.
+  const double down_s = std::getenv("RRR_ARAVIS_DOWN_S") ? std::atof(std::getenv("RRR_ARAVIS_DOWN_S")) : 3.0;
+  while (seconds_since(t_stop) < down_s) {
     const auto t0 = Clock::now();
-    if (src.next(f)) ++delivered_while_down;
+    if (src.next_before(0, f) || src.next(f)) ++delivered_while_down;
     worst_call_s = std::max(worst_call_s, seconds_since(t0));
+    note_state();
   }
   EXPECT_FALSE(src.status()->connected);
   const auto counted_while_down = *src.status();
@@ -244,12 +256,14 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
     const auto t0 = Clock::now();
     const bool got = src.next(f);
     worst_call_s = std::max(worst_call_s, seconds_since(t0));
+    note_state();
     if (got) {
       t_back = seconds_since(t_start);
       break;
     }
   }
   print("after restart", *src.status());
+  EXPECT_EQ(states.back(), "streaming");
   std::printf("restart: disconnected %.2f s after the stop; camera down %.2f s; first frame %.2f s after the "
               "camera came back; longest next() %.3f s; %d frames while down\n",
               t_disconnected, std::chrono::duration<double>(t_start - t_stop).count(), t_back, worst_call_s,
@@ -265,6 +279,43 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
   EXPECT_EQ(r.poses, 5);
   EXPECT_EQ(r.bad, 0);
   EXPECT_LT(r.worst_um, test::kTolUm);
+}
+
+// With a watchdog longer than Aravis' heartbeat, the loss is seen by control-lost instead
+// (about 5.5 s after the camera stops, research notes item 5), then reopened the same way.
+TEST_F(GvFake, ControlLostIsSeenWithoutTheWatchdog) {
+  if (!external_camera().empty()) GTEST_SKIP() << "needs the camera served here";
+  AcquisitionSettings s = settings("Mono8", 20);
+  s.lost_after_timeouts = 60;  // 18 s: the watchdog stays out of it
+  AravisSource src("127.0.0.1", s);
+  ASSERT_EQ(measure_for(src, 5, 3, 8).poses, 3);
+  const auto t_stop = Clock::now();
+  stop_camera();
+  Frame f;
+  double t_lost = -1;
+  while (seconds_since(t_stop) < 12) {
+    src.next(f);
+    if (!src.status()->connected) {
+      t_lost = seconds_since(t_stop);
+      break;
+    }
+  }
+  const auto lost = *src.status();
+  print("control lost", lost);
+  ASSERT_GT(t_lost, 0) << "never reported lost";
+  EXPECT_EQ(lost.state, "lost: control lost");
+  EXPECT_LT(t_lost, 10.0);
+  const auto t_start = Clock::now();
+  start_camera(0.0);
+  double t_back = -1;
+  while (seconds_since(t_start) < 20 && t_back < 0)
+    if (src.next(f)) t_back = seconds_since(t_start);
+  std::printf("control-lost %.2f s after the stop; first frame %.2f s after the camera came back\n", t_lost, t_back);
+  ASSERT_GT(t_back, 0);
+  EXPECT_EQ(src.status()->reconnects, 1u);
+  const Run r = measure_for(src, 5, 3, 8);
+  EXPECT_EQ(r.poses, 3);
+  EXPECT_EQ(r.bad, 0);
 }
 
 }  // namespace

@@ -369,7 +369,12 @@ struct AravisSource::Impl {
         else if (now - last_progress_us > lost_after_us)
           why = "no frame for " + std::to_string(settings.lost_after_timeouts) + " frame timeouts";
         if (why.empty()) continue;
+        const int64_t t0 = steady_us();
         close_session(retire(why), false);
+        char took[64];
+        std::snprintf(took, sizeof took, "; closed in %.2f s", double(steady_us() - t0) * 1e-6);
+        std::lock_guard<std::mutex> lk(m);
+        state += took;
       }
       // Reopen until it works or the source is destroyed.
       while (true) {
