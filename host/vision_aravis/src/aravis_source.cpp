@@ -132,6 +132,7 @@ struct AravisSource::Impl {
   std::uint64_t refused = 0;              // buffers Aravis called whole but were short (ours)
   std::uint64_t reconnects = 0;
   std::string state = "streaming";
+  CameraReadback last_readback;           // of the last session opened
   bool stop = false;
   std::thread worker;
 
@@ -387,6 +388,7 @@ struct AravisSource::Impl {
           Session* n = open_session();
           std::lock_guard<std::mutex> lk(m);
           current = n;
+          last_readback = n->readback;
           ++reconnects;
           state = "streaming";
           last_events = ~0ull;
@@ -516,6 +518,7 @@ AravisSource::AravisSource(std::string id, AcquisitionSettings settings, CameraO
   impl_->on_open = std::move(on_open);
   impl_->clock = ClockOffsetEstimator(impl_->settings.timestamp_window);
   impl_->current = impl_->open_session();
+  impl_->last_readback = impl_->current->readback;
   impl_->worker = std::thread([this] { impl_->run_worker(); });
 }
 
@@ -564,7 +567,7 @@ const AcquisitionSettings& AravisSource::settings() const { return impl_->settin
 
 CameraReadback AravisSource::readback() const {
   std::lock_guard<std::mutex> lk(impl_->m);
-  return impl_->current ? impl_->current->readback : CameraReadback{};
+  return impl_->last_readback;
 }
 
 std::optional<std::int64_t> AravisSource::clock_offset_us() const {

@@ -53,8 +53,8 @@ struct AcquisitionSettings {
 
 // Reads the optional `acquisition:` map of a camera calibration file (OpenCV YAML): keys
 // pixel_format, exposure_us, gain, frame_rate_hz, roi ([x, y, w, h]), buffers, frame_timeout_ms,
-// lost_after_timeouts, packet_resend (0/1 or true/false), packet_size_bytes, socket_buffer_bytes,
-// frame_retention_us. No map: the defaults. Refuses an unknown key or a bad value with
+// lost_after_timeouts, packet_resend (0/1, true/false, on/off), packet_size_bytes,
+// socket_buffer_bytes, frame_retention_us, timestamp_window. No map: the defaults. Refuses an unknown key or a bad value with
 // "<file>: field 'acquisition.<key>': <why>" (std::runtime_error).
 AcquisitionSettings load_acquisition_settings(const std::string& camera_file);
 
@@ -95,8 +95,10 @@ struct CameraReadback {
 using CameraOpenHook = std::function<void(_ArvCamera*)>;
 
 // A camera opened by its Aravis id: the id arv-camera-test-0.8 prints ("<vendor>-<serial>"),
-// the serial, or for GigE the IP address. Discovery is never run here; call
-// arv_update_device_list() yourself first if an id needs it (USB3 ids do).
+// the serial, or for GigE the IP address. This source never runs a discovery of its own, but
+// Aravis does when it opens an id it does not know yet: for GigE a broadcast on every host
+// interface, for USB3 a bus scan. A GigE camera opened by its IP address is reached by unicast
+// alone. The interfaces enabled (arv_enable_interface / arv_disable_interface) are the caller's.
 //
 // A camera never ends: next() and next_before() return false only when there is no frame yet
 // (timeout, or the camera lost and being reopened), never for "end of stream"; callers loop.
@@ -123,13 +125,13 @@ class AravisSource : public FrameSource {
 
   const std::string& id() const;
   const AcquisitionSettings& settings() const;
+  // What the camera did after the last successful (re)open.
   CameraReadback readback() const;
   // Current estimate of (host wall clock - camera clock), us, or nothing before a frame.
   std::optional<std::int64_t> clock_offset_us() const;
 
-  struct Impl;
-
  private:
+  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
