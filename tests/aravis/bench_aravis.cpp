@@ -5,6 +5,9 @@
 //   arrival_to_pose: from the buffer's stamp (the fake stamps the host's real-time clock when
 //                    it starts filling; a GigE stream stamps the leader's receipt) to the
 //                    message built, median and p99, us
+//   filled_to_pose:  from the end of the fake's fill (its memcpy done, the buffer about to be
+//                    handed to the stream) to the message built: Aravis' hand-over, the pop and
+//                    the measurement, median and p99, us
 //   pop_to_pose:     from next() returning (the pop) to the message built, median and p99, us
 //   cpu_process / cpu_thread: CPU time per frame of the whole process (Aravis' threads and the
 //                    fill's memcpy included) and of the calling thread alone, us
@@ -68,8 +71,9 @@ void BM_AravisArrivalToPose(benchmark::State& state) {
   MeasureState ms;
   for (int k = 0; k < 5; ++k)  // warm up: first whole-frame find, then tracking
     if (src.next(f)) measure_frame(f.image, p.model, ms, true);
-  std::vector<double> arrival, pop;
+  std::vector<double> arrival, filled, pop;
   arrival.reserve(size_t(state.max_iterations));
+  filled.reserve(size_t(state.max_iterations));
   pop.reserve(size_t(state.max_iterations));
   std::int64_t seq = 0;
   const double cpu_p0 = cpu_us(CLOCK_PROCESS_CPUTIME_ID), cpu_t0 = cpu_us(CLOCK_THREAD_CPUTIME_ID);
@@ -80,13 +84,16 @@ void BM_AravisArrivalToPose(benchmark::State& state) {
       break;
     }
     const double t_pop = steady_us();
+    const std::int64_t filled_us = p.filled_wall_us.load();  // this frame's: the consumer keeps up
     const Measurement m = measure_frame(f.image, p.model, ms, true);
     const std::int64_t now_us = rrr::runtime::wall_clock_us();
     const auto msg = rrr::vision_service::to_message(m, *f.capture_wall_us, ++seq, now_us - *f.capture_wall_us);
     benchmark::DoNotOptimize(msg);
     const double t_done = steady_us();
     if (m.status != MeasureStatus::ok) state.SkipWithError("measurement failed");
-    arrival.push_back(double(rrr::runtime::wall_clock_us() - *f.capture_wall_us));
+    const std::int64_t done_us = rrr::runtime::wall_clock_us();
+    arrival.push_back(double(done_us - *f.capture_wall_us));
+    filled.push_back(double(done_us - filled_us));
     pop.push_back(t_done - t_pop);
   }
   const double n = double(state.iterations());
@@ -96,11 +103,43 @@ void BM_AravisArrivalToPose(benchmark::State& state) {
   state.counters["underruns"] = double(after.underruns - before.underruns);
   state.counters["incomplete"] = double(after.frames_incomplete - before.frames_incomplete);
   report(state, "arrival_to_pose", arrival);
+  report(state, "filled_to_pose", filled);
   report(state, "pop_to_pose", pop);
 }
 BENCHMARK(BM_AravisArrivalToPose)
     ->Args({8, 30})->Args({8, 100})->Args({16, 30})->Args({16, 100})
     ->Iterations(200)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The source alone: CPU of the calling thread per frame for next() and nothing else (the
+// blocking wait and its wake-up included), beside what the measurement adds.
+void BM_AravisNextOnly(benchmark::State& state) {
+  arv_disable_interface("GigEVision");
+  arv_disable_interface("USB3Vision");
+  arv_enable_interface("Fake");
+  test::LedPlate& p = plate(8);
+  AcquisitionSettings s;
+  s.pixel_format = "Mono8";
+  s.roi = SensorRoi{0, 0, 2048, 2048};
+  s.frame_rate_hz = double(state.range(0));
+  AravisSource src("Fake_1", s, [&p](ArvCamera* cam) {
+    arv_fake_camera_set_fill_pattern(arv_fake_device_get_fake_camera(ARV_FAKE_DEVICE(arv_camera_get_device(cam))),
+                                     test::fill_led_plate, &p);
+  });
+  Frame f;
+  for (int k = 0; k < 3; ++k) src.next(f);
+  const double cpu_p0 = cpu_us(CLOCK_PROCESS_CPUTIME_ID), cpu_t0 = cpu_us(CLOCK_THREAD_CPUTIME_ID);
+  for (auto _ : state) {
+    if (!src.next(f)) {
+      state.SkipWithError("no frame");
+      break;
+    }
+    benchmark::DoNotOptimize(f.image.data);
+  }
+  const double n = double(state.iterations());
+  state.counters["cpu_process_us"] = (cpu_us(CLOCK_PROCESS_CPUTIME_ID) - cpu_p0) / n;
+  state.counters["cpu_thread_us"] = (cpu_us(CLOCK_THREAD_CPUTIME_ID) - cpu_t0) / n;
+}
+BENCHMARK(BM_AravisNextOnly)->Arg(30)->Arg(100)->Iterations(200)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The baseline: the same frames measured (tracking, as the service runs) and the message built,
 // with no camera in between.

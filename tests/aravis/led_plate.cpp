@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "rrr/runtime/realtime.hpp"
 #include "rrr/vision_service/vision_node.hpp"
 
 namespace rrr::vision::test {
@@ -44,6 +45,7 @@ void fill_led_plate(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFor
   if (!dst || w <= 0 || h <= 0) return;
   if (w == f.cols && h == f.rows && int(f.elemSize()) == bpp && f.isContinuous()) {
     std::memcpy(dst, f.data, f.total() * f.elemSize());
+    plate->filled_wall_us.store(runtime::wall_clock_us());
   } else {
     std::memset(dst, 0, std::size_t(w) * std::size_t(h) * std::size_t(bpp));
     plate->mismatched.fetch_add(1);
