@@ -262,11 +262,15 @@ TEST(AcquisitionSettingsFile, RefusesUnknownKeysAndBadValues) {
       {"  exposure: 100\n", "field 'acquisition.exposure': unknown acquisition setting"},
       {"  pixel_format: Mono12p\n", "field 'acquisition.pixel_format': 'Mono12p' is not one of"},
       {"  pixel_format: RGB8\n", "field 'acquisition.pixel_format': 'RGB8' is not one of Mono8, Mono12, Mono16 (packed"},
-      {"  exposure_us: -5\n", "field 'acquisition.exposure_us': must be > 0"},
+      {"  exposure_us: -5\n", "field 'acquisition.exposure_us': must be > 0 (is -5)"},
+      {"  gain: -1\n", "field 'acquisition.gain': must be >= 0 (is -1)"},
+      {"  frame_timeout_ms: 0\n", "field 'acquisition.frame_timeout_ms': out of range [1, 60000] (is 0)"},
       {"  exposure_us: .nan\n", "field 'acquisition.exposure_us': not finite"},
       {"  gain: loud\n", "field 'acquisition.gain': not a number: 'loud'"},
       {"  roi: [ 0, 0, 100 ]\n", "field 'acquisition.roi': not [x, y, width, height]"},
-      {"  roi: [ 0, 0, 0, 100 ]\n", "field 'acquisition.roi': out of range [1, "},
+      {"  roi: [ 0, 0, 0, 100 ]\n", "field 'acquisition.roi': width and height must be >= 1"},
+      {"  roi: [ -4, 0, 10, 100 ]\n", "field 'acquisition.roi': offsets must be >= 0"},
+      {"  packet_size_bytes: 100000\n", "field 'acquisition.packet_size_bytes': out of range [576, 65000] (is 100000)"},
       {"  buffers: 1\n", "field 'acquisition.buffers': out of range [2, 64] (is 1)"},
       {"  buffers: 4.5\n", "field 'acquisition.buffers': not an integer"},
       {"  packet_resend: maybe\n", "field 'acquisition.packet_resend': not 0/1"},
@@ -296,6 +300,22 @@ TEST(AcquisitionSettingsFile, CommandLineValuesWinOverTheFile) {
   EXPECT_EQ(message_of([&] { apply_acquisition_option(s, "roi=0,0,x,4", "--camera-option"); }),
             "--camera-option: 'roi': not a number: 'x'");
   EXPECT_EQ(message_of([&] { apply_acquisition_option(s, "speed=3"); }).rfind("--acquisition: 'speed': unknown", 0), 0u);
+}
+
+TEST(AcquisitionSettingsFile, SettingsBuiltInCodeAreCheckedByTheSameRules) {
+  AcquisitionSettings s;
+  EXPECT_FALSE(check_acquisition_settings(s).has_value());
+  s.buffers = 1;
+  const auto p = check_acquisition_settings(s);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->key, "buffers");
+  EXPECT_EQ(p->why, "out of range [2, 64] (is 1)");
+  // The constructor refuses them before it touches a camera.
+  EXPECT_EQ(message_of([&] { AravisSource src("Fake_1", s); }),
+            "aravis:Fake_1: acquisition setting 'buffers': out of range [2, 64] (is 1)");
+  s.buffers = 8;
+  s.pixel_format = "Mono10";
+  EXPECT_EQ(check_acquisition_settings(s)->key, "pixel_format");
 }
 
 TEST(ClockOffset, LowerEnvelopeOverTheWindow) {

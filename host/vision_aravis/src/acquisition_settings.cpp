@@ -1,9 +1,13 @@
 // The `acquisition:` map of a camera file and the command-line "key=value" overlay: one parser
 // for both (apply_key), so a key means the same and is checked the same wherever it comes from.
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
+#include <optional>
+#include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include <yaml-cpp/yaml.h>
 
@@ -27,12 +31,6 @@ double number_of(const YAML::Node& v, const std::string& key, const Fail& fail) 
   return x;
 }
 
-double positive(const YAML::Node& v, const std::string& key, const Fail& fail) {
-  const double x = number_of(v, key, fail);
-  if (!(x > 0)) fail(key, "must be > 0 (is " + v.Scalar() + ")");
-  return x;
-}
-
 std::int64_t integer_of(const YAML::Node& v, const std::string& key, std::int64_t min, std::int64_t max,
                         const Fail& fail) {
   const double x = number_of(v, key, fail);
@@ -52,54 +50,94 @@ bool boolean_of(const YAML::Node& v, const std::string& key, const Fail& fail) {
   return false;
 }
 
-// One key of the map. Every rule about a value lives here.
+// One key of the map: its text to its type. The ranges are check_acquisition_settings'.
 void apply_key(AcquisitionSettings& s, const std::string& key, const YAML::Node& v, const Fail& fail) {
-  constexpr std::int64_t kMaxInt = std::numeric_limits<int>::max();
+  // Only so that the conversion to int cannot wrap a huge value into range.
+  constexpr std::int64_t kBig = std::numeric_limits<int>::max();
   if (key == "pixel_format") {
-    const std::string f = v.IsScalar() ? v.Scalar() : "";
-    if (f != "Mono8" && f != "Mono12" && f != "Mono16")
-      fail(key, "'" + f + "' is not one of Mono8, Mono12, Mono16 (packed and colour formats are refused)");
-    s.pixel_format = f;
+    s.pixel_format = v.IsScalar() ? v.Scalar() : "";
   } else if (key == "exposure_us") {
-    s.exposure_us = positive(v, key, fail);
+    s.exposure_us = number_of(v, key, fail);
   } else if (key == "gain") {
-    const double g = number_of(v, key, fail);
-    if (g < 0) fail(key, "must be >= 0 (is " + v.Scalar() + ")");
-    s.gain = g;
+    s.gain = number_of(v, key, fail);
   } else if (key == "frame_rate_hz") {
-    s.frame_rate_hz = positive(v, key, fail);
+    s.frame_rate_hz = number_of(v, key, fail);
   } else if (key == "roi") {
     if (!v.IsSequence() || v.size() != 4) fail(key, "not [x, y, width, height]");
     SensorRoi r;
-    r.x_px = int(integer_of(v[0], key, 0, kMaxInt, fail));
-    r.y_px = int(integer_of(v[1], key, 0, kMaxInt, fail));
-    r.width_px = int(integer_of(v[2], key, 1, kMaxInt, fail));
-    r.height_px = int(integer_of(v[3], key, 1, kMaxInt, fail));
+    r.x_px = int(integer_of(v[0], key, -kBig, kBig, fail));
+    r.y_px = int(integer_of(v[1], key, -kBig, kBig, fail));
+    r.width_px = int(integer_of(v[2], key, -kBig, kBig, fail));
+    r.height_px = int(integer_of(v[3], key, -kBig, kBig, fail));
     s.roi = r;
   } else if (key == "buffers") {
-    s.buffers = int(integer_of(v, key, 2, 64, fail));
+    s.buffers = int(integer_of(v, key, -kBig, kBig, fail));
   } else if (key == "frame_timeout_ms") {
-    s.frame_timeout_us = integer_of(v, key, 1, 60'000, fail) * 1000;
+    s.frame_timeout_us = integer_of(v, key, -kBig, kBig, fail) * 1000;
   } else if (key == "lost_after_timeouts") {
-    s.lost_after_timeouts = int(integer_of(v, key, 1, 100, fail));
+    s.lost_after_timeouts = int(integer_of(v, key, -kBig, kBig, fail));
   } else if (key == "packet_resend") {
     s.packet_resend = boolean_of(v, key, fail);
   } else if (key == "packet_size_bytes") {
-    s.packet_size_bytes = int(integer_of(v, key, 576, 65'000, fail));
+    s.packet_size_bytes = int(integer_of(v, key, -kBig, kBig, fail));
   } else if (key == "socket_buffer_bytes") {
-    s.socket_buffer_bytes = int(integer_of(v, key, 4096, 1 << 30, fail));
+    s.socket_buffer_bytes = int(integer_of(v, key, -kBig, kBig, fail));
   } else if (key == "frame_retention_us") {
-    s.frame_retention_us = integer_of(v, key, 1000, 10'000'000, fail);
+    s.frame_retention_us = integer_of(v, key, -kBig, kBig, fail);
   } else if (key == "timestamp_window") {
-    s.timestamp_window = int(integer_of(v, key, 1, 100'000, fail));
+    s.timestamp_window = int(integer_of(v, key, -kBig, kBig, fail));
   } else {
     fail(key, "unknown acquisition setting (known: pixel_format, exposure_us, gain, frame_rate_hz, roi, buffers, "
               "frame_timeout_ms, lost_after_timeouts, packet_resend, packet_size_bytes, socket_buffer_bytes, "
               "frame_retention_us, timestamp_window)");
   }
+  // The settings were usable before this key: a problem now is this key's.
+  if (const auto problem = check_acquisition_settings(s)) fail(key, problem->why);
+}
+
+std::string show(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+std::string in_range(std::int64_t v, std::int64_t lo, std::int64_t hi) {
+  if (v >= lo && v <= hi) return "";
+  return "out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (is " + std::to_string(v) + ")";
 }
 
 }  // namespace
+
+// Every rule about a value lives here; the file, the command line and the constructor ask it.
+std::optional<SettingProblem> check_acquisition_settings(const AcquisitionSettings& s) {
+  auto bad = [](const char* key, std::string why) { return std::optional<SettingProblem>({key, std::move(why)}); };
+  if (s.pixel_format && *s.pixel_format != "Mono8" && *s.pixel_format != "Mono12" && *s.pixel_format != "Mono16")
+    return bad("pixel_format", "'" + *s.pixel_format +
+                                   "' is not one of Mono8, Mono12, Mono16 (packed and colour formats are refused)");
+  auto positive = [&](const char* key, const std::optional<double>& v) -> std::optional<SettingProblem> {
+    if (v && !(std::isfinite(*v) && *v > 0)) return bad(key, "must be > 0 (is " + show(*v) + ")");
+    return std::nullopt;
+  };
+  if (auto p = positive("exposure_us", s.exposure_us)) return p;
+  if (auto p = positive("frame_rate_hz", s.frame_rate_hz)) return p;
+  if (s.gain && !(std::isfinite(*s.gain) && *s.gain >= 0)) return bad("gain", "must be >= 0 (is " + show(*s.gain) + ")");
+  if (s.roi) {
+    const SensorRoi& r = *s.roi;
+    if (r.x_px < 0 || r.y_px < 0) return bad("roi", "offsets must be >= 0");
+    if (r.width_px < 1 || r.height_px < 1) return bad("roi", "width and height must be >= 1");
+  }
+  for (const auto& [key, v, lo, hi] : {std::tuple<const char*, std::int64_t, std::int64_t, std::int64_t>
+                                       {"buffers", s.buffers, 2, 64},
+                                       {"frame_timeout_ms", s.frame_timeout_us / 1000, 1, 60'000},
+                                       {"lost_after_timeouts", s.lost_after_timeouts, 1, 100},
+                                       {"timestamp_window", s.timestamp_window, 1, 100'000},
+                                       {"packet_size_bytes", s.packet_size_bytes.value_or(576), 576, 65'000},
+                                       {"socket_buffer_bytes", s.socket_buffer_bytes.value_or(4096), 4096, 1 << 30},
+                                       {"frame_retention_us", s.frame_retention_us.value_or(1000), 1000, 10'000'000}}) {
+    if (std::string why = in_range(v, lo, hi); !why.empty()) return bad(key, why);
+  }
+  return std::nullopt;
+}
 
 AcquisitionSettings load_acquisition_settings(const std::string& camera_file) {
   const detail::CalibrationFile f(camera_file, "camera calibration");

@@ -513,6 +513,8 @@ AravisSource::AravisSource(std::string id, AcquisitionSettings settings)
 
 AravisSource::AravisSource(std::string id, AcquisitionSettings settings, CameraOpenHook on_open)
     : impl_(std::make_unique<Impl>()) {
+  if (const auto problem = check_acquisition_settings(settings))
+    throw std::invalid_argument("aravis:" + id + ": acquisition setting '" + problem->key + "': " + problem->why);
   impl_->id = std::move(id);
   impl_->settings = std::move(settings);
   impl_->on_open = std::move(on_open);

@@ -51,6 +51,13 @@ struct AcquisitionSettings {
   bool operator==(const AcquisitionSettings&) const = default;
 };
 
+// What is wrong with settings built in code: the key (as in the file) and why. Nothing if
+// they are usable. The file's and the command line's values are checked by the same rules.
+struct SettingProblem {
+  std::string key, why;
+};
+std::optional<SettingProblem> check_acquisition_settings(const AcquisitionSettings& s);
+
 // Reads the optional `acquisition:` map of a camera calibration file (OpenCV YAML): keys
 // pixel_format, exposure_us, gain, frame_rate_hz, roi ([x, y, w, h]), buffers, frame_timeout_ms,
 // lost_after_timeouts, packet_resend (0/1, true/false, on/off), packet_size_bytes,
@@ -108,8 +115,8 @@ using CameraOpenHook = std::function<void(_ArvCamera*)>;
 class AravisSource : public FrameSource {
  public:
   // Opens, applies every setting (refusing with CameraSettingError what the camera lacks),
-  // pushes the buffer pool and starts acquisition. Throws std::runtime_error if the camera
-  // cannot be opened.
+  // pushes the buffer pool and starts acquisition. Throws std::invalid_argument for settings
+  // check_acquisition_settings refuses, std::runtime_error if the camera cannot be opened.
   AravisSource(std::string id, AcquisitionSettings settings);
   AravisSource(std::string id, AcquisitionSettings settings, CameraOpenHook on_open);
   ~AravisSource() override;
