@@ -25,8 +25,8 @@ void* counted_alloc(std::size_t n) {
 }
 }  // namespace
 
-// C allocations too (glib's, Aravis'): malloc and friends interposed for this binary, counted in
-// the calling thread only, then passed to glibc's own.
+// C allocations too (glib's, Aravis'): malloc, calloc, realloc and the aligned forms interposed
+// for this binary, counted in the calling thread only, then passed to glibc's own.
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -44,6 +44,23 @@ void* calloc(std::size_t k, std::size_t n) {
 void* realloc(void* p, std::size_t n) {
   if (t_counting_c) g_c_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_realloc(p, n);
+}
+// glib's slice allocator takes its slabs with posix_memalign.
+void* __libc_memalign(std::size_t, std::size_t);
+int posix_memalign(void** out, std::size_t align, std::size_t n) {
+  if (t_counting_c) g_c_allocations.fetch_add(1, std::memory_order_relaxed);
+  void* p = __libc_memalign(align, n);
+  if (!p) return 12;  // ENOMEM
+  *out = p;
+  return 0;
+}
+void* aligned_alloc(std::size_t align, std::size_t n) {
+  if (t_counting_c) g_c_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(align, n);
+}
+void* memalign(std::size_t align, std::size_t n) {
+  if (t_counting_c) g_c_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(align, n);
 }
 }
 
@@ -72,7 +89,7 @@ long allocations_in(F&& f) {
   return g_allocations.load();
 }
 
-// malloc, calloc and realloc calls made while f runs (operator new's malloc included).
+// C allocation calls made while f runs (operator new's malloc included).
 template <class F>
 long c_allocations_in(F&& f) {
   g_c_allocations = 0;
@@ -87,6 +104,11 @@ TEST(AravisAllocation, TheCountersSeeAnAllocation) {
   EXPECT_EQ(n, 1);
   const long c = c_allocations_in([] { g_free(g_malloc(64)); });
   EXPECT_EQ(c, 1);
+  const long a = c_allocations_in([] {
+    void* p = nullptr;
+    if (posix_memalign(&p, 64, 256) == 0) std::free(p);
+  });
+  EXPECT_EQ(a, 1);
 }
 
 TEST(AravisAllocation, NoAllocationPerFrameInTheCallingThread) {
@@ -111,7 +133,7 @@ TEST(AravisAllocation, NoAllocationPerFrameInTheCallingThread) {
     for (int k = 0; k < 100; ++k) got_c += src.next(f) ? 1 : 0;
     got_c += src.next_before(0, f) ? 1 : 0;
   });
-  std::printf("%d frames, %ld operator new in the calling thread; %d frames, %ld malloc/calloc/realloc\n", got, n,
+  std::printf("%d frames, %ld operator new in the calling thread; %d frames, %ld C allocations (malloc, calloc, realloc, aligned)\n", got, n,
               got_c, c);
   EXPECT_GE(got, 100);
   EXPECT_EQ(n, 0);
