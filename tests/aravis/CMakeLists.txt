@@ -11,9 +11,9 @@ target_link_libraries(rrr_test_aravis_fake PRIVATE rrr::vision_aravis rrr_aravis
 rrr_strict(rrr_test_aravis_fake)
 gtest_discover_tests(rrr_test_aravis_fake TEST_PREFIX aravis. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
-# The no-allocation-per-frame promise, counted by a replaced operator new: its own binary.
+# The no-allocation-per-frame promise, counted by tests/vision's alloc_counter: its own binary.
 add_executable(rrr_test_aravis_alloc test_aravis_alloc.cpp)
-target_link_libraries(rrr_test_aravis_alloc PRIVATE rrr::vision_aravis PkgConfig::ARAVIS GTest::gtest_main)
+target_link_libraries(rrr_test_aravis_alloc PRIVATE rrr::vision_aravis rrr_test_alloc_counter PkgConfig::ARAVIS GTest::gtest_main)
 rrr_strict(rrr_test_aravis_alloc)
 gtest_discover_tests(rrr_test_aravis_alloc TEST_PREFIX aravis. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 

@@ -15,10 +15,14 @@ target_compile_definitions(rrr_test_vision PRIVATE
 rrr_strict(rrr_test_vision)
 gtest_discover_tests(rrr_test_vision DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
-# The detector's no-allocation-per-frame promise, counted by a replaced operator new: its own
-# binary, so the replacement sees nothing else.
+# The detector's no-allocation-per-frame promise, counted by a replaced operator new
+# (alloc_counter.hpp, shared with the camera source's test): its own binary, so the replacement
+# sees nothing else.
+add_library(rrr_test_alloc_counter STATIC alloc_counter.cpp)
+target_include_directories(rrr_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+rrr_strict(rrr_test_alloc_counter)
 add_executable(rrr_test_vision_alloc test_detector_alloc.cpp)
-target_link_libraries(rrr_test_vision_alloc PRIVATE rrr::vision GTest::gtest_main)
+target_link_libraries(rrr_test_vision_alloc PRIVATE rrr::vision rrr_test_alloc_counter GTest::gtest_main)
 rrr_strict(rrr_test_vision_alloc)
 gtest_discover_tests(rrr_test_vision_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
