@@ -2,7 +2,7 @@
 # GigEVision and USB3Vision are disabled first) and ArvGvFakeCamera serving real GigE Vision
 # packets, only ever inside a private network namespace that the test makes for itself.
 add_library(rrr_aravis_test_plate STATIC led_plate.cpp)
-target_link_libraries(rrr_aravis_test_plate PUBLIC rrr::vision rrr::vision_node rrr::runtime PkgConfig::ARAVIS)
+target_link_libraries(rrr_aravis_test_plate PUBLIC rrr::vision rrr::vision_aravis rrr::vision_node rrr::runtime PkgConfig::ARAVIS)
 target_include_directories(rrr_aravis_test_plate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 rrr_strict(rrr_aravis_test_plate)
 

@@ -63,10 +63,7 @@ void BM_AravisArrivalToPose(benchmark::State& state) {
   s.pixel_format = bits == 16 ? "Mono16" : "Mono8";
   s.roi = SensorRoi{0, 0, 2048, 2048};
   s.frame_rate_hz = double(state.range(1));
-  AravisSource src("Fake_1", s, [&p](ArvCamera* cam) {
-    arv_fake_camera_set_fill_pattern(arv_fake_device_get_fake_camera(ARV_FAKE_DEVICE(arv_camera_get_device(cam))),
-                                     test::fill_led_plate, &p);
-  });
+  AravisSource src("Fake_1", s, test::in_process_fill(p));
   Frame f;
   MeasureState ms;
   for (int k = 0; k < 5; ++k)  // warm up: first whole-frame find, then tracking
@@ -121,10 +118,7 @@ void BM_AravisNextOnly(benchmark::State& state) {
   s.pixel_format = "Mono8";
   s.roi = SensorRoi{0, 0, 2048, 2048};
   s.frame_rate_hz = double(state.range(0));
-  AravisSource src("Fake_1", s, [&p](ArvCamera* cam) {
-    arv_fake_camera_set_fill_pattern(arv_fake_device_get_fake_camera(ARV_FAKE_DEVICE(arv_camera_get_device(cam))),
-                                     test::fill_led_plate, &p);
-  });
+  AravisSource src("Fake_1", s, test::in_process_fill(p));
   Frame f;
   for (int k = 0; k < 3; ++k) src.next(f);
   const double cpu_p0 = cpu_us(CLOCK_PROCESS_CPUTIME_ID), cpu_t0 = cpu_us(CLOCK_THREAD_CPUTIME_ID);

@@ -52,4 +52,11 @@ void fill_led_plate(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFor
   }
 }
 
+CameraOpenHook in_process_fill(LedPlate& plate) {
+  return [&plate](ArvCamera* cam) {
+    ArvFakeCamera* fake = arv_fake_device_get_fake_camera(ARV_FAKE_DEVICE(arv_camera_get_device(cam)));
+    arv_fake_camera_set_fill_pattern(fake, fill_led_plate, &plate);
+  };
+}
+
 }  // namespace rrr::vision::test

@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "rrr/kinematics.hpp"
+#include "rrr/vision/aravis_source.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
 
@@ -40,5 +41,9 @@ struct LedPlate {
 // ArvFakeCameraFillPattern: copies frames[n % size] when the buffer is the plate's size and
 // format, else fills zeros and counts a mismatch. `data` is a LedPlate*.
 void fill_led_plate(ArvBuffer* buffer, void* data, guint32 exposure_us, guint32 gain, ArvPixelFormat format);
+
+// An AravisSource open hook that makes `plate` the in-process Fake camera's picture (at every
+// open, reopens included).
+CameraOpenHook in_process_fill(LedPlate& plate);
 
 }  // namespace rrr::vision::test

@@ -38,12 +38,16 @@ AcquisitionSettings plate_settings(const char* format) {
   return s;
 }
 
-// Sets the plate as the in-process fake's fill pattern at every open.
-CameraOpenHook plate_hook(test::LedPlate& plate) {
-  return [&plate](ArvCamera* cam) {
-    ArvFakeCamera* fake = arv_fake_device_get_fake_camera(ARV_FAKE_DEVICE(arv_camera_get_device(cam)));
-    arv_fake_camera_set_fill_pattern(fake, test::fill_led_plate, &plate);
-  };
+// The refusal of `s` by the Fake camera (a test failure if it opens).
+CameraSettingError refusal_of(const AcquisitionSettings& s) {
+  try {
+    AravisSource src("Fake_1", s);
+  } catch (const CameraSettingError& e) {
+    std::printf("refusal: %s\n", e.what());
+    return e;
+  }
+  ADD_FAILURE() << "the camera accepted what it should refuse";
+  return CameraSettingError("", "", "", "(accepted)");
 }
 
 template <class F>
@@ -98,60 +102,73 @@ TEST(AravisFake, SettingsAreAppliedAndReadBack) {
 TEST(AravisFake, RefusesMono12WhichTheFakeLacks) {
   AcquisitionSettings s;
   s.pixel_format = "Mono12";
-  try {
-    AravisSource src("Fake_1", s);
-    FAIL() << "Mono12 accepted";
-  } catch (const CameraSettingError& e) {
-    const std::string m = e.what();
-    std::printf("refusal: %s\n", m.c_str());
-    EXPECT_EQ(e.camera(), "Fake_1");
-    EXPECT_EQ(e.feature(), "PixelFormat");
-    EXPECT_NE(m.find("Fake_1"), std::string::npos);
-    EXPECT_NE(m.find("no Mono12"), std::string::npos);
-    EXPECT_NE(e.offers().find("Mono8"), std::string::npos);
-    EXPECT_NE(e.offers().find("Mono16"), std::string::npos);
-  }
+  const CameraSettingError e = refusal_of(s);
+  EXPECT_EQ(e.camera(), "Fake_1");
+  EXPECT_EQ(e.feature(), "PixelFormat");
+  EXPECT_NE(std::string(e.what()).find("aravis:Fake_1: PixelFormat: no Mono12"), std::string::npos);
+  EXPECT_NE(e.offers().find("Mono8"), std::string::npos);
+  EXPECT_NE(e.offers().find("Mono16"), std::string::npos);
 }
 
 TEST(AravisFake, RefusesARegionOutsideTheSensor) {
   AcquisitionSettings s;
   s.roi = SensorRoi{1024, 0, 2048, 2048};  // within the width bounds, but past the sensor's edge
-  try {
-    AravisSource src("Fake_1", s);
-    FAIL() << "region accepted";
-  } catch (const CameraSettingError& e) {
-    std::printf("refusal: %s\n", e.what());
-    EXPECT_EQ(e.feature(), "Region");
-    EXPECT_NE(std::string(e.what()).find("outside the sensor"), std::string::npos);
-    EXPECT_NE(e.offers().find("sensor 2048x2048"), std::string::npos);
-  }
+  const CameraSettingError e = refusal_of(s);
+  EXPECT_EQ(e.feature(), "Region");
+  EXPECT_NE(std::string(e.what()).find("outside the sensor"), std::string::npos);
+  EXPECT_NE(e.offers().find("sensor 2048x2048"), std::string::npos);
 }
 
 TEST(AravisFake, RefusesAValueOutOfTheCamerasRange) {
   AcquisitionSettings s;
   s.gain = 50;  // the fake's GainRaw is [0, 10]
-  try {
-    AravisSource src("Fake_1", s);
-    FAIL() << "gain accepted";
-  } catch (const CameraSettingError& e) {
-    std::printf("refusal: %s\n", e.what());
-    EXPECT_EQ(e.feature(), "Gain");
-    EXPECT_EQ(e.offers(), "[0, 10]");
-  }
+  const CameraSettingError e = refusal_of(s);
+  EXPECT_EQ(e.feature(), "Gain");
+  EXPECT_EQ(e.offers(), "[0, 10]");
 }
 
-TEST(AravisFake, RefusesAFeatureTheCameraLacks) {
+TEST(AravisFake, RefusesGigESettingsOnACameraThatIsNot) {
   // GevSCPSPacketSize belongs to GigE Vision cameras; the fake has none.
   AcquisitionSettings s;
   s.packet_size_bytes = 9000;
-  try {
-    AravisSource src("Fake_1", s);
-    FAIL() << "packet size accepted";
-  } catch (const CameraSettingError& e) {
-    std::printf("refusal: %s\n", e.what());
-    EXPECT_EQ(e.camera(), "Fake_1");
-    EXPECT_NE(std::string(e.what()).find("not a GigE Vision camera"), std::string::npos);
+  const CameraSettingError e = refusal_of(s);
+  EXPECT_EQ(e.camera(), "Fake_1");
+  EXPECT_NE(std::string(e.what()).find("not a GigE Vision camera"), std::string::npos);
+}
+
+// A camera without exposure control: the fake with its GenICam description edited so that it has
+// neither ExposureTime nor ExposureTimeAbs (renamed ShutterTicks).
+TEST(AravisFake, RefusesExposureOnACameraWithoutIt) {
+  std::string xml;
+  {
+    GError* e = nullptr;
+    ArvCamera* cam = arv_camera_new("Fake_1", &e);
+    ASSERT_NE(cam, nullptr);
+    std::size_t size = 0;
+    const char* text = arv_device_get_genicam_xml(arv_camera_get_device(cam), &size);
+    ASSERT_NE(text, nullptr);
+    xml.assign(text, size);
+    g_object_unref(cam);
   }
+  for (std::size_t at = xml.find("ExposureTimeAbs"); at != std::string::npos; at = xml.find("ExposureTimeAbs", at))
+    xml.replace(at, 15, "ShutterTicks");
+  const std::string path = (std::filesystem::temp_directory_path() / "rrr_aravis_fake_no_exposure.xml").string();
+  std::ofstream(path) << xml;
+  arv_set_fake_camera_genicam_filename(path.c_str());
+  AcquisitionSettings s;
+  s.exposure_us = 500;
+  const CameraSettingError e = refusal_of(s);
+  arv_set_fake_camera_genicam_filename(nullptr);  // the fake's own description again
+  EXPECT_EQ(e.camera(), "Fake_1");
+  EXPECT_EQ(e.feature(), "ExposureTime");
+  EXPECT_EQ(e.offers(), "no ExposureTime or ExposureTimeAbs");
+  EXPECT_EQ(std::string(e.what()),
+            "aravis:Fake_1: ExposureTime: the camera has no such feature (camera offers no ExposureTime or ExposureTimeAbs)");
+  // Without exposure_us the same camera opens: a feature that is not asked for is not needed.
+  arv_set_fake_camera_genicam_filename(path.c_str());
+  EXPECT_NO_THROW(AravisSource("Fake_1", AcquisitionSettings{}));
+  arv_set_fake_camera_genicam_filename(nullptr);
+  EXPECT_NO_THROW(AravisSource("Fake_1", s));
 }
 
 TEST(AravisFake, AnUnknownCameraIsRefusedWithItsId) {
@@ -165,7 +182,7 @@ void expect_pose_within_1um(const char* format, int bits) {
   test::LedPlate plate(bits, 4);
   ASSERT_EQ(plate.width(), 2048);  // the scene camera's sensor is the fake's
   ASSERT_EQ(plate.height(), 2048);
-  AravisSource src("Fake_1", plate_settings(format), plate_hook(plate));
+  AravisSource src("Fake_1", plate_settings(format), test::in_process_fill(plate));
   MeasureState state;
   Frame f;
   double sx = 0, sy = 0, sphi = 0, worst = 0;

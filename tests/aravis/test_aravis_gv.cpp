@@ -108,6 +108,16 @@ class GvFake : public ::testing::Test {
     }
     return r;
   }
+  // Asks for frames (those already received may still come out) until the source says it is
+  // disconnected: the seconds since t0, or -1 if not within limit_s.
+  static double seconds_until_disconnected(AravisSource& src, Clock::time_point t0, double limit_s) {
+    Frame f;
+    while (seconds_since(t0) < limit_s) {
+      src.next(f);
+      if (!src.status()->connected) return seconds_since(t0);
+    }
+    return -1;
+  }
   static void print(const char* what, const SourceStatus& s) {
     std::printf("%s: connected %d completed %llu incomplete %llu underruns %llu missing_packets %llu "
                 "resend_requests %llu resent %llu reconnects %llu state '%s'\n",
@@ -217,14 +227,7 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
   // within lost_after_timeouts x frame_timeout.
   Frame f;
   int delivered_while_down = 0;
-  double t_disconnected = -1;
-  while (seconds_since(t_stop) < 5) {
-    src.next(f);
-    if (!src.status()->connected) {
-      t_disconnected = seconds_since(t_stop);
-      break;
-    }
-  }
+  const double t_disconnected = seconds_until_disconnected(src, t_stop, 5);
   print("after stop", *src.status());
   ASSERT_GT(t_disconnected, 0) << "never reported disconnected";
   // The measuring thread never blocks longer than a frame timeout while the camera is away.
@@ -292,14 +295,7 @@ TEST_F(GvFake, ControlLostIsSeenWithoutTheWatchdog) {
   const auto t_stop = Clock::now();
   stop_camera();
   Frame f;
-  double t_lost = -1;
-  while (seconds_since(t_stop) < 12) {
-    src.next(f);
-    if (!src.status()->connected) {
-      t_lost = seconds_since(t_stop);
-      break;
-    }
-  }
+  const double t_lost = seconds_until_disconnected(src, t_stop, 12);
   const auto lost = *src.status();
   print("control lost", lost);
   ASSERT_GT(t_lost, 0) << "never reported lost";

@@ -208,12 +208,13 @@ struct AravisSource::Impl {
       arv_camera_set_region(cam, r.x_px, r.y_px, r.width_px, r.height_px, &e);
       check(e, "Region", offers);
     }
-    auto float_feature = [&](const std::optional<double>& want, const char* name, auto available, auto bounds,
-                             auto set, auto get, std::optional<double>& back) {
+    // `names`: the feature's SFNC name and the older one Aravis' helper also looks for.
+    auto float_feature = [&](const std::optional<double>& want, const char* name, const char* names, auto available,
+                             auto bounds, auto set, auto get, std::optional<double>& back) {
       const bool has = available(cam, &e);
       g_clear_error(&e);
       if (!has) {
-        if (want) refuse(name, "no such feature", "not available");
+        if (want) refuse(name, std::string("no ") + names, "the camera has no such feature");
         return;
       }
       double lo = 0, hi = 0;
@@ -229,12 +230,12 @@ struct AravisSource::Impl {
       if (e) back.reset();
       g_clear_error(&e);
     };
-    float_feature(s.exposure_us, "ExposureTime", arv_camera_is_exposure_time_available,
+    float_feature(s.exposure_us, "ExposureTime", "ExposureTime or ExposureTimeAbs", arv_camera_is_exposure_time_available,
                   arv_camera_get_exposure_time_bounds, arv_camera_set_exposure_time, arv_camera_get_exposure_time,
                   rb.exposure_us);
-    float_feature(s.gain, "Gain", arv_camera_is_gain_available, arv_camera_get_gain_bounds, arv_camera_set_gain,
+    float_feature(s.gain, "Gain", "Gain or GainRaw", arv_camera_is_gain_available, arv_camera_get_gain_bounds, arv_camera_set_gain,
                   arv_camera_get_gain, rb.gain);
-    float_feature(s.frame_rate_hz, "AcquisitionFrameRate", arv_camera_is_frame_rate_available,
+    float_feature(s.frame_rate_hz, "AcquisitionFrameRate", "AcquisitionFrameRate", arv_camera_is_frame_rate_available,
                   arv_camera_get_frame_rate_bounds, arv_camera_set_frame_rate, arv_camera_get_frame_rate,
                   rb.frame_rate_hz);
     if (arv_camera_is_gv_device(cam)) {
