@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "rrr/kinematics.hpp"
+#include "rrr/vision/aravis_source.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
 
@@ -27,6 +28,7 @@ struct LedPlate {
   VisionModel model;
   std::vector<cv::Mat> frames;  // same pose, different noise, CV_8U or CV_16U
   std::atomic<unsigned> fills{0}, mismatched{0};
+  std::atomic<std::int64_t> filled_wall_us{0};  // host wall clock when the last fill finished
   // `bits` 8 or 16; `count` frames (1 whole render, the rest re-rendered around the LEDs only:
   // a window's pixels equal the whole frame's, renderer.hpp).
   LedPlate(int bits, int count, const Pose& truth = kTruth);
@@ -39,5 +41,9 @@ struct LedPlate {
 // ArvFakeCameraFillPattern: copies frames[n % size] when the buffer is the plate's size and
 // format, else fills zeros and counts a mismatch. `data` is a LedPlate*.
 void fill_led_plate(ArvBuffer* buffer, void* data, guint32 exposure_us, guint32 gain, ArvPixelFormat format);
+
+// An AravisSource open hook that makes `plate` the in-process Fake camera's picture (at every
+// open, reopens included).
+CameraOpenHook in_process_fill(LedPlate& plate);
 
 }  // namespace rrr::vision::test

@@ -2,21 +2,20 @@
 // packets, the camera served from this process on `lo`, or (RRR_ARAVIS_GV_CAMERA=<address>)
 // by rrr_aravis_fake_gv_server in another namespace across a veth pair (test_gv_veth.sh).
 // NETWORK SAFETY: every test first checks that it runs in a private network namespace holding
-// nothing but lo (and, across the veth, only the test's own link), and refuses to run otherwise;
+// nothing up but lo (and, across the veth, the test's own link), and refuses to run otherwise;
 // run it under scripts/in_netns.sh. No discovery is ever run: the camera is opened by address.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <set>
 #include <thread>
+#include <vector>
 #include <unistd.h>
 
 #include <arv.h>
 #include <gtest/gtest.h>
 
 #include "led_plate.hpp"
+#include "netns_guard.hpp"
 #include "rrr/vision/aravis_source.hpp"
 
 namespace rrr::vision {
@@ -25,30 +24,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::string netns_of(const std::string& pid) {
-  std::error_code ec;
-  return std::filesystem::read_symlink("/proc/" + pid + "/ns/net", ec).string();
-}
-
 // The camera address given by the veth driver, or empty (serve one here on lo).
 std::string external_camera() {
   const char* a = std::getenv("RRR_ARAVIS_GV_CAMERA");
   return a ? a : "";
-}
-
-// Empty if this process may send GigE Vision packets: it is not in PID 1's network namespace
-// nor its parent's, and the only interfaces are lo and (veth mode) the driver's own link.
-std::string network_unsafe() {
-  const std::string self = netns_of("self");
-  if (self.empty()) return "cannot read /proc/self/ns/net";
-  if (self == netns_of("1")) return "in PID 1's network namespace";
-  if (self == netns_of(std::to_string(getppid()))) return "in the parent's network namespace";
-  const char* allowed_link = std::getenv("RRR_ARAVIS_GV_LINK");
-  for (const auto& e : std::filesystem::directory_iterator("/sys/class/net")) {
-    const std::string n = e.path().filename().string();
-    if (n != "lo" && !(allowed_link && n == allowed_link)) return "interface " + n + " present";
-  }
-  return "";
 }
 
 class GvFake : public ::testing::Test {
@@ -64,7 +43,7 @@ class GvFake : public ::testing::Test {
     delete plate16;
   }
   void SetUp() override {
-    const std::string why = network_unsafe();
+    const std::string why = test::network_unsafe();
     if (!why.empty()) GTEST_FAIL() << "refusing to run GigE Vision tests: " << why << " (run under scripts/in_netns.sh)";
     camera = external_camera();
     if (camera.empty()) {
@@ -129,6 +108,16 @@ class GvFake : public ::testing::Test {
     }
     return r;
   }
+  // Asks for frames (those already received may still come out) until the source says it is
+  // disconnected: the seconds since t0, or -1 if not within limit_s.
+  static double seconds_until_disconnected(AravisSource& src, Clock::time_point t0, double limit_s) {
+    Frame f;
+    while (seconds_since(t0) < limit_s) {
+      src.next(f);
+      if (!src.status()->connected) return seconds_since(t0);
+    }
+    return -1;
+  }
   static void print(const char* what, const SourceStatus& s) {
     std::printf("%s: connected %d completed %llu incomplete %llu underruns %llu missing_packets %llu "
                 "resend_requests %llu resent %llu reconnects %llu state '%s'\n",
@@ -178,8 +167,12 @@ TEST_F(GvFake, Mono16PoseWithinOneMicrometreOverGvsp) {
 
 // Lost GVSP packets: a frame with a hole is resent (not by this fake, which ignores resend
 // requests) or counted as incomplete; it is never measured, so no delivered pose is wrong.
+// The packets are 65000 bytes (lo's MTU is 64 KiB; a real link would use 9000-byte jumbo
+// frames): 65 packets a frame, so about half the frames survive 1 % loss whole; at 10 % about
+// 1 in 1000 does. The fake never answers a resend request.
 void lossy_run(GvFake& t, double ratio, bool resend) {
   AcquisitionSettings s = GvFake::settings("Mono8", 20);
+  s.packet_size_bytes = 65000;
   s.packet_resend = resend;
   s.frame_retention_us = 60'000;
   s.lost_after_timeouts = 20;  // a lossy link is not a lost camera
@@ -205,6 +198,9 @@ void lossy_run(GvFake& t, double ratio, bool resend) {
   if (resend) {
     EXPECT_GT(st.resend_requests, before.resend_requests);
   }
+  if (ratio < 0.05) {
+    EXPECT_GT(r.poses, 0);  // whole frames still come through, and are measured
+  }
 }
 
 TEST_F(GvFake, OnePercentPacketLossNeverGivesAWrongPose) {
@@ -227,28 +223,35 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
   ASSERT_EQ(r.bad, 0);
   const auto t_stop = Clock::now();
   stop_camera();
-  // Frames stop at once; the source notices within lost_after_timeouts x frame_timeout.
+  // Frames stop at once (those already received may still come out); the source notices
+  // within lost_after_timeouts x frame_timeout.
   Frame f;
   int delivered_while_down = 0;
-  double t_disconnected = -1;
-  while (seconds_since(t_stop) < 5) {
-    if (src.next(f)) ++delivered_while_down;
-    if (!src.status()->connected) {
-      t_disconnected = seconds_since(t_stop);
-      break;
-    }
-  }
+  const double t_disconnected = seconds_until_disconnected(src, t_stop, 5);
   print("after stop", *src.status());
   ASSERT_GT(t_disconnected, 0) << "never reported disconnected";
   // The measuring thread never blocks longer than a frame timeout while the camera is away.
+  // Down for 3 s in all: the old session is torn down meanwhile (each state printed with its
+  // time since the stop).
   double worst_call_s = 0;
-  const auto t_down = Clock::now();
-  while (seconds_since(t_down) < 1.0) {
+  std::vector<std::string> states{src.status()->state};
+  auto note_state = [&] {
+    if (const std::string st = src.status()->state; st != states.back()) {
+      states.push_back(st);
+      std::printf("  %.2f s after the stop: '%s'\n", seconds_since(t_stop), st.c_str());
+    }
+  };
+  // RRR_ARAVIS_DOWN_S=<s> keeps it down longer, to watch the teardown against a dead camera.
+  const double down_s = std::getenv("RRR_ARAVIS_DOWN_S") ? std::atof(std::getenv("RRR_ARAVIS_DOWN_S")) : 3.0;
+  while (seconds_since(t_stop) < down_s) {
     const auto t0 = Clock::now();
-    if (src.next(f)) ++delivered_while_down;
+    if (src.next_before(0, f) || src.next(f)) ++delivered_while_down;
     worst_call_s = std::max(worst_call_s, seconds_since(t0));
+    note_state();
   }
   EXPECT_FALSE(src.status()->connected);
+  const auto counted_while_down = *src.status();
+  EXPECT_GE(counted_while_down.frames_completed, 5u);  // counters never go back while it is away
   const auto t_start = Clock::now();
   start_camera(0.0);
   double t_back = -1;
@@ -256,12 +259,14 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
     const auto t0 = Clock::now();
     const bool got = src.next(f);
     worst_call_s = std::max(worst_call_s, seconds_since(t0));
+    note_state();
     if (got) {
       t_back = seconds_since(t_start);
       break;
     }
   }
   print("after restart", *src.status());
+  EXPECT_EQ(states.back(), "streaming");
   std::printf("restart: disconnected %.2f s after the stop; camera down %.2f s; first frame %.2f s after the "
               "camera came back; longest next() %.3f s; %d frames while down\n",
               t_disconnected, std::chrono::duration<double>(t_start - t_stop).count(), t_back, worst_call_s,
@@ -277,6 +282,36 @@ TEST_F(GvFake, CameraStoppedAndStartedAgainIsReopened) {
   EXPECT_EQ(r.poses, 5);
   EXPECT_EQ(r.bad, 0);
   EXPECT_LT(r.worst_um, test::kTolUm);
+}
+
+// With a watchdog longer than Aravis' heartbeat, the loss is seen by control-lost instead
+// (about 5.5 s after the camera stops, research notes item 5), then reopened the same way.
+TEST_F(GvFake, ControlLostIsSeenWithoutTheWatchdog) {
+  if (!external_camera().empty()) GTEST_SKIP() << "needs the camera served here";
+  AcquisitionSettings s = settings("Mono8", 20);
+  s.lost_after_timeouts = 60;  // 18 s: the watchdog stays out of it
+  AravisSource src("127.0.0.1", s);
+  ASSERT_EQ(measure_for(src, 5, 3, 8).poses, 3);
+  const auto t_stop = Clock::now();
+  stop_camera();
+  Frame f;
+  const double t_lost = seconds_until_disconnected(src, t_stop, 12);
+  const auto lost = *src.status();
+  print("control lost", lost);
+  ASSERT_GT(t_lost, 0) << "never reported lost";
+  EXPECT_EQ(lost.state, "lost: control lost");
+  EXPECT_LT(t_lost, 10.0);
+  const auto t_start = Clock::now();
+  start_camera(0.0);
+  double t_back = -1;
+  while (seconds_since(t_start) < 20 && t_back < 0)
+    if (src.next(f)) t_back = seconds_since(t_start);
+  std::printf("control-lost %.2f s after the stop; first frame %.2f s after the camera came back\n", t_lost, t_back);
+  ASSERT_GT(t_back, 0);
+  EXPECT_EQ(src.status()->reconnects, 1u);
+  const Run r = measure_for(src, 5, 3, 8);
+  EXPECT_EQ(r.poses, 3);
+  EXPECT_EQ(r.bad, 0);
 }
 
 }  // namespace

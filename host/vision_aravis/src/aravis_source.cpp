@@ -132,6 +132,7 @@ struct AravisSource::Impl {
   std::uint64_t refused = 0;              // buffers Aravis called whole but were short (ours)
   std::uint64_t reconnects = 0;
   std::string state = "streaming";
+  CameraReadback last_readback;           // of the last session opened
   bool stop = false;
   std::thread worker;
 
@@ -207,12 +208,13 @@ struct AravisSource::Impl {
       arv_camera_set_region(cam, r.x_px, r.y_px, r.width_px, r.height_px, &e);
       check(e, "Region", offers);
     }
-    auto float_feature = [&](const std::optional<double>& want, const char* name, auto available, auto bounds,
-                             auto set, auto get, std::optional<double>& back) {
+    // `names`: the feature's SFNC name and the older one Aravis' helper also looks for.
+    auto float_feature = [&](const std::optional<double>& want, const char* name, const char* names, auto available,
+                             auto bounds, auto set, auto get, std::optional<double>& back) {
       const bool has = available(cam, &e);
       g_clear_error(&e);
       if (!has) {
-        if (want) refuse(name, "no such feature", "not available");
+        if (want) refuse(name, std::string("no ") + names, "the camera has no such feature");
         return;
       }
       double lo = 0, hi = 0;
@@ -228,12 +230,12 @@ struct AravisSource::Impl {
       if (e) back.reset();
       g_clear_error(&e);
     };
-    float_feature(s.exposure_us, "ExposureTime", arv_camera_is_exposure_time_available,
+    float_feature(s.exposure_us, "ExposureTime", "ExposureTime or ExposureTimeAbs", arv_camera_is_exposure_time_available,
                   arv_camera_get_exposure_time_bounds, arv_camera_set_exposure_time, arv_camera_get_exposure_time,
                   rb.exposure_us);
-    float_feature(s.gain, "Gain", arv_camera_is_gain_available, arv_camera_get_gain_bounds, arv_camera_set_gain,
+    float_feature(s.gain, "Gain", "Gain or GainRaw", arv_camera_is_gain_available, arv_camera_get_gain_bounds, arv_camera_set_gain,
                   arv_camera_get_gain, rb.gain);
-    float_feature(s.frame_rate_hz, "AcquisitionFrameRate", arv_camera_is_frame_rate_available,
+    float_feature(s.frame_rate_hz, "AcquisitionFrameRate", "AcquisitionFrameRate", arv_camera_is_frame_rate_available,
                   arv_camera_get_frame_rate_bounds, arv_camera_set_frame_rate, arv_camera_get_frame_rate,
                   rb.frame_rate_hz);
     if (arv_camera_is_gv_device(cam)) {
@@ -312,19 +314,19 @@ struct AravisSource::Impl {
     return s;
   }
 
-  // Tears a session down; `alive`: the camera still answers (stop acquisition first; against
+  void add_counters(ArvStream* st) {  // with m held
+    const StreamCounters c = counters_of(st);
+    base.completed += c.completed, base.failures += c.failures, base.underruns += c.underruns;
+    base.missing += c.missing, base.resend_requests += c.resend_requests, base.resent += c.resent;
+  }
+
+  // Tears a session down (its counters already in `base`, or no longer wanted); `alive`: the camera still answers (stop acquisition first; against
   // a dead GigE camera that alone times out after 2.5 s, so it is skipped).
   void close_session(Session* s, bool alive) {
     if (s->camera && s->stream && alive) {
       GError* e = nullptr;
       arv_camera_stop_acquisition(s->camera, &e);
       g_clear_error(&e);
-    }
-    if (s->stream) {
-      const StreamCounters c = counters_of(s->stream);
-      std::lock_guard<std::mutex> lk(m);
-      base.completed += c.completed, base.failures += c.failures, base.underruns += c.underruns;
-      base.missing += c.missing, base.resend_requests += c.resend_requests, base.resent += c.resent;
     }
     g_clear_object(&s->stream);  // joins the stream thread, frees the pushed buffers
     if (s->camera && s->lost_handler) g_signal_handler_disconnect(arv_camera_get_device(s->camera), s->lost_handler);
@@ -333,11 +335,13 @@ struct AravisSource::Impl {
   }
 
   // Takes the current session away from the measuring thread, waits until no pop runs on it.
+  // Its counters join `base` here, so status() never goes back while it is torn down.
   Session* retire(const std::string& why) {
     std::unique_lock<std::mutex> lk(m);
     Session* s = current;
     current = nullptr;
     state = "lost: " + why;
+    if (s && s->stream) add_counters(s->stream);
     session_cv.wait(lk, [&] { return s == nullptr || s->users.load() == 0; });
     return s;
   }
@@ -367,7 +371,12 @@ struct AravisSource::Impl {
         else if (now - last_progress_us > lost_after_us)
           why = "no frame for " + std::to_string(settings.lost_after_timeouts) + " frame timeouts";
         if (why.empty()) continue;
+        const int64_t t0 = steady_us();
         close_session(retire(why), false);
+        char took[64];
+        std::snprintf(took, sizeof took, "; closed in %.2f s", double(steady_us() - t0) * 1e-6);
+        std::lock_guard<std::mutex> lk(m);
+        state += took;
       }
       // Reopen until it works or the source is destroyed.
       while (true) {
@@ -380,6 +389,7 @@ struct AravisSource::Impl {
           Session* n = open_session();
           std::lock_guard<std::mutex> lk(m);
           current = n;
+          last_readback = n->readback;
           ++reconnects;
           state = "streaming";
           last_events = ~0ull;
@@ -504,11 +514,14 @@ AravisSource::AravisSource(std::string id, AcquisitionSettings settings)
 
 AravisSource::AravisSource(std::string id, AcquisitionSettings settings, CameraOpenHook on_open)
     : impl_(std::make_unique<Impl>()) {
+  if (const auto problem = check_acquisition_settings(settings))
+    throw std::invalid_argument("aravis:" + id + ": acquisition setting '" + problem->key + "': " + problem->why);
   impl_->id = std::move(id);
   impl_->settings = std::move(settings);
   impl_->on_open = std::move(on_open);
   impl_->clock = ClockOffsetEstimator(impl_->settings.timestamp_window);
   impl_->current = impl_->open_session();
+  impl_->last_readback = impl_->current->readback;
   impl_->worker = std::thread([this] { impl_->run_worker(); });
 }
 
@@ -557,7 +570,7 @@ const AcquisitionSettings& AravisSource::settings() const { return impl_->settin
 
 CameraReadback AravisSource::readback() const {
   std::lock_guard<std::mutex> lk(impl_->m);
-  return impl_->current ? impl_->current->readback : CameraReadback{};
+  return impl_->last_readback;
 }
 
 std::optional<std::int64_t> AravisSource::clock_offset_us() const {
