@@ -14,6 +14,8 @@ LedPlate::LedPlate(int bits, int count, const Pose& truth) {
   scene.sensor.bit_depth = bits;
   // 16 bits: the full well spread over the range, as a 16-bit camera's ADC does.
   if (bits == 16) scene.sensor.gain_e_per_dn = scene.sensor.full_well_e / 60000;
+  // 12 bits: as `rrr render --bits 12` (Mono12, right-aligned in 16-bit pixels).
+  if (bits == 12) scene.sensor.gain_e_per_dn = scene.sensor.full_well_e / 4125.0;
   model = sim.model;
   model.config.detector.gain_e_per_dn = scene.sensor.gain_e_per_dn;
   const cv::Mat whole = render_frame(scene, truth, 1000);
@@ -39,7 +41,7 @@ void fill_led_plate(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFor
   // fake has checked that the buffer holds the payload before calling.
   auto* dst = static_cast<std::uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, &size)));
   const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
-  const int bpp = format == ARV_PIXEL_FORMAT_MONO_16 ? 2 : 1;
+  const int bpp = int(ARV_PIXEL_FORMAT_BIT_PER_PIXEL(format) + 7) / 8;  // Mono12: 2
   const unsigned n = plate->fills.fetch_add(1);
   const cv::Mat& f = plate->frames[n % plate->frames.size()];
   if (!dst || w <= 0 || h <= 0) return;

@@ -29,7 +29,7 @@ struct LedPlate {
   std::vector<cv::Mat> frames;  // same pose, different noise, CV_8U or CV_16U
   std::atomic<unsigned> fills{0}, mismatched{0};
   std::atomic<std::int64_t> filled_wall_us{0};  // host wall clock when the last fill finished
-  // `bits` 8 or 16; `count` frames (1 whole render, the rest re-rendered around the LEDs only:
+  // `bits` 8, 12 or 16; `count` frames (1 whole render, the rest re-rendered around the LEDs only:
   // a window's pixels equal the whole frame's, renderer.hpp).
   LedPlate(int bits, int count, const Pose& truth = kTruth);
   int width() const { return scene.camera.image_width; }

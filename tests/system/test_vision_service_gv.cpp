@@ -6,6 +6,7 @@
 // NETWORK SAFETY: runs only in a private network namespace (scripts/in_netns.sh), where lo is
 // the only interface up; the camera is opened by address, never discovered.
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -62,10 +63,28 @@ struct Bus {
   }
 };
 
+// The fake camera's GenICam description with Mono12 among its pixel formats (Aravis' fake has
+// Mono8 and Mono16 only; its fill callback and payload follow the format's bits per pixel).
+std::string genicam_with_mono12(const std::string& dir) {
+  ArvFakeCamera* fake = arv_fake_camera_new("XML");
+  size_t size = 0;
+  const char* xml = arv_fake_camera_get_genicam_xml(fake, &size);
+  std::string s(xml, size);
+  g_object_unref(fake);
+  const std::string mono16 = "<EnumEntry Name=\"Mono16\"";
+  const auto at = s.find(mono16);
+  if (at == std::string::npos) return "";
+  s.insert(at, "<EnumEntry Name=\"Mono12\" NameSpace=\"Standard\"><Value>" +
+                   std::to_string(ARV_PIXEL_FORMAT_MONO_12) + "</Value></EnumEntry>\n\t\t");
+  const std::string path = dir + "/fake-mono12.xml";
+  std::ofstream(path) << s;
+  return path;
+}
+
 // The GigE Vision camera: serving while it exists.
 struct Camera {
-  explicit Camera(rrr::vision::test::LedPlate& plate) {
-    gv = arv_gv_fake_camera_new_full("lo", "SVC01", nullptr);
+  explicit Camera(rrr::vision::test::LedPlate& plate, const std::string& genicam = "") {
+    gv = arv_gv_fake_camera_new_full("lo", "SVC01", genicam.empty() ? nullptr : genicam.c_str());
     if (gv) arv_fake_camera_set_fill_pattern(arv_gv_fake_camera_get_fake_camera(gv), rrr::vision::test::fill_led_plate, &plate);
   }
   ~Camera() {
@@ -74,6 +93,28 @@ struct Camera {
   bool running() const { return gv && arv_gv_fake_camera_is_running(gv); }
   ArvGvFakeCamera* gv = nullptr;
 };
+
+// rrr measure's CSV: rows with status ok, and the error of their mean pose, um (rows that are
+// not ok make the count differ).
+std::pair<int, double> mean_error_of_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  double x = 0, y = 0, phi = 0;
+  int n = 0;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string f[6];
+    for (auto& v : f) std::getline(ss, v, ',');
+    if (f[5] != "ok") continue;
+    x += std::stod(f[1]);
+    y += std::stod(f[2]);
+    phi += std::stod(f[3]);
+    ++n;
+  }
+  if (n == 0) return {0, NAN};
+  return {n, rrr::vision::test::LedPlate::error_um(rrr::Pose{x / n, y / n, phi / n})};
+}
 
 // Starts a program of this build with `args`; its pid.
 pid_t spawn(const std::string& bin, std::vector<std::string> args) {
@@ -230,32 +271,51 @@ TEST(VisionServiceGv, MeasureCommandTakesItsFramesFromTheCamera) {
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   };
   ASSERT_EQ(run("aravis:127.0.0.1"), 0);
-  std::ifstream in(dir + "/poses.csv");
-  std::string line;
-  std::getline(in, line);  // header
-  double x = 0, y = 0, phi = 0;
-  int n = 0;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string name, xs, ys, ps, markers, status;
-    std::getline(ss, name, ',');
-    std::getline(ss, xs, ',');
-    std::getline(ss, ys, ',');
-    std::getline(ss, ps, ',');
-    std::getline(ss, markers, ',');
-    std::getline(ss, status, ',');
-    ASSERT_EQ(status, "ok") << line;
-    x += std::stod(xs);
-    y += std::stod(ys);
-    phi += std::stod(ps);
-    ++n;
-  }
+  const auto [n, err] = mean_error_of_csv(dir + "/poses.csv");
   ASSERT_EQ(n, 12);
-  const double err = rrr::vision::test::LedPlate::error_um(rrr::Pose{x / n, y / n, phi / n});
   std::printf("rrr measure: 12 frames from the camera, error of the mean %.3f um\n", err);
   EXPECT_LT(err, rrr::vision::test::kTolUm);
   // Nobody at 127.0.0.2: an error (exit 1), not a CSV of nothing.
   EXPECT_EQ(run("aravis:127.0.0.2"), 1);
+}
+
+// A 12-bit camera (Mono12, right-aligned in 16-bit pixels) through `rrr measure`: the detector
+// takes the depth from the camera when the camera file does not say it; and a camera file that
+// says 12 bits refuses a camera set to Mono16.
+TEST(VisionServiceGv, TwelveBitCameraThroughTheCommandLine) {
+  const std::string why = network_unsafe();
+  if (!why.empty()) GTEST_FAIL() << "refusing to run a GigE Vision test: " << why << " (run under scripts/in_netns.sh)";
+  arv_disable_interface("USB3Vision");
+  arv_disable_interface("Fake");
+  rrr::vision::test::LedPlate plate(12, 4);
+  const std::string dir = std::string(RRR_TEST_DIR) + "/measure_gv12";
+  std::filesystem::create_directories(dir);
+  rrr::vision::CameraCalibration cam_file = plate.model.camera;
+  cam_file.sensor_bits = 0;  // the depth from the camera's pixel format
+  rrr::vision::save_camera_calibration(cam_file, dir + "/camera.yaml");
+  cam_file.sensor_bits = 12;
+  rrr::vision::save_camera_calibration(cam_file, dir + "/camera12.yaml");
+  rrr::vision::save_stage_calibration(plate.model.stage, dir + "/stage.yaml");
+  const std::string xml = genicam_with_mono12(dir);
+  ASSERT_FALSE(xml.empty()) << "no Mono16 entry in the fake camera's GenICam file to put Mono12 beside";
+  Camera cam(plate, xml);
+  ASSERT_TRUE(cam.running());
+  const std::string roi = "0,0," + std::to_string(plate.width()) + "," + std::to_string(plate.height());
+  auto run = [&](const std::string& camera_file, const std::string& format) {
+    const pid_t pid = spawn(RRR_BIN, {"measure", "--camera", camera_file, "--stage", dir + "/stage.yaml", "--source",
+                                      "aravis:127.0.0.1", "--pixel-format", format, "--frames", "12", "--roi", roi,
+                                      "--out", dir + "/poses.csv"});
+    int st = -1;
+    if (pid > 0) waitpid(pid, &st, 0);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  ASSERT_EQ(run(dir + "/camera.yaml", "Mono12"), 0);
+  EXPECT_EQ(plate.mismatched.load(), 0u) << "frames the fill could not match to the buffer";
+  const auto [n, err] = mean_error_of_csv(dir + "/poses.csv");
+  ASSERT_EQ(n, 12);
+  std::printf("rrr measure, Mono12: 12 frames from the camera, error of the mean %.3f um\n", err);
+  EXPECT_LT(err, rrr::vision::test::kTolUm);
+  EXPECT_EQ(run(dir + "/camera12.yaml", "Mono16"), 2);
 }
 
 }  // namespace

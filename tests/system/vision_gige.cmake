@@ -10,7 +10,8 @@ if(TARGET rrr-vision AND TARGET rrr_aravis_test_plate)
                                                                 RRR_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(rrr_test_vision_service_gv rrr-vision rrr)
   rrr_strict(rrr_test_vision_service_gv)
-  foreach(t MeasuresTheCameraAndSaysWhenItIsLostAndBack MeasureCommandTakesItsFramesFromTheCamera)
+  foreach(t MeasuresTheCameraAndSaysWhenItIsLostAndBack MeasureCommandTakesItsFramesFromTheCamera
+            TwelveBitCameraThroughTheCommandLine)
     add_test(NAME system.vision_gige.${t}
              COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_vision_service_gv>
                      --gtest_filter=VisionServiceGv.${t})
