@@ -74,6 +74,11 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_link_libraries(fuzz_firmware PRIVATE fz_controller)
   target_link_libraries(fuzz_model_yaml PRIVATE fz_common)
   target_link_libraries(fuzz_vision_calibration PRIVATE fz_vision)
+  # The camera file's acquisition map: the parser alone (no Aravis: it needs none of it).
+  target_sources(fuzz_vision_calibration PRIVATE ${RRR_ROOT}/host/vision_aravis/src/acquisition_settings.cpp)
+  target_link_libraries(fuzz_vision_calibration PRIVATE yaml-cpp)
+  target_include_directories(fuzz_vision_calibration PRIVATE ${RRR_ROOT}/host/vision_aravis/include
+                                                             ${RRR_ROOT}/host/vision/src)
   target_link_libraries(fuzz_measure_frame PRIVATE fz_vision)
 
   # The canary: proves that the ctest runner fails on a crash (its test is WILL_FAIL).

@@ -2,7 +2,8 @@
 // picks the loader, the rest is the file (written to a private temporary file, since the loaders
 // take a path). Each loader must return a calibration that holds what the loaders promise (finite
 // numbers, positive focal lengths, the documented matrix sizes) or throw std::runtime_error naming
-// the file; any other exception, crash, hang or sanitizer report is a finding. (The loaders read
+// the file; any other exception, crash, hang or sanitizer report is a finding. A camera file is
+// also read for its `acquisition:` map (host/vision_aravis), under the same rule. (The loaders read
 // with yaml-cpp: OpenCV 4.6's YAML parser hung on texts this target found; see the regress_* seeds.)
 #include <unistd.h>
 
@@ -17,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include "rrr/vision/aravis_source.hpp"
 #include "rrr/vision/camera_model.hpp"
 #include "rrr/vision/stage_calibration.hpp"
 
@@ -73,6 +75,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     finding(camera ? "load_camera_calibration threw a non-runtime_error"
                    : "load_stage_calibration threw a non-runtime_error",
             e.what());
+  }
+  if (!camera) return 0;
+  try {
+    const rrr::vision::AcquisitionSettings a = rrr::vision::load_acquisition_settings(path);
+    if (a.buffers < 2 || a.buffers > 64) finding("load_acquisition_settings accepted", "a buffer count outside [2, 64]");
+    if (a.roi && (a.roi->width_px <= 0 || a.roi->height_px <= 0 || a.roi->x_px < 0 || a.roi->y_px < 0))
+      finding("load_acquisition_settings accepted", "an empty or negative region");
+    for (const auto& v : {a.exposure_us, a.gain, a.frame_rate_hz})
+      if (v && !std::isfinite(*v)) finding("load_acquisition_settings accepted", "a number that is not finite");
+  } catch (const std::runtime_error& e) {
+    if (std::string(e.what()).find(path) == std::string::npos) finding("error does not name the file", e.what());
+  } catch (const std::exception& e) {
+    finding("load_acquisition_settings threw a non-runtime_error", e.what());
   }
   return 0;
 }
