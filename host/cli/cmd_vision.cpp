@@ -56,6 +56,19 @@ void write_image(const std::string& path, const cv::Mat& img) {
   if (!ok) throw UsageError("cannot write image " + path + " (use .png, .tif or .bmp)");
 }
 
+// --source: empty (none given) or the ID of `aravis:ID`; anything else is a usage error.
+std::optional<std::string> source_camera(const std::string& source) {
+  if (source.empty()) return std::nullopt;
+  std::optional<std::string> id;
+  try {
+    id = camera_cli::aravis_id(source);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--source: ") + e.what());
+  }
+  if (!id) throw UsageError("--source must be aravis:ID (got '" + source + "')");
+  return id;
+}
+
 // ---- render ----
 
 struct RenderArgs {
@@ -190,13 +203,7 @@ void run_measure(const MeasureArgs& a) {
     model.config.detector.fixed_threshold = true;
     model.config.detector.threshold_dn = a.threshold;
   }
-  std::optional<std::string> camera_id;
-  try {
-    if (!a.source.empty()) camera_id = camera_cli::aravis_id(a.source);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("--source: ") + e.what());
-  }
-  if (!a.source.empty() && !camera_id) throw UsageError("--source must be aravis:ID (got '" + a.source + "')");
+  const std::optional<std::string> camera_id = source_camera(a.source);
   if (int(!a.images.empty()) + int(!a.video.empty()) + int(camera_id.has_value()) != 1)
     throw UsageError("give one of IMAGES..., --video or --source aravis:ID");
   if (camera_id && a.frames < 1) throw UsageError("--source aravis:ID needs --frames N (a camera never ends)");
@@ -328,13 +335,7 @@ std::vector<cv::Mat> board_views_from_camera(const CalCameraArgs& a, const std::
 void run_calibrate_camera(const CalCameraArgs& a) {
   const auto [cols, rows] = parse_grid(a.board, "--board");
   BoardSpec spec{a.circles ? BoardSpec::Kind::circles : BoardSpec::Kind::chessboard, cols, rows, a.square_mm};
-  std::optional<std::string> camera_id;
-  try {
-    if (!a.source.empty()) camera_id = camera_cli::aravis_id(a.source);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("--source: ") + e.what());
-  }
-  if (!a.source.empty() && !camera_id) throw UsageError("--source must be aravis:ID (got '" + a.source + "')");
+  const std::optional<std::string> camera_id = source_camera(a.source);
   if (camera_id.has_value() == !a.images.empty()) throw UsageError("give IMAGES... or --source aravis:ID");
   if (a.views < 3) throw UsageError("--views must be at least 3");
   std::vector<std::string> unreadable, names = a.images;

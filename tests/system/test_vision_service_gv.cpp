@@ -145,17 +145,29 @@ std::pair<double, double> errors_um(const std::vector<std::pair<Clock::time_poin
   return {rrr::vision::test::LedPlate::error_um(rrr::Pose{x / n, y / n, phi / n}), worst};
 }
 
-TEST(VisionServiceGv, MeasuresTheCameraAndSaysWhenItIsLostAndBack) {
-  const std::string why = network_unsafe();
-  if (!why.empty()) GTEST_FAIL() << "refusing to run a GigE Vision test: " << why << " (run under scripts/in_netns.sh)";
-  arv_disable_interface("USB3Vision");
-  arv_disable_interface("Fake");
+// Every test: only in a private namespace, only the GigE Vision interface of Aravis.
+class VisionServiceGv : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string why = network_unsafe();
+    if (!why.empty()) GTEST_FAIL() << "refusing to run a GigE Vision test: " << why << " (run under scripts/in_netns.sh)";
+    arv_disable_interface("USB3Vision");
+    arv_disable_interface("Fake");
+  }
+  // The plate's true camera and stage files in dir/name (camera.yaml, stage.yaml); the folder.
+  static std::string calibration_files(const rrr::vision::test::LedPlate& plate, const std::string& name) {
+    const std::string dir = std::string(RRR_TEST_DIR) + "/" + name;
+    std::filesystem::create_directories(dir);
+    rrr::vision::save_camera_calibration(plate.model.camera, dir + "/camera.yaml");
+    rrr::vision::save_stage_calibration(plate.model.stage, dir + "/stage.yaml");
+    return dir;
+  }
+};
+
+TEST_F(VisionServiceGv, MeasuresTheCameraAndSaysWhenItIsLostAndBack) {
 
   rrr::vision::test::LedPlate plate(8, 4);
-  const std::string dir = std::string(RRR_TEST_DIR) + "/vision_service_gv";
-  std::filesystem::create_directories(dir);
-  rrr::vision::save_camera_calibration(plate.model.camera, dir + "/camera.yaml");
-  rrr::vision::save_stage_calibration(plate.model.stage, dir + "/stage.yaml");
+  const std::string dir = calibration_files(plate, "vision_service_gv");
 
   const char* url = "udpm://239.255.76.67:7667?ttl=0";
   lcm::LCM lcm(url);
@@ -249,16 +261,9 @@ TEST(VisionServiceGv, MeasuresTheCameraAndSaysWhenItIsLostAndBack) {
 
 // `rrr measure --source aravis:ADDRESS --frames 12`: the same camera through the command line,
 // the CSV's mean pose within 1 um of the truth; and a camera that is not there is an error.
-TEST(VisionServiceGv, MeasureCommandTakesItsFramesFromTheCamera) {
-  const std::string why = network_unsafe();
-  if (!why.empty()) GTEST_FAIL() << "refusing to run a GigE Vision test: " << why << " (run under scripts/in_netns.sh)";
-  arv_disable_interface("USB3Vision");
-  arv_disable_interface("Fake");
+TEST_F(VisionServiceGv, MeasureCommandTakesItsFramesFromTheCamera) {
   rrr::vision::test::LedPlate plate(8, 4);
-  const std::string dir = std::string(RRR_TEST_DIR) + "/measure_gv";
-  std::filesystem::create_directories(dir);
-  rrr::vision::save_camera_calibration(plate.model.camera, dir + "/camera.yaml");
-  rrr::vision::save_stage_calibration(plate.model.stage, dir + "/stage.yaml");
+  const std::string dir = calibration_files(plate, "measure_gv");
   Camera cam(plate);
   ASSERT_TRUE(cam.running());
   const std::string roi = "0,0," + std::to_string(plate.width()) + "," + std::to_string(plate.height());
@@ -282,20 +287,14 @@ TEST(VisionServiceGv, MeasureCommandTakesItsFramesFromTheCamera) {
 // A 12-bit camera (Mono12, right-aligned in 16-bit pixels) through `rrr measure`: the detector
 // takes the depth from the camera when the camera file does not say it; and a camera file that
 // says 12 bits refuses a camera set to Mono16.
-TEST(VisionServiceGv, TwelveBitCameraThroughTheCommandLine) {
-  const std::string why = network_unsafe();
-  if (!why.empty()) GTEST_FAIL() << "refusing to run a GigE Vision test: " << why << " (run under scripts/in_netns.sh)";
-  arv_disable_interface("USB3Vision");
-  arv_disable_interface("Fake");
+TEST_F(VisionServiceGv, TwelveBitCameraThroughTheCommandLine) {
   rrr::vision::test::LedPlate plate(12, 4);
-  const std::string dir = std::string(RRR_TEST_DIR) + "/measure_gv12";
-  std::filesystem::create_directories(dir);
+  const std::string dir = calibration_files(plate, "measure_gv12");
   rrr::vision::CameraCalibration cam_file = plate.model.camera;
   cam_file.sensor_bits = 0;  // the depth from the camera's pixel format
   rrr::vision::save_camera_calibration(cam_file, dir + "/camera.yaml");
   cam_file.sensor_bits = 12;
   rrr::vision::save_camera_calibration(cam_file, dir + "/camera12.yaml");
-  rrr::vision::save_stage_calibration(plate.model.stage, dir + "/stage.yaml");
   const std::string xml = genicam_with_mono12(dir);
   ASSERT_FALSE(xml.empty()) << "no Mono16 entry in the fake camera's GenICam file to put Mono12 beside";
   Camera cam(plate, xml);
