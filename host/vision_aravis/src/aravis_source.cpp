@@ -281,12 +281,12 @@ struct AravisSource::Impl {
       ArvDevice* dev = arv_camera_get_device(cam);
       s->lost_handler = g_signal_connect(dev, "control-lost", G_CALLBACK(&Impl::on_control_lost), s);
       CameraReadback& rb = s->readback;
-      const char* did = arv_camera_get_device_id(cam, nullptr);
-      const char* model = arv_camera_get_model_name(cam, nullptr);
-      const char* serial = arv_camera_get_device_serial_number(cam, nullptr);
-      rb.device_id = did ? did : "";
-      rb.model = model ? model : "";
-      rb.serial = serial ? serial : "";
+      // Each string points into Aravis' feature cache, which the next read may reallocate:
+      // copied at once.
+      auto text = [](const char* t) { return std::string(t ? t : ""); };
+      rb.device_id = text(arv_camera_get_device_id(cam, nullptr));
+      rb.model = text(arv_camera_get_model_name(cam, nullptr));
+      rb.serial = text(arv_camera_get_device_serial_number(cam, nullptr));
       rb.protocol = arv_camera_is_gv_device(cam) ? "GigEVision" : arv_camera_is_uv_device(cam) ? "USB3Vision" : "Fake";
       apply_settings(cam, rb);
       if (on_open) on_open(cam);
@@ -320,8 +320,9 @@ struct AravisSource::Impl {
     base.missing += c.missing, base.resend_requests += c.resend_requests, base.resent += c.resent;
   }
 
-  // Tears a session down (its counters already in `base`, or no longer wanted); `alive`: the camera still answers (stop acquisition first; against
-  // a dead GigE camera that alone times out after 2.5 s, so it is skipped).
+  // Tears a session down (its counters already in `base`, or no longer wanted). `alive`: the
+  // camera still answers, so acquisition is stopped first; against a dead GigE camera that alone
+  // times out after 2.5 s, so it is skipped.
   void close_session(Session* s, bool alive) {
     if (s->camera && s->stream && alive) {
       GError* e = nullptr;
@@ -366,9 +367,12 @@ struct AravisSource::Impl {
         const std::uint64_t events = c.completed + c.failures + c.underruns;
         const int64_t now = steady_us();
         if (events != last_events) last_events = events, last_progress_us = now;
+        // Before a session's first buffer a camera may still be starting (packet-size test,
+        // first exposure): one second more.
+        const int64_t limit_us = lost_after_us + (events == 0 ? 1'000'000 : 0);
         std::string why;
         if (s->control_lost.load()) why = "control lost";
-        else if (now - last_progress_us > lost_after_us)
+        else if (now - last_progress_us > limit_us)
           why = "no frame for " + std::to_string(settings.lost_after_timeouts) + " frame timeouts";
         if (why.empty()) continue;
         const int64_t t0 = steady_us();
@@ -427,6 +431,7 @@ struct AravisSource::Impl {
     const int64_t deadline = steady_us() + timeout_us;
     while (true) {
       Session* s = nullptr;
+      std::uint64_t generation = 0;
       {
         std::unique_lock<std::mutex> lk(m);
         if (!current && timeout_us > 0)
@@ -434,31 +439,33 @@ struct AravisSource::Impl {
                               [&] { return current != nullptr; });
         s = current;
         if (!s) return false;
-        s->users.fetch_add(1);
+        generation = s->generation;
+        s->users.fetch_add(1);  // the worker does not tear `s` down while this is > 0
       }
       const int64_t left = deadline - steady_us();
       ArvBuffer* b = timeout_us > 0 && left > 0 ? arv_stream_timeout_pop_buffer(s->stream, guint64(left))
                                                 : arv_stream_try_pop_buffer(s->stream);
-      bool still_current = false;
       {
         std::lock_guard<std::mutex> lk(m);
-        still_current = current == s;
+        const bool still_current = current == s;
         if (s->users.fetch_sub(1) == 1) session_cv.notify_all();
+        // From here on `s` may be deleted: only `generation` is used.
         if (b && !still_current) {
           g_object_unref(b);  // popped while the session was retired: it is ours to free
           return false;
         }
       }
       if (!b) return false;
-      if (arv_buffer_get_status(b) == ARV_BUFFER_STATUS_SUCCESS && wrap(b, s->generation, out)) return true;
+      if (arv_buffer_get_status(b) == ARV_BUFFER_STATUS_SUCCESS && wrap(b, generation, out)) return true;
       // Incomplete (missing packets, timed out, aborted, short): counted by the stream (or by
       // `refused`), never delivered; the buffer goes straight back.
       {
         std::lock_guard<std::mutex> lk(m);
-        if (current == s) arv_stream_push_buffer(s->stream, b);
+        if (current && current->generation == generation) arv_stream_push_buffer(current->stream, b);
         else g_object_unref(b);
       }
-      if (steady_us() >= deadline) return false;
+      // A try-pop goes on through what is waiting; a timed pop until its deadline.
+      if (timeout_us > 0 && steady_us() >= deadline) return false;
     }
   }
 

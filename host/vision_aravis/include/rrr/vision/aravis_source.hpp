@@ -38,7 +38,8 @@ struct AcquisitionSettings {
   std::int64_t frame_timeout_us = 1'000'000;  // next() waits this long for a frame
   // The camera counts as lost after this many frame timeouts in a row without any buffer
   // (complete, incomplete or an underrun) from the stream, and never before three frame periods
-  // of the frame rate it reads back; or at once on Aravis' control-lost signal.
+  // of the frame rate it reads back (one second more before a session's first buffer); or at
+  // once on Aravis' control-lost signal.
   int lost_after_timeouts = 3;
   bool packet_resend = true;                // GigE: ask for lost packets again (GVSP resend)
   std::optional<int> packet_size_bytes;     // GigE: GevSCPSPacketSize; > 1500 needs jumbo frames
