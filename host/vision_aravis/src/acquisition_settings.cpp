@@ -120,7 +120,8 @@ std::optional<SettingProblem> check_acquisition_settings(const AcquisitionSettin
   };
   if (auto p = positive("exposure_us", s.exposure_us)) return p;
   if (auto p = positive("frame_rate_hz", s.frame_rate_hz)) return p;
-  if (s.gain && !(std::isfinite(*s.gain) && *s.gain >= 0)) return bad("gain", "must be >= 0 (is " + show(*s.gain) + ")");
+  if (s.gain && !(std::isfinite(*s.gain) && *s.gain >= 0))
+    return bad("gain", "must be >= 0 (is " + show(*s.gain) + ")");
   if (s.roi) {
     const SensorRoi& r = *s.roi;
     if (r.x_px < 0 || r.y_px < 0) return bad("roi", "offsets must be >= 0");

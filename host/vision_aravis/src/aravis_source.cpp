@@ -153,7 +153,8 @@ struct AravisSource::Impl {
   }
 
   [[noreturn]] void refuse(const std::string& feature, const std::string& offers, const std::string& why) const {
-    throw CameraSettingError(id, feature, offers, "aravis:" + id + ": " + feature + ": " + why + " (camera offers " + offers + ")");
+    throw CameraSettingError(id, feature, offers,
+                             "aravis:" + id + ": " + feature + ": " + why + " (camera offers " + offers + ")");
   }
 
   void check(GError*& e, const std::string& feature, const std::string& offers) const {
@@ -230,11 +231,11 @@ struct AravisSource::Impl {
       if (e) back.reset();
       g_clear_error(&e);
     };
-    float_feature(s.exposure_us, "ExposureTime", "ExposureTime or ExposureTimeAbs", arv_camera_is_exposure_time_available,
-                  arv_camera_get_exposure_time_bounds, arv_camera_set_exposure_time, arv_camera_get_exposure_time,
-                  rb.exposure_us);
-    float_feature(s.gain, "Gain", "Gain or GainRaw", arv_camera_is_gain_available, arv_camera_get_gain_bounds, arv_camera_set_gain,
-                  arv_camera_get_gain, rb.gain);
+    float_feature(s.exposure_us, "ExposureTime", "ExposureTime or ExposureTimeAbs",
+                  arv_camera_is_exposure_time_available, arv_camera_get_exposure_time_bounds,
+                  arv_camera_set_exposure_time, arv_camera_get_exposure_time, rb.exposure_us);
+    float_feature(s.gain, "Gain", "Gain or GainRaw", arv_camera_is_gain_available, arv_camera_get_gain_bounds,
+                  arv_camera_set_gain, arv_camera_get_gain, rb.gain);
     float_feature(s.frame_rate_hz, "AcquisitionFrameRate", "AcquisitionFrameRate", arv_camera_is_frame_rate_available,
                   arv_camera_get_frame_rate_bounds, arv_camera_set_frame_rate, arv_camera_get_frame_rate,
                   rb.frame_rate_hz);
@@ -304,7 +305,8 @@ struct AravisSource::Impl {
         if (settings.frame_retention_us)
           g_object_set(s->stream, "frame-retention", guint(*settings.frame_retention_us), nullptr);
       }
-      for (int i = 0; i < settings.buffers; ++i) arv_stream_push_buffer(s->stream, arv_buffer_new_allocate(rb.payload_bytes));
+      for (int i = 0; i < settings.buffers; ++i)
+        arv_stream_push_buffer(s->stream, arv_buffer_new_allocate(rb.payload_bytes));
       arv_camera_start_acquisition(cam, &e);
       if (e) throw std::runtime_error("aravis:" + id + ": cannot start acquisition: " + take_message(e));
     } catch (...) {
@@ -547,7 +549,9 @@ AravisSource::~AravisSource() {
   }
 }
 
-bool AravisSource::next(Frame& out) { return impl_->take(out, std::max<std::int64_t>(1, impl_->settings.frame_timeout_us)); }
+bool AravisSource::next(Frame& out) {
+  return impl_->take(out, std::max<std::int64_t>(1, impl_->settings.frame_timeout_us));
+}
 
 bool AravisSource::next_before(std::int64_t, Frame& out) { return impl_->take(out, 0); }
 

@@ -62,8 +62,8 @@ std::optional<SettingProblem> check_acquisition_settings(const AcquisitionSettin
 // Reads the optional `acquisition:` map of a camera calibration file (OpenCV YAML): keys
 // pixel_format, exposure_us, gain, frame_rate_hz, roi ([x, y, w, h]), buffers, frame_timeout_ms,
 // lost_after_timeouts, packet_resend (0/1, true/false, on/off), packet_size_bytes,
-// socket_buffer_bytes, frame_retention_us, timestamp_window. No map: the defaults. Refuses an unknown key or a bad value with
-// "<file>: field 'acquisition.<key>': <why>" (std::runtime_error).
+// socket_buffer_bytes, frame_retention_us, timestamp_window. No map: the defaults. Refuses an
+// unknown key or a bad value with "<file>: field 'acquisition.<key>': <why>" (std::runtime_error).
 AcquisitionSettings load_acquisition_settings(const std::string& camera_file);
 
 // One command-line value "key=value" (the same keys and checks as the file; roi as x,y,w,h)
