@@ -20,9 +20,9 @@ gtest_discover_tests(rrr_test_aravis_alloc TEST_PREFIX aravis. DISCOVERY_TIMEOUT
 # ArvGvFakeCamera on lo, inside the private namespace scripts/in_netns.sh makes (the tests also
 # refuse to run anywhere else). One ctest entry per test, each its own namespace.
 add_executable(rrr_test_aravis_gv test_aravis_gv.cpp)
-target_link_libraries(rrr_test_aravis_gv PRIVATE rrr::vision_aravis rrr_aravis_test_plate GTest::gtest_main)
+target_link_libraries(rrr_test_aravis_gv PRIVATE rrr::vision_aravis rrr_aravis_test_plate rrr_test_alloc_counter GTest::gtest_main)
 rrr_strict(rrr_test_aravis_gv)
-foreach(t Mono8PoseWithinOneMicrometreOverGvsp Mono16PoseWithinOneMicrometreOverGvsp
+foreach(t Mono8PoseWithinOneMicrometreOverGvsp Mono16PoseWithinOneMicrometreOverGvsp NoAllocationPerFrameOverGvsp
           OnePercentPacketLossNeverGivesAWrongPose TenPercentPacketLossNeverGivesAWrongPose
           CameraStoppedAndStartedAgainIsReopened ControlLostIsSeenWithoutTheWatchdog)
   add_test(NAME aravis_gv.${t}

@@ -14,6 +14,7 @@
 #include <arv.h>
 #include <gtest/gtest.h>
 
+#include "alloc_counter.hpp"
 #include "led_plate.hpp"
 #include "netns_guard.hpp"
 #include "rrr/vision/aravis_source.hpp"
@@ -163,6 +164,24 @@ TEST_F(GvFake, Mono16PoseWithinOneMicrometreOverGvsp) {
   AravisSource src(camera, settings("Mono16", 10));
   const Run r = measure_for(src, 10, 12, 16);
   expect_pose(*this, "Mono16", 16, r, src);
+}
+
+// The GigE stream's path allocates nothing per frame in the calling thread either (the
+// in-process case is test_aravis_alloc.cpp).
+TEST_F(GvFake, NoAllocationPerFrameOverGvsp) {
+  AravisSource src(camera, settings("Mono8", 50));
+  Frame f;
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(src.next(f)) << "warm-up frame " << k;
+  int got = 0;
+  const auto a = rrr::test::allocations_in(
+      [&] {
+        for (int k = 0; k < 20; ++k) got += src.next(f) ? 1 : 0;
+      },
+      rrr::test::Threads::calling);
+  std::printf("%d frames over GVSP: %ld operator new, %ld C allocations in the calling thread\n", got, a.cxx, a.c);
+  EXPECT_GE(got, 18);
+  EXPECT_EQ(a.cxx, 0);
+  EXPECT_EQ(a.c, 0);
 }
 
 // Lost GVSP packets: a frame with a hole is resent (not by this fake, which ignores resend
