@@ -19,8 +19,10 @@ url='udpm://239.255.76.67:7667?ttl=1'
 ctl_if=rrr-ctl0 stg_if=rrr-stg0
 ctl_ip=10.231.0.1/30 stg_ip=10.231.0.2/30
 work=$(mktemp -d)
-holders=() pids=()
+pids=()
 fail() { echo "FAIL: $*"; exit 1; }
+# shellcheck source=../../scripts/netns_pair.sh
+source "$(dirname "$0")/../../scripts/netns_pair.sh"
 # Everything started here dies with this script: each process is started with a parent-death
 # signal (setpriv --pdeathsig), so even a killed test leaves no namespace held open; on an
 # ordinary exit the trap stops the processes, then the holders (their namespaces and the veth
@@ -28,51 +30,17 @@ fail() { echo "FAIL: $*"; exit 1; }
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
   for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  for p in "${holders[@]}"; do kill "$p" 2>/dev/null || true; done
+  netns_pair_cleanup
   wait 2>/dev/null || true
-  ip link del "$ctl_if" 2>/dev/null || true  # only if it never left this namespace
   rm -rf "$work"
 }
 trap cleanup EXIT
 t_start=$(date +%s.%N)
 
-outer=$(readlink /proc/self/ns/net)
-parent=$(readlink "/proc/$PPID/ns/net" || true)
-[ -n "$parent" ] && [ "$outer" != "$parent" ] || fail "not inside a private network namespace (run under scripts/in_netns.sh)"
-
-# The two hosts: a namespace each, held by a sleeping process.
-unshare -n setpriv --pdeathsig KILL sleep infinity & holders+=($!); ctl=$!
-unshare -n setpriv --pdeathsig KILL sleep infinity & holders+=($!); stg=$!
-for p in "$ctl" "$stg"; do
-  for _ in $(seq 50); do [ "$(readlink "/proc/$p/ns/net")" != "$outer" ] && break; sleep 0.02; done
-done
-in_ctl() { nsenter -t "$ctl" -n "$@"; }
-in_stg() { nsenter -t "$stg" -n "$@"; }
-
-ip link add "$ctl_if" type veth peer name "$stg_if"
-ip link set "$ctl_if" netns "$ctl"
-ip link set "$stg_if" netns "$stg"
-in_ctl ip link set lo up
-in_stg ip link set lo up
-in_ctl ip addr add "$ctl_ip" dev "$ctl_if"
-in_stg ip addr add "$stg_ip" dev "$stg_if"
-in_ctl ip link set "$ctl_if" up
-in_stg ip link set "$stg_if" up
-in_ctl ip route add 224.0.0.0/4 dev "$ctl_if"
-in_stg ip route add 224.0.0.0/4 dev "$stg_if"
-
-# Nothing can leave: the outer namespace has only lo; each inner one lo and its veth end, and
-# routes to the link and to multicast on it, no default route.
-links() { ip -o link show | awk -F': ' '{ sub(/@.*/, "", $2); print $2 }' | sort | tr '\n' ' '; }
-[ "$(links)" = "lo " ] || fail "outer namespace holds more than lo: $(links)"
-[ "$(in_ctl bash -c "$(declare -f links); links")" = "lo $ctl_if " ] || fail "ctl namespace: $(in_ctl ip -o link)"
-[ "$(in_stg bash -c "$(declare -f links); links")" = "lo $stg_if " ] || fail "stg namespace: $(in_stg ip -o link)"
-for n in ctl stg; do
-  ns_id=$(readlink "/proc/${!n}/ns/net")
-  [ "$ns_id" != "$outer" ] && [ "$ns_id" != "$parent" ] || fail "$n is not a namespace of its own"
-  routes=$("in_$n" ip -4 route show | awk '{print $1}' | sort | tr '\n' ' ')
-  [ "$routes" = "10.231.0.0/30 224.0.0.0/4 " ] || fail "$n routes: $("in_$n" ip -4 route show)"
-done
+# The two hosts, and the checks that nothing can leave: the outer namespace has only lo; each
+# inner one lo and its veth end, and routes to the link and to multicast on it, no default route
+# (scripts/netns_pair.sh).
+netns_pair ctl "$ctl_if" "$ctl_ip" stg "$stg_if" "$stg_ip" 1500 1
 echo "namespaces: outer $outer (only lo), ctl $(readlink "/proc/$ctl/ns/net") ($ctl_if $ctl_ip)," \
      "stg $(readlink "/proc/$stg/ns/net") ($stg_if $stg_ip); LCM $url"
 
