@@ -38,7 +38,8 @@ struct AcquisitionSettings {
   std::int64_t frame_timeout_us = 1'000'000;  // next() waits this long for a frame
   // The camera counts as lost after this many frame timeouts in a row without any buffer
   // (complete, incomplete or an underrun) from the stream, and never before three frame periods
-  // of the frame rate it reads back; or at once on Aravis' control-lost signal.
+  // of the frame rate it reads back (one second more before a session's first buffer); or at
+  // once on Aravis' control-lost signal.
   int lost_after_timeouts = 3;
   bool packet_resend = true;                // GigE: ask for lost packets again (GVSP resend)
   std::optional<int> packet_size_bytes;     // GigE: GevSCPSPacketSize; > 1500 needs jumbo frames
@@ -61,8 +62,8 @@ std::optional<SettingProblem> check_acquisition_settings(const AcquisitionSettin
 // Reads the optional `acquisition:` map of a camera calibration file (OpenCV YAML): keys
 // pixel_format, exposure_us, gain, frame_rate_hz, roi ([x, y, w, h]), buffers, frame_timeout_ms,
 // lost_after_timeouts, packet_resend (0/1, true/false, on/off), packet_size_bytes,
-// socket_buffer_bytes, frame_retention_us, timestamp_window. No map: the defaults. Refuses an unknown key or a bad value with
-// "<file>: field 'acquisition.<key>': <why>" (std::runtime_error).
+// socket_buffer_bytes, frame_retention_us, timestamp_window. No map: the defaults. Refuses an
+// unknown key or a bad value with "<file>: field 'acquisition.<key>': <why>" (std::runtime_error).
 AcquisitionSettings load_acquisition_settings(const std::string& camera_file);
 
 // One command-line value "key=value" (the same keys and checks as the file; roi as x,y,w,h)
