@@ -4,11 +4,12 @@
 // pre-rendered LED-plate frame (memcpy), so rendering does not count. Reported per frame:
 //   arrival_to_pose: from the buffer's stamp (the fake stamps the host's real-time clock when
 //                    it starts filling; a GigE stream stamps the leader's receipt) to the
-//                    message built, median and p99, us
+//                    message published (LCM, memq://, as the service publishes it), median and
+//                    p99, us
 //   filled_to_pose:  from the end of the fake's fill (its memcpy done, the buffer about to be
-//                    handed to the stream) to the message built: Aravis' hand-over, the pop and
-//                    the measurement, median and p99, us
-//   pop_to_pose:     from next() returning (the pop) to the message built, median and p99, us
+//                    handed to the stream) to the message published: Aravis' hand-over, the pop
+//                    and the measurement, median and p99, us
+//   pop_to_pose:     from next() returning (the pop) to the message published, median and p99, us
 //   cpu_process / cpu_thread: CPU time per frame of the whole process (Aravis' threads and the
 //                    fill's memcpy included) and of the calling thread alone, us
 // Run with  rrr_bench_aravis --benchmark_counters_tabular=true
@@ -21,6 +22,7 @@
 
 #include <arv.h>
 #include <benchmark/benchmark.h>
+#include <lcm/lcm-cpp.hpp>
 
 #include "led_plate.hpp"
 #include "rrr/runtime/realtime.hpp"
@@ -28,6 +30,12 @@
 #include "rrr/vision_service/vision_node.hpp"
 
 namespace {
+
+// Where the poses go, as the service publishes them (in-process: no network).
+lcm::LCM& bus() {
+  static lcm::LCM lcm("memq://");
+  return lcm;
+}
 
 using namespace rrr::vision;
 
@@ -85,7 +93,7 @@ void BM_AravisArrivalToPose(benchmark::State& state) {
     const Measurement m = measure_frame(f.image, p.model, ms, true);
     const std::int64_t now_us = rrr::runtime::wall_clock_us();
     const auto msg = rrr::vision_service::to_message(m, *f.capture_wall_us, ++seq, now_us - *f.capture_wall_us);
-    benchmark::DoNotOptimize(msg);
+    bus().publish(rrr::channels::kPose, &msg);
     const double t_done = steady_us();
     if (m.status != MeasureStatus::ok) state.SkipWithError("measurement failed");
     const std::int64_t done_us = rrr::runtime::wall_clock_us();
@@ -152,7 +160,7 @@ void BM_MeasureAlone(benchmark::State& state) {
     const Measurement m = measure_frame(p.frames[k++ % p.frames.size()], p.model, ms, true);
     const std::int64_t now_us = rrr::runtime::wall_clock_us();
     const auto msg = rrr::vision_service::to_message(m, now_us, ++seq, 0);
-    benchmark::DoNotOptimize(msg);
+    bus().publish(rrr::channels::kPose, &msg);
     t.push_back(steady_us() - t0);
     if (m.status != MeasureStatus::ok) state.SkipWithError("measurement failed");
   }
