@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -28,6 +29,8 @@
 #include "led_plate.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr/vision/camera_model.hpp"
+#include "rrr/vision/pose.hpp"
+#include "rrr/vision/renderer.hpp"
 #include "rrr/vision/stage_calibration.hpp"
 #include "rrr_msgs/pose_measurement_t.hpp"
 #include "rrr_msgs/vision_status_t.hpp"
@@ -81,10 +84,11 @@ std::string genicam_with_mono12(const std::string& dir) {
   return path;
 }
 
-// The GigE Vision camera: serving while it exists.
+// The GigE Vision camera: serving while it exists, on `lo` (127.0.0.1) or at another address.
 struct Camera {
-  explicit Camera(rrr::vision::test::LedPlate& plate, const std::string& genicam = "") {
-    gv = arv_gv_fake_camera_new_full("lo", "SVC01", genicam.empty() ? nullptr : genicam.c_str());
+  explicit Camera(rrr::vision::test::LedPlate& plate, const std::string& genicam = "",
+                  const char* where = "lo", const char* serial = "SVC01") {
+    gv = arv_gv_fake_camera_new_full(where, serial, genicam.empty() ? nullptr : genicam.c_str());
     if (gv) arv_fake_camera_set_fill_pattern(arv_gv_fake_camera_get_fake_camera(gv), rrr::vision::test::fill_led_plate, &plate);
   }
   ~Camera() {
@@ -315,6 +319,82 @@ TEST_F(VisionServiceGv, TwelveBitCameraThroughTheCommandLine) {
   std::printf("rrr measure, Mono12: 12 frames from the camera, error of the mean %.3f um\n", err);
   EXPECT_LT(err, rrr::vision::test::kTolUm);
   EXPECT_EQ(run(dir + "/camera12.yaml", "Mono16"), 2);
+}
+
+// `rrr calibrate stage` with its reference plate and home frames taken from cameras: one
+// camera shows the dot plate, a second (at 127.0.0.2, an address the test adds to this
+// namespace's lo) the platform at home. The stage file it writes measures the LED plate at
+// another pose within 1 um of the truth.
+TEST_F(VisionServiceGv, CalibrateStageTakesItsFramesFromCameras) {
+  ASSERT_EQ(std::system("ip addr add 127.0.0.2/8 dev lo 2>/dev/null || ip addr show dev lo | grep -q 127.0.0.2"), 0);
+  rrr::vision::test::LedPlate home(8, 4, rrr::Pose{0, 0, 0});
+  rrr::vision::test::LedPlate dots(8, 1, rrr::Pose{0, 0, 0});
+  dots.frames.clear();
+  for (std::uint64_t k = 0; k < 3; ++k)
+    dots.frames.push_back(rrr::vision::render_dot_plate(dots.scene, rrr::vision::DotPlate{}, 500 + k));
+  const std::string dir = calibration_files(home, "calibrate_stage_gv");
+  Camera plate_camera(dots, "", "lo", "PLATE");
+  Camera home_camera(home, "", "127.0.0.2", "HOME");
+  ASSERT_TRUE(plate_camera.running());
+  ASSERT_TRUE(home_camera.running()) << "no fake camera at 127.0.0.2";
+  const std::string roi = "0,0," + std::to_string(home.width()) + "," + std::to_string(home.height());
+  const pid_t pid = spawn(RRR_BIN, {"calibrate", "stage", "--camera", dir + "/camera.yaml", "--plate",
+                                    "aravis:127.0.0.1", "--home", "aravis:127.0.0.2", "--frames", "12", "--roi", roi,
+                                    "--no-refine-distortion", "--out", dir + "/stage-from-cameras.yaml"});
+  int st = -1;
+  ASSERT_GT(pid, 0);
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "rrr calibrate stage failed";
+  EXPECT_EQ(dots.mismatched.load() + home.mismatched.load(), 0u);
+
+  rrr::vision::VisionModel model = home.model;
+  model.stage = rrr::vision::load_stage_calibration(dir + "/stage-from-cameras.yaml");
+  EXPECT_EQ(model.stage.layout_frames, 12);
+  rrr::vision::test::LedPlate at(8, 12);  // at kTruth, 12 noise draws
+  rrr::vision::MeasureState state;
+  double x = 0, y = 0, phi = 0;
+  for (const cv::Mat& f : at.frames) {
+    const rrr::vision::Measurement m = rrr::vision::measure_frame(f, model, state, false);
+    ASSERT_EQ(m.status, rrr::vision::MeasureStatus::ok) << m.reason;
+    x += m.X_stage_platform.x_mm;
+    y += m.X_stage_platform.y_mm;
+    phi += m.X_stage_platform.phi_rad;
+  }
+  const double n = double(at.frames.size());
+  const double err = rrr::vision::test::LedPlate::error_um(rrr::Pose{x / n, y / n, phi / n});
+  std::printf("calibrate stage from two cameras: the LED plate at (%.3f, %.3f) mm measured %.3f um from the truth\n",
+              rrr::vision::test::kTruth.x_mm, rrr::vision::test::kTruth.y_mm, err);
+  EXPECT_LT(err, rrr::vision::test::kTolUm);
+}
+
+// `rrr calibrate camera --source aravis:ADDRESS --views 15`: Zhang's method on board views taken
+// from the camera (one frame each; the fake shows 15 views of a chessboard in turn), each kept
+// as a PNG; the focal lengths within 0.5 % and the principal point within 2 px of the truth.
+TEST_F(VisionServiceGv, CalibrateCameraTakesItsBoardViewsFromTheCamera) {
+  rrr::vision::test::LedPlate board(8, 1, rrr::Pose{0, 0, 0});
+  board.frames.clear();
+  std::uint64_t seed = 100;
+  for (const auto& v : rrr::vision::chessboard_views(board.scene, 9, 6, 25.0, 15))
+    board.frames.push_back(rrr::vision::render_chessboard(board.scene, 9, 6, 25.0, v, seed++));
+  const std::string dir = calibration_files(board, "calibrate_camera_gv");
+  Camera cam(board);
+  ASSERT_TRUE(cam.running());
+  const std::string roi = "0,0," + std::to_string(board.width()) + "," + std::to_string(board.height());
+  const pid_t pid = spawn(RRR_BIN, {"calibrate", "camera", "--source", "aravis:127.0.0.1", "--views", "15", "--roi",
+                                    roi, "--board", "9x6", "--square-mm", "25", "--out", dir + "/zhang.yaml"});
+  int st = -1;
+  ASSERT_GT(pid, 0);
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "rrr calibrate camera failed";
+  EXPECT_TRUE(std::filesystem::exists(dir + "/zhang-view15.png"));
+  const rrr::vision::CameraCalibration e = rrr::vision::load_camera_calibration(dir + "/zhang.yaml");
+  const rrr::vision::CameraCalibration& t = board.scene.camera;
+  std::printf("calibrate camera from the camera: fx %+.3f %%, fy %+.3f %%, cx %+.2f px, cy %+.2f px\n",
+              100 * (e.fx_px / t.fx_px - 1), 100 * (e.fy_px / t.fy_px - 1), e.cx_px - t.cx_px, e.cy_px - t.cy_px);
+  EXPECT_LT(std::abs(e.fx_px / t.fx_px - 1), 0.005);
+  EXPECT_LT(std::abs(e.fy_px / t.fy_px - 1), 0.005);
+  EXPECT_LT(std::abs(e.cx_px - t.cx_px), 2.0);
+  EXPECT_LT(std::abs(e.cy_px - t.cy_px), 2.0);
 }
 
 }  // namespace

@@ -11,7 +11,8 @@ if(TARGET rrr-vision AND TARGET rrr_aravis_test_plate)
   add_dependencies(rrr_test_vision_service_gv rrr-vision rrr)
   rrr_strict(rrr_test_vision_service_gv)
   foreach(t MeasuresTheCameraAndSaysWhenItIsLostAndBack MeasureCommandTakesItsFramesFromTheCamera
-            TwelveBitCameraThroughTheCommandLine)
+            TwelveBitCameraThroughTheCommandLine CalibrateStageTakesItsFramesFromCameras
+            CalibrateCameraTakesItsBoardViewsFromTheCamera)
     add_test(NAME system.vision_gige.${t}
              COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_vision_service_gv>
                      --gtest_filter=VisionServiceGv.${t})
