@@ -237,12 +237,12 @@ class Recorder {
     for (int i = 0; i < 3; ++i) {
       if (readings == 0) first_counts[i] = m->theta_counts[i];
       // Differences from the first reading, wrapped to half a turn: a mean across +-pi.
-      int64_t d = static_cast<int64_t>(m->theta_counts[i]) - first_counts[i];
-      d = ((d + (1 << 23)) % (1 << 24) + (1 << 24)) % (1 << 24) - (1 << 23);
-      sum_dcounts[i] += d;
+      sum_dcounts[i] += wrapped_counts(static_cast<int64_t>(m->theta_counts[i]) - first_counts[i]);
     }
     ++readings;
   }
+  // A difference of two 24-bit encoder counts wrapped to half a turn, [-2^23, 2^23).
+  static int64_t wrapped_counts(int64_t d) { return ((d + (1 << 23)) % (1 << 24) + (1 << 24)) % (1 << 24) - (1 << 23); }
   // Which way each drive last moved, from every reading, windows or not: a drive that moves
   // kDirectionCounts past the point where it last turned (or started) has turned. Below that
   // (an encoder's dither at rest, a reversal too small to cross a drive's play) it has not.
@@ -250,8 +250,7 @@ class Recorder {
   void track_direction(const int32_t (&counts)[3]) {
     for (int i = 0; i < 3; ++i) {
       if (!tracking_) turn_counts_[i] = counts[i];
-      int64_t d = static_cast<int64_t>(counts[i]) - turn_counts_[i];
-      d = ((d + (1 << 23)) % (1 << 24) + (1 << 24)) % (1 << 24) - (1 << 23);
+      const int64_t d = wrapped_counts(static_cast<int64_t>(counts[i]) - turn_counts_[i]);
       if (d >= kDirectionCounts || d <= -kDirectionCounts) {
         direction_[i] = d > 0 ? 1 : -1;
         turn_counts_[i] = counts[i];

@@ -30,21 +30,28 @@ inline StageModel perturbed(const StageModel& base, unsigned seed, double sigma_
   return m;
 }
 
-// The true stage at each pose: its IK gives the encoder angles (rounded to 24-bit counts), the
-// vision reports the pose with Gaussian noise.
-inline std::vector<Observation> measure(const StageModel& truth, const std::vector<Pose>& poses,
-                                        unsigned seed, double sigma_xy_mm = 1e-3,
-                                        double sigma_phi_rad = 1e-5) {
+// What the stage's sensors make of exact observations: the encoder angles rounded to 24-bit
+// counts, the vision's pose with Gaussian noise (seeded).
+inline void add_counts_and_noise(std::vector<Observation>& obs, unsigned seed, double sigma_xy_mm,
+                                 double sigma_phi_rad) {
   std::mt19937_64 rng(seed * 7919u + 17u);
   std::normal_distribution<double> n01(0.0, 1.0);
   constexpr double kCountRad = 2.0 * 3.14159265358979323846 / 16777216.0;
-  std::vector<Observation> obs = ideal_observations(truth, poses);
   for (Observation& o : obs) {
     for (double& th : o.theta_joint_rad) th = std::round(th / kCountRad) * kCountRad;
     o.pose_stage.x_mm += n01(rng) * sigma_xy_mm;
     o.pose_stage.y_mm += n01(rng) * sigma_xy_mm;
     o.pose_stage.phi_rad += n01(rng) * sigma_phi_rad;
   }
+}
+
+// The true stage at each pose: its IK gives the encoder angles (rounded to 24-bit counts), the
+// vision reports the pose with Gaussian noise.
+inline std::vector<Observation> measure(const StageModel& truth, const std::vector<Pose>& poses,
+                                        unsigned seed, double sigma_xy_mm = 1e-3,
+                                        double sigma_phi_rad = 1e-5) {
+  std::vector<Observation> obs = ideal_observations(truth, poses);
+  add_counts_and_noise(obs, seed, sigma_xy_mm, sigma_phi_rad);
   return obs;
 }
 
@@ -64,15 +71,7 @@ inline std::vector<Observation> measure_with_play(const StageModel& truth, const
       obs[n].theta_joint_rad[i] += 0.5 * a * play_rad;
     }
   }
-  std::mt19937_64 noise(seed * 7919u + 17u);
-  std::normal_distribution<double> n01(0.0, 1.0);
-  constexpr double kCountRad = 2.0 * 3.14159265358979323846 / 16777216.0;
-  for (Observation& o : obs) {
-    for (double& th : o.theta_joint_rad) th = std::round(th / kCountRad) * kCountRad;
-    o.pose_stage.x_mm += n01(noise) * 1e-3;
-    o.pose_stage.y_mm += n01(noise) * 1e-3;
-    o.pose_stage.phi_rad += n01(noise) * 1e-5;
-  }
+  add_counts_and_noise(obs, seed, 1e-3, 1e-5);
   return obs;
 }
 
