@@ -1,7 +1,11 @@
 # Two "hosts" for a test: two network namespaces joined by a veth pair, made inside the private
 # namespace of scripts/in_netns.sh, at addresses that exist only there. Sourced (not run) by the
 # tests that need two stacks (tests/system/test_two_hosts.sh, tests/aravis/test_gv_veth.sh),
-# after `set -euo pipefail` and a `fail` function that exits.
+# after `set -euo pipefail`.
+#
+# Sourcing it also gives what every such test starts with: $work (a temporary folder), ${pids[@]}
+# (the test appends the pid of each process it starts in the namespaces), `fail` (says why,
+# exits 1), and an exit trap that stops those processes, removes the pair, then the folder.
 #
 #   netns_pair A IF_A CIDR_A B IF_B CIDR_B [MTU] [MULTICAST]
 #
@@ -10,11 +14,22 @@
 # with MTU (default 1500) and, MULTICAST=1, a route to 224.0.0.0/4 on each end. Then it checks
 # that nothing can leave: this (outer) namespace is neither the parent's nor holds anything but lo;
 # each inner one is its own, holds lo and its veth end only, and routes only to the link (and
-# multicast on it). Sets $outer and $parent (namespace ids) and ${holders[@]}. Call
-# netns_pair_cleanup from the test's exit trap, after stopping what it started in them; start
-# each such process with `setpriv --pdeathsig` so that none outlives the test.
+# multicast on it). Sets $outer and $parent (namespace ids) and ${holders[@]}. Start each
+# process in them with `setpriv --pdeathsig` so that none outlives the test, even a killed one.
 
 holders=()
+work=$(mktemp -d)
+pids=()
+fail() { echo "FAIL: $*"; exit 1; }
+netns_pair_exit() {
+  local p
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  netns_pair_cleanup
+  wait 2>/dev/null || true
+  rm -rf "$work"
+}
+trap netns_pair_exit EXIT
 
 netns_links() { ip -o link show | awk -F': ' '{ sub(/@.*/, "", $2); print $2 }' | sort | tr '\n' ' '; }
 

@@ -9,18 +9,9 @@ set -euo pipefail
 server=$1 test=$2
 host_if=rrr-ahost0 cam_if=rrr-acam0
 host_ip=10.233.0.1/30 cam_ip=10.233.0.2/30 cam_addr=10.233.0.2
-work=$(mktemp -d)
-pids=()
-fail() { echo "FAIL: $*"; exit 1; }
+# $work, ${pids[@]}, fail and the exit trap come with it.
 # shellcheck source=../../scripts/netns_pair.sh
 source "$(dirname "$0")/../../scripts/netns_pair.sh"
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  netns_pair_cleanup
-  rm -rf "$work"
-}
-trap cleanup EXIT
 # "host" and "cam", 9000-byte jumbo frames as on a camera's own NIC; every isolation check is
 # netns_pair's.
 netns_pair host "$host_if" "$host_ip" cam "$cam_if" "$cam_ip" 9000

@@ -18,23 +18,12 @@ bin=$1 rrr=$2 recorder=$3
 url='udpm://239.255.76.67:7667?ttl=1'
 ctl_if=rrr-ctl0 stg_if=rrr-stg0
 ctl_ip=10.231.0.1/30 stg_ip=10.231.0.2/30
-work=$(mktemp -d)
-pids=()
-fail() { echo "FAIL: $*"; exit 1; }
-# shellcheck source=../../scripts/netns_pair.sh
-source "$(dirname "$0")/../../scripts/netns_pair.sh"
 # Everything started here dies with this script: each process is started with a parent-death
 # signal (setpriv --pdeathsig), so even a killed test leaves no namespace held open; on an
-# ordinary exit the trap stops the processes, then the holders (their namespaces and the veth
-# pair go with them).
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  netns_pair_cleanup
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
+# ordinary exit netns_pair's trap stops the processes (${pids[@]}), then the holders (their
+# namespaces and the veth pair go with them). $work and fail come with it too.
+# shellcheck source=../../scripts/netns_pair.sh
+source "$(dirname "$0")/../../scripts/netns_pair.sh"
 t_start=$(date +%s.%N)
 
 # The two hosts, and the checks that nothing can leave: the outer namespace has only lo; each
