@@ -91,23 +91,23 @@ int detector_bits(const vision::CameraCalibration& cam, const vision::AravisSour
   return cam.sensor_bits > 0 ? cam.sensor_bits : src.readback().sensor_bits;
 }
 
+void next_whole_frame(vision::AravisSource& src, vision::Frame& f, const std::string& what) {
+  for (int misses = 1; !src.next(f); ++misses) {
+    if (misses >= src.settings().lost_after_timeouts) {
+      const auto st = src.status();
+      throw std::runtime_error("camera " + src.id() + " gave no frame for " + std::to_string(misses) +
+                               " timeouts in a row while taking " + what + " (" +
+                               (st ? st->state : std::string("no status")) + ")");
+    }
+  }
+}
+
 std::vector<cv::Mat> take_frames(vision::AravisSource& src, int n, const std::string& what, std::ostream& log) {
   std::vector<cv::Mat> out;
   out.reserve(static_cast<size_t>(n));
-  int misses = 0;
   vision::Frame f;
   while (static_cast<int>(out.size()) < n) {
-    if (!src.next(f)) {
-      if (++misses >= src.settings().lost_after_timeouts) {
-        const auto st = src.status();
-        throw std::runtime_error("camera " + src.id() + " gave no frame for " + std::to_string(misses) +
-                                 " timeouts in a row while taking " + what + " (" +
-                                 (st ? st->state : std::string("no status")) + "); took " +
-                                 std::to_string(out.size()) + " of " + std::to_string(n));
-      }
-      continue;
-    }
-    misses = 0;
+    next_whole_frame(src, f, what + " " + std::to_string(out.size() + 1) + " of " + std::to_string(n));
     out.push_back(f.image.clone());
     log << "taking " << what << " " << out.size() << "/" << n << (static_cast<int>(out.size()) == n ? "\n" : "\r");
   }

@@ -47,9 +47,12 @@ std::unique_ptr<vision::AravisSource> open_camera(const std::string& id, const v
 // (12 for Mono12, right-aligned in 16 bits).
 int detector_bits(const vision::CameraCalibration& cam, const vision::AravisSource& src);
 
+// The camera's next whole frame into f; std::runtime_error (naming `what` and the camera's
+// state) if none comes for lost_after_timeouts frame timeouts in a row.
+void next_whole_frame(vision::AravisSource& src, vision::Frame& f, const std::string& what);
+
 // n whole frames from a camera, copied out of its buffers (a calibration keeps them), with
-// progress on `log`. std::runtime_error if the camera gives none for lost_after_timeouts
-// frame timeouts in a row.
+// progress on `log`. std::runtime_error as next_whole_frame's.
 std::vector<cv::Mat> take_frames(vision::AravisSource& src, int n, const std::string& what, std::ostream& log);
 
 }  // namespace rrr::camera_cli

@@ -212,11 +212,13 @@ void run_measure(const MeasureArgs& a) {
   csv << "image,x_mm,y_mm,phi_rad,markers,status,u1_px,v1_px,u2_px,v2_px,u3_px,v3_px\n";
   MeasureState state;
   std::unique_ptr<FrameSource> src;
+  AravisSource* camera = nullptr;  // src, when it is a camera
   if (camera_id) {
     try {
       auto cam = camera_cli::open_camera(*camera_id, camera_cli::acquisition_settings(a.camera, a.camera_options),
                                          model.camera, std::cerr);
       model.config.detector.sensor_bits = camera_cli::detector_bits(model.camera, *cam);
+      camera = cam.get();
       src = std::move(cam);
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
@@ -231,19 +233,12 @@ void run_measure(const MeasureArgs& a) {
   Frame f;
   long n = 0, ok = 0;
   const long total = !a.images.empty() ? long(a.images.size()) : a.frames;
-  int misses = 0;  // a camera's frame timeouts in a row
   while (a.frames < 0 || n < a.frames) {
-    if (!src->next(f)) {
-      if (!camera_id) break;
-      if (++misses >= 3) {
-        const auto st = src->status();
-        throw std::runtime_error("camera " + *camera_id + " gave no frame for 3 timeouts in a row (" +
-                                 (st ? st->state : std::string("no status")) + ") after " + std::to_string(n) +
-                                 " frames");
-      }
-      continue;
+    if (camera) {
+      camera_cli::next_whole_frame(*camera, f, "frame " + std::to_string(n + 1) + " of " + std::to_string(a.frames));
+    } else if (!src->next(f)) {
+      break;
     }
-    misses = 0;
     Measurement m;
     if (!f.reason.empty()) {
       m.marker.assign(3, MarkerMeasurement{});

@@ -117,7 +117,6 @@ vision::Measurement VisionNode::measure(vision::Frame& f, int64_t& capture_us, i
 }
 
 void VisionNode::publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us) {
-  ++frames_;
   last_ = m;
   const int64_t now = p_.wall_clock_us ? p_.wall_clock_us() : t_us;
   const auto msg = to_message(m, capture_us, ++seq_, now - capture_us);

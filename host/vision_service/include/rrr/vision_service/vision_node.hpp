@@ -63,7 +63,7 @@ class VisionNode : public runtime::Node {
   void tick(int64_t t_us) override;
   bool wants_tick() const override { return source_->waiting(); }
 
-  uint64_t frames() const { return frames_; }
+  uint64_t frames() const { return static_cast<uint64_t>(status_.frames_measured); }
   const rrr_msgs::vision_status_t& status() const { return status_; }
   const vision::Measurement& last() const { return last_; }
   vision::FrameSource& source() { return *source_; }
@@ -81,7 +81,6 @@ class VisionNode : public runtime::Node {
   std::vector<cv::Rect> windows_;
   int configured_bits_ = 0;  // p.model.config.detector.sensor_bits as given: 0 = the source's
   int64_t seq_ = 0;
-  uint64_t frames_ = 0;
   rrr_msgs::vision_status_t status_{};
   int64_t next_status_us_ = 0;
   int64_t next_poll_us_ = 0;
