@@ -11,6 +11,8 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -21,6 +23,7 @@
 #include "rrr/sim/truth_options.hpp"
 #include "rrr/system/experiment.hpp"
 #include "rrr/system/records.hpp"
+#include "rrr/system/robustness.hpp"
 #include "rrr/system/world.hpp"
 #include "rrr_msgs/controller_status_t.hpp"
 
@@ -61,6 +64,7 @@ const char* reason_name(int8_t r) {
     case S::REASON_INVALID_PARAMS: return "controller parameters invalid";
     case S::REASON_NO_MODEL: return "no usable control model";
     case S::REASON_CONTROLLER_STALLED: return "the controller stalled beyond its limit";
+    case S::REASON_NO_PROGRESS: return "the corrections stopped reducing the error";
   }
   return "?";
 }
@@ -78,6 +82,26 @@ const char* limit_name(int8_t l) {
   return "none";
 }
 
+// The tolerances a move asks for: xy in um; phi in urad, by default (0) the xy tolerance seen
+// at the platform radius h of the controller's model (its rule: 10 um / 112 mm = 89.3 urad for
+// the paper's stage).
+struct Tolerances {
+  double xy_um = 10;
+  double phi_urad = 0;
+};
+
+void add_tolerance_options(CLI::App& app, Tolerances& t) {
+  app.add_option("--tolerance-um", t.xy_um, "Converged when |e_x| and |e_y| are below this (um)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--tolerance-urad", t.phi_urad,
+                 "Converged when |e_phi| is below this (urad); default: the xy tolerance over the platform radius h")
+      ->check(CLI::PositiveNumber);
+}
+
+// The request's tolerances in mm and rad.
+std::pair<double, double> tolerance_mm_rad(const Tolerances& t) { return {t.xy_um * 1e-3, t.phi_urad * 1e-6}; }
+
 struct MoveOpts {
   std::vector<double> xyz;
   std::string controller = "fuzzy-pi";
@@ -86,6 +110,8 @@ struct MoveOpts {
   std::string lcm_url = channels::kDefaultUrl;
   int max_adjustments = 50;
   double timeout_s = 60;
+  Tolerances tolerance;
+  int64_t camera_period_us = 33333;  // --sim: the simulated camera's frame period
 };
 
 void print_progress(const rrr_msgs::controller_status_t& s, bool final) {
@@ -196,6 +222,7 @@ void run_move(const MoveOpts& o) {
   if (!o.model.empty()) job.model = load_model(o.model);
   job.max_adjustments = static_cast<int16_t>(o.max_adjustments);
   job.timeout_us = static_cast<int64_t>(o.timeout_s * 1e6);
+  std::tie(job.tolerance_xy_mm, job.tolerance_phi_rad) = tolerance_mm_rad(o.tolerance);
   // A fresh id per request, so the status of an earlier move is never taken for this one.
   job.request_id = fresh_message_id();
   // The request's bounds (reach, elbows, conditioning, tolerances) are the controller's to check,
@@ -209,7 +236,9 @@ void run_move(const MoveOpts& o) {
   std::fprintf(stderr, "move: to (%.3f mm, %.3f mm, %.6f rad) with %s\n", job.target.x_mm,
                job.target.y_mm, job.target.phi_rad, o.controller.c_str());
   if (o.sim) {
-    system::World w(system::WorldParams{});
+    system::WorldParams wp;
+    wp.stage.camera_period_us = o.camera_period_us;
+    system::World w(wp);
     const system::MoveResult r = w.run(job);
     if (!r.timed_out) print_progress(r.last_status, true);
     report(r, job.request_id, true);
@@ -260,6 +289,10 @@ struct ExperimentOpts {
   std::string correction_form;        // incremental or positional
   int pi_period_ms = 0;               // T of eq. (13) in ms
   int fuzzy_ki0 = -1;                 // the fuzzy-PI's base Ki0 (-1: the core's 0)
+  double approach_overtravel_mrad = -1;  // the unidirectional approach's overtravel (-1: the core's)
+  int no_progress_limit = -1;         // evaluations without progress before the early end (-1: the core's)
+  Tolerances tolerance;
+  int64_t camera_period_us = 33333;   // the simulated camera's frame period
 };
 
 namespace fs = std::filesystem;
@@ -334,10 +367,20 @@ system::ExperimentParams experiment_params(const ExperimentOpts& o, std::vector<
   if (o.pi_period_ms > 0) p.world.pi_period_ms = o.pi_period_ms;
   if (o.fuzzy_ki0 < -1 || o.fuzzy_ki0 > 4) throw UsageError("--fuzzy-ki0: 0 to 4");
   if (o.fuzzy_ki0 >= 0) p.world.fuzzy_ki0 = static_cast<int16_t>(o.fuzzy_ki0);
-  if (!o.firmware.empty() && (p.world.correction_form || p.world.pi_period_ms || p.world.fuzzy_ki0)) {
-    throw UsageError("--correction-form, --pi-period-ms, --fuzzy-ki0: the x86 controller only, not with --firmware");
+  if (o.approach_overtravel_mrad > 57.2) throw UsageError("--approach-overtravel-mrad: 0 to 57.2 (4 degrees)");
+  if (o.approach_overtravel_mrad >= 0) {
+    p.world.approach_overtravel_bam = static_cast<int32_t>(std::lround(o.approach_overtravel_mrad * 1e-3 * core::kBamPerRad));
   }
+  if (o.no_progress_limit > 1000) throw UsageError("--no-progress-limit: 0 (never) to 1000");
+  if (o.no_progress_limit >= 0) p.world.no_progress_limit = static_cast<uint16_t>(o.no_progress_limit);
+  if (!o.firmware.empty() && (p.world.correction_form || p.world.pi_period_ms || p.world.fuzzy_ki0 ||
+                              p.world.approach_overtravel_bam || p.world.no_progress_limit)) {
+    throw UsageError("--correction-form, --pi-period-ms, --fuzzy-ki0, --approach-overtravel-mrad, --no-progress-limit: "
+                     "the x86 controller only, not with --firmware");
+  }
+  p.world.stage.camera_period_us = o.camera_period_us;
   try {
+    std::tie(p.tolerance_xy_mm, p.tolerance_phi_rad) = tolerance_mm_rad(o.tolerance);
     p.world.stage.plant = sim::plant_params(o.truth);
     plan = system::plan_runs(p);
     for (const auto& m : p.models) load_model(m);
@@ -362,6 +405,11 @@ std::string experiment_command(const ExperimentOpts& o) {
   if (!o.correction_form.empty()) command += " --correction-form " + o.correction_form;
   if (o.pi_period_ms > 0) command += " --pi-period-ms " + std::to_string(o.pi_period_ms);
   if (o.fuzzy_ki0 >= 0) command += " --fuzzy-ki0 " + std::to_string(o.fuzzy_ki0);
+  if (o.approach_overtravel_mrad >= 0) command += " --approach-overtravel-mrad " + fmt(o.approach_overtravel_mrad);
+  if (o.no_progress_limit >= 0) command += " --no-progress-limit " + std::to_string(o.no_progress_limit);
+  command += " --tolerance-um " + fmt(o.tolerance.xy_um);
+  if (o.tolerance.phi_urad > 0) command += " --tolerance-urad " + fmt(o.tolerance.phi_urad);
+  if (o.camera_period_us != 33333) command += " --camera-period-us " + std::to_string(o.camera_period_us);
   return command;
 }
 
@@ -497,6 +545,94 @@ void run_experiment(const ExperimentOpts& o) {
   not_converged_runs(records);
 }
 
+// rrr robustness: the experiment over what the model gets wrong (rrr/system/robustness.hpp).
+struct RobustnessOpts {
+  ExperimentOpts ex;                    // model (the identified one), the stage identified on, ...
+  std::vector<std::string> variants = {"identified", "sibling-2", "sibling-3", "rehomed", "grown"};
+  std::vector<double> model_plays_mrad = {0, 0.25, 0.5, 0.75, 1.0};
+  std::vector<double> stage_plays_mrad = {0, 0.25, 0.5, 0.75, 1.0};
+  double rehome_shift_mrad = 1.0;       // the "rehomed" stage: every encoder zero moved (+ - +)
+  double growth_ppm = 50;               // the "grown" stage: every length grown (about 4 K of steel)
+  int bound = 3;
+};
+
+// The stages the map uses the model on, from the one it was identified on.
+std::vector<system::StageVariant> stage_variants(const RobustnessOpts& o) {
+  std::vector<system::StageVariant> out;
+  for (const std::string& name : o.variants) {
+    sim::StageTruthOptions t = o.ex.truth;
+    if (name == "identified") {
+    } else if (name.rfind("sibling-", 0) == 0) {
+      // Another stage of the same design: every flaw drawn again with another seed.
+      const std::string digits = name.substr(8);
+      if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) {
+        throw UsageError("--variants: '" + name + "': sibling-N takes a seed N");
+      }
+      t.flaw_seed = std::stoull(digits);
+    } else if (name == "rehomed") {
+      t.rehome_shift_rad += o.rehome_shift_mrad * 1e-3;
+    } else if (name == "grown") {
+      t.growth_ppm += o.growth_ppm;
+    } else {
+      throw UsageError("--variants: unknown stage '" + name + "' (known: identified, sibling-N, rehomed, grown)");
+    }
+    try {
+      out.push_back({name, sim::plant_params(t)});
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
+  return out;
+}
+
+void run_robustness_map(RobustnessOpts o) {
+  if (o.ex.model == "all") throw UsageError("--model: the identified model (a name or file), not all");
+  std::vector<system::ExperimentRun> plan;
+  system::RobustnessParams p;
+  p.experiment = experiment_params(o.ex, plan);
+  p.model = load_model(o.ex.model);
+  p.variants = stage_variants(o);
+  for (double v : o.model_plays_mrad) p.model_play_rad.push_back(v * 1e-3);
+  for (double v : o.stage_plays_mrad) p.stage_play_rad.push_back(v * 1e-3);
+  p.max_adjustments_bound = o.bound;
+  const size_t cells = p.variants.size() * p.model_play_rad.size() * p.stage_play_rad.size();
+  std::fprintf(stderr, "robustness: %zu cells of %zu runs (%s, %s x %s points), model %s, %d threads\n", cells,
+               plan.size(), o.ex.controller.c_str(), o.ex.points.c_str(),
+               o.ex.point_ids.empty() ? "all" : std::to_string(o.ex.point_ids.size()).c_str(), p.model.name.c_str(),
+               p.experiment.threads);
+  std::error_code ec;
+  fs::create_directories(o.ex.out, ec);
+  if (ec) throw std::runtime_error("cannot create directory '" + o.ex.out + "': " + ec.message());
+  const auto cells_out = system::run_robustness(p, [&](int done, int total, const std::vector<system::RobustnessCell>& c) {
+    std::string line;
+    for (const auto& x : c) {
+      char b[128];
+      std::snprintf(b, sizeof b, "  %s %d/%d conv, adj %.2f/%d%s", x.controller.c_str(), x.converged, x.runs,
+                    x.mean_adjustments, x.max_adjustments, x.meets(o.bound) ? "" : " MISSES");
+      line += b;
+    }
+    std::fprintf(stderr, "  [%3d/%d] %-11s model %4.0f urad, stage %4.0f urad:%s\n", done, total,
+                 c.front().variant.c_str(), c.front().model_play_rad * 1e6, c.front().stage_play_rad * 1e6,
+                 line.c_str());
+  });
+  std::string csv = system::robustness_csv_header() + "\n";
+  int missing = 0;
+  for (const auto& c : cells_out) {
+    csv += system::robustness_csv_row(c, o.bound) + "\n";
+    missing += c.meets(o.bound) ? 0 : 1;
+  }
+  const std::string path = o.ex.out + "/robustness.csv";
+  write_file_atomic(path, csv);
+  std::fputs(csv.c_str(), stdout);
+  if (o.ex.plots) run_plot_script("plot_robustness.py", {path, o.ex.out + "/robustness.png"});
+  std::fprintf(stderr, "robustness: %s%s\n", path.c_str(), o.ex.plots ? (", picture " + o.ex.out + "/robustness.png").c_str() : "");
+  if (missing > 0) {
+    throw ExitError(ExitCode::max_adjustments, std::to_string(missing) + " of " + std::to_string(cells_out.size()) +
+                                                   " cells miss the bound (every run converged, fuzzy-PI within " +
+                                                   std::to_string(o.bound) + " adjustments)");
+  }
+}
+
 }  // namespace
 
 void register_system_commands(CLI::App& app) {
@@ -510,6 +646,10 @@ void register_system_commands(CLI::App& app) {
   c_mv->add_option("--max-adjustments", mv->max_adjustments, "Give up after this many corrections")
       ->capture_default_str();
   c_mv->add_option("--timeout", mv->timeout_s, "Seconds to wait for the end of the move")->capture_default_str();
+  add_tolerance_options(*c_mv, mv->tolerance);
+  c_mv->add_option("--camera-period-us", mv->camera_period_us, "With --sim: the simulated camera's frame period")
+      ->capture_default_str()
+      ->check(CLI::Range(int64_t{1000}, int64_t{2000000}));
   c_mv->footer(exit_code_table());
   c_mv->callback([mv] { run_move(*mv); });
 
@@ -535,9 +675,64 @@ void register_system_commands(CLI::App& app) {
                    "Simulation study: T of eq. (13) in ms, both controllers (default 1, the servo period)");
   c_ex->add_option("--fuzzy-ki0", ex->fuzzy_ki0, "Simulation study: the fuzzy-PI's base integral gain Ki0, 0 to 4 "
                    "(default 0)");
+  c_ex->add_option("--approach-overtravel-mrad", ex->approach_overtravel_mrad,
+                   "Simulation study: the unidirectional final approach's overtravel (default 2; 0: corrections go "
+                   "straight to their goal, crossing the modelled play)")
+      ->check(CLI::NonNegativeNumber);
+  c_ex->add_option("--no-progress-limit", ex->no_progress_limit,
+                   "Simulation study: evaluations without progress before a cycle ends early (default 3; 0: never)")
+      ->check(CLI::NonNegativeNumber);
+  add_tolerance_options(*c_ex, ex->tolerance);
+  c_ex->add_option("--camera-period-us", ex->camera_period_us, "The simulated camera's frame period")
+      ->capture_default_str()
+      ->check(CLI::Range(int64_t{1000}, int64_t{2000000}));
   c_ex->footer("Exit status: 0 when every run converged; otherwise the code `rrr move` gives for the first run\n"
                "that did not (see `rrr move --help`), each such run named on stderr.");
   c_ex->callback([ex] { run_experiment(*ex); });
+
+  auto rb = std::make_shared<RobustnessOpts>();
+  rb->ex.out = "out/robustness";
+  auto* c_rb = app.add_subcommand("robustness", "The experiment over what the model gets wrong: play, geometry, zeros");
+  c_rb->add_option("--model", rb->ex.model, "The identified control model (name or file); its play is each cell's")
+      ->required();
+  c_rb->add_option("--controller", rb->ex.controller, "fuzzy-pi, pi or both")->capture_default_str();
+  c_rb->add_option("--points", rb->ex.points, "Point set")->capture_default_str();
+  c_rb->add_option("--point-ids", rb->ex.point_ids, "Only these points of the set, e.g. 4,17")->delimiter(',');
+  c_rb->add_option("--out", rb->ex.out, "Output directory (robustness.csv, robustness.png)")->capture_default_str();
+  c_rb->add_option("--threads", rb->ex.threads, "Runs in parallel")->capture_default_str();
+  c_rb->add_option("--max-adjustments", rb->ex.max_adjustments, "Give up after this many corrections")
+      ->capture_default_str();
+  c_rb->add_flag("!--no-plots", rb->ex.plots, "Skip the picture");
+  c_rb->add_option("--firmware", rb->ex.firmware, "The controller firmware under QEMU as the controller of every run");
+  c_rb->add_option("--qemu", rb->ex.qemu, "QEMU binary for --firmware")->capture_default_str();
+  c_rb->add_option("--variants", rb->variants,
+                   "Stages the model is used on: identified (the stage of the truth options), sibling-N (flaw seed N), "
+                   "rehomed (every encoder zero moved), grown (every length grown)")
+      ->delimiter(',')
+      ->capture_default_str();
+  c_rb->add_option("--model-plays-mrad", rb->model_plays_mrad, "The plays the model says each drive has")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 17.45))
+      ->capture_default_str();
+  c_rb->add_option("--stage-plays-mrad", rb->stage_plays_mrad, "The plays each drive of the stage has")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 17.45))
+      ->capture_default_str();
+  c_rb->add_option("--rehome-shift-mrad", rb->rehome_shift_mrad, "The rehomed stage's zero shift")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  c_rb->add_option("--growth-ppm", rb->growth_ppm, "The grown stage's growth")->check(CLI::NonNegativeNumber)->capture_default_str();
+  c_rb->add_option("--bound", rb->bound, "The fuzzy-PI's adjustments bound a cell must meet")->capture_default_str();
+  sim::add_stage_truth_options(*c_rb, rb->ex.truth);
+  c_rb->add_option("--approach-overtravel-mrad", rb->ex.approach_overtravel_mrad,
+                   "Simulation study: the unidirectional approach's overtravel (0: corrections straight to their goal)")
+      ->check(CLI::NonNegativeNumber);
+  c_rb->add_option("--no-progress-limit", rb->ex.no_progress_limit, "Simulation study: 0 never ends a cycle early")
+      ->check(CLI::NonNegativeNumber);
+  add_tolerance_options(*c_rb, rb->ex.tolerance);
+  c_rb->footer("Exit status: 0 when every cell meets the bound (every run converged, the fuzzy-PI within --bound\n"
+               "adjustments); 4 when a cell misses it (the map is written either way).");
+  c_rb->callback([rb] { run_robustness_map(*rb); });
 }
 
 }  // namespace rrr::cli

@@ -28,6 +28,7 @@ enum class ExitCode : int {
   timed_out = 11,            // no end of the move reported before --timeout: no controller?
   controller_fault = 12,     // the controller could not run it: parameters, model, or it stalled
   unknown_reason = 13,       // ended not converged for a reason this rrr does not know
+  no_progress = 14,          // the corrections stopped reducing the error: ended early
   interrupted = 130,         // rrr was interrupted (SIGINT, SIGTERM); the move may go on
 };
 
@@ -57,6 +58,8 @@ inline constexpr ExitCodeRow kExitCodes[] = {
     {ExitCode::controller_fault, "controller-fault",
      "parameters invalid, no usable model, or the controller stalled (REASON_INVALID_PARAMS, _NO_MODEL, _CONTROLLER_STALLED)"},
     {ExitCode::unknown_reason, "unknown-reason", "not converged for a reason code this rrr does not know"},
+    {ExitCode::no_progress, "no-progress",
+     "the corrections stopped reducing the error (the same error back, or alternating): ended early (REASON_NO_PROGRESS)"},
     {ExitCode::interrupted, "interrupted", "rrr was interrupted (SIGINT, SIGTERM); the controller may still be moving"},
 };
 
@@ -83,6 +86,7 @@ constexpr ExitCode exit_for_reason(int8_t stop_reason) {
     case S::REASON_INVALID_PARAMS:
     case S::REASON_NO_MODEL:
     case S::REASON_CONTROLLER_STALLED: return ExitCode::controller_fault;
+    case S::REASON_NO_PROGRESS: return ExitCode::no_progress;
     default: return ExitCode::unknown_reason;
   }
 }

@@ -43,6 +43,7 @@ const char* to_string(Reason r) noexcept {
     case Reason::no_measurement: return "no_measurement";
     case Reason::feedback_lost: return "feedback_lost";
     case Reason::controller_stalled: return "controller_stalled";
+    case Reason::no_progress: return "no_progress";
   }
   return "unknown";
 }
@@ -66,11 +67,18 @@ ParamStatus validate_params(const ControllerParams& p) noexcept {
       return ParamStatus::bad_limit;
     }
   }
+  if (p.approach_overtravel_bam < 0 || p.approach_overtravel_bam > kMaxOvertravelBam) return ParamStatus::bad_limit;
   if (p.pi_period_ms <= 0) return ParamStatus::bad_period;
   if (p.servo_period_us == 0 || p.drive_hold_us < 2 * uint64_t{p.servo_period_us} || p.stall_limit_us < p.drive_hold_us) {
     return ParamStatus::bad_period;
   }
   return ParamStatus::ok;
+}
+
+uint32_t frame_scaled_us(uint32_t configured_us, uint32_t tenth_frames, uint32_t frame_period_us) noexcept {
+  if (configured_us == 0) return 0;
+  const uint64_t scaled = uint64_t{frame_period_us} * tenth_frames / 10;  // < 2^36
+  return scaled > configured_us ? (scaled > UINT32_MAX ? UINT32_MAX : static_cast<uint32_t>(scaled)) : configured_us;
 }
 
 namespace {
@@ -81,11 +89,17 @@ int32_t bam_for_length(int64_t len_nm, int32_t h_nm) noexcept {
   return sat_i32(div_round(mul_sat_i64(len_nm, kBamPerRad), h_nm));
 }
 
+int32_t platform_radius_nm(const PreparedModel& model) noexcept { return model.valid ? model.mean_h_nm : 112000000; }
+
 }  // namespace
+
+int32_t phi_bam_for_length(int64_t len_nm, const PreparedModel& model) noexcept {
+  return bam_for_length(len_nm, platform_radius_nm(model));
+}
 
 ControllerParams default_params(const PreparedModel& model) noexcept {
   ControllerParams p;
-  const int32_t h = model.valid ? model.mean_h_nm : 112000000;
+  const int32_t h = platform_radius_nm(model);
   AxisGains xy;
   xy.kp0 = Q16::from_int(1);
   xy.ki0 = Q16::from_int(1);
@@ -129,6 +143,14 @@ void init(ControllerState& s, const PreparedModel& model, const ControllerParams
   s.t_halted_us = 0;
   for (AxisState& a : s.axis) pi_reset(a);
   s.adjustments = 0;
+  s.side = {};
+  s.via_pending = false;
+  s.final_goal = Joints{};
+  s.best_error_q10 = -1;
+  s.stalled_evaluations = 0;
+  s.waiting_for_measurement = false;
+  s.t_wait_start_us = 0;
+  s.frame_period_us = 0;
 }
 
 bool cycle_active(Phase p) noexcept {
@@ -146,6 +168,8 @@ void finish(ControllerState& s, Phase phase, Reason reason) noexcept {
   s.halt_reason = Reason::none;
   s.feedback_held = false;
   s.goal = s.setpoint;  // hold where we are
+  s.via_pending = false;
+  s.waiting_for_measurement = false;
 }
 
 // Start a movement from the current setpoints to `goal` (motor angles) at time t. Each
@@ -183,6 +207,56 @@ Joints motor_goal(const ControllerState& s, const Joints& rod) noexcept {
   return g;
 }
 
+// A correction to the rods' angles `rod` (IK's), every drive ending on its side of the cycle:
+// straight there where the drive goes on in the direction of that side, else in two legs, the
+// first approach_overtravel past the goal. With the overtravel zero, straight (motor_goal).
+void start_correction(ControllerState& s, const Joints& rod, uint64_t t) noexcept {
+  const int32_t over = s.params.approach_overtravel_bam;
+  if (over == 0) return start_move(s, motor_goal(s, rod), t);
+  Joints goal = rod, via = rod;
+  bool two_legs = false;
+  for (unsigned i = 0; i < 3; ++i) {
+    if (s.side[i] == 0) s.side[i] = 1;
+    const int32_t side = s.side[i];
+    goal[i] = rod[i] + Bam32::from_signed(side * s.model.chains[i].half_backlash_bam);
+    const int32_t d = bam_diff(goal[i], s.setpoint[i]);
+    const bool onward = s.approach[i] == side && (d == 0 || (d > 0) == (side > 0));
+    if (!onward) via[i] = goal[i] - Bam32::from_signed(side * over);
+    else via[i] = goal[i];
+    two_legs = two_legs || !onward;
+  }
+  if (!two_legs) return start_move(s, goal, t);
+  start_move(s, via, t);
+  s.final_goal = goal;
+  s.via_pending = s.phase == Phase::moving;
+}
+
+// Max over the axes of |e| / threshold, x 1024: below 1024 on every axis is converged.
+// |e| < 2^31 and thresholds >= 1 (validate_params): < 2^41, no overflow.
+int64_t normalised_error_q10(const PoseFx& e, const ControllerParams& P) noexcept {
+  const int32_t ev[3] = {e.x_nm, e.y_nm, e.phi_bam};
+  const int32_t th[3] = {P.threshold_x_nm, P.threshold_y_nm, P.threshold_phi_bam};
+  int64_t r = 0;
+  for (unsigned i = 0; i < 3; ++i) {
+    const int64_t q = (int64_t{abs_sat_i32(ev[i])} << 10) / th[i];
+    if (q > r) r = q;
+  }
+  return r;
+}
+
+// Whether the cycle still makes progress after the error `e`: a new smallest error (below 7/8
+// of the previous one) resets the count, anything else adds to it.
+bool progressing(ControllerState& s, const PoseFx& e) noexcept {
+  const int64_t r = normalised_error_q10(e, s.params);
+  if (s.best_error_q10 < 0 || r * 8 < s.best_error_q10 * 7) {
+    s.best_error_q10 = r;
+    s.stalled_evaluations = 0;
+    return true;
+  }
+  ++s.stalled_evaluations;
+  return s.params.no_progress_limit == 0 || s.stalled_evaluations < s.params.no_progress_limit;
+}
+
 int32_t clamp_offset(int32_t commanded, int32_t target, int32_t max_offset) noexcept {
   const int64_t lo = int64_t{target} - max_offset, hi = int64_t{target} + max_offset;
   return sat_i32(clamp_i64(commanded, lo, hi));
@@ -211,6 +285,10 @@ void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out
     finish(s, Phase::failed, Reason::max_adjustments);
     return;
   }
+  if (!progressing(s, e)) {
+    finish(s, Phase::failed, Reason::no_progress);
+    return;
+  }
   const int32_t ev[3] = {e.x_nm, e.y_nm, e.phi_bam};
   int32_t u[3] = {};
   for (unsigned i = 0; i < 3; ++i) u[i] = pi_update(s.axis[i], P.axis[i], P.mode, ev[i], P.pi_period_ms);
@@ -227,7 +305,8 @@ void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out
   }
   s.commanded = c;
   ++s.adjustments;
-  start_move(s, motor_goal(s, ik.theta), t);
+  s.waiting_for_measurement = false;
+  start_correction(s, ik.theta, t);
 }
 
 void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept {
@@ -239,12 +318,22 @@ void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept 
   s.halted = false;
   s.halt_reason = Reason::none;
   s.feedback_held = false;
+  s.via_pending = false;
+  s.best_error_q10 = -1;
+  s.stalled_evaluations = 0;
+  s.waiting_for_measurement = false;
   s.t_last_fresh_us = t;  // the watchdog's grace starts with the command
   if (!s.model.valid) return finish(s, Phase::failed, Reason::no_model);
   if (validate_params(s.params) != ParamStatus::ok) return finish(s, Phase::failed, Reason::invalid_params);
   const IkFx ik = inverse_kinematics(s.model, target);
   if (ik.status != IkStatus::ok) return finish(s, Phase::failed, Reason::target_unreachable);
-  start_move(s, motor_goal(s, ik.theta), t);  // step 2: the first movement
+  const Joints goal = motor_goal(s, ik.theta);
+  // The side each drive ends on, for every movement of this cycle: the first movement's.
+  for (unsigned i = 0; i < 3; ++i) {
+    const int32_t d = bam_diff(goal[i], s.setpoint[i]);
+    s.side[i] = d > 0 ? int8_t{1} : d < 0 ? int8_t{-1} : s.approach[i];
+  }
+  start_move(s, goal, t);  // step 2: the first movement
 }
 
 void halt(ControllerState& s, Reason why, uint64_t t) noexcept {
@@ -285,6 +374,7 @@ void ride_out_stall(ControllerState& s, const Joints& encoder, uint64_t gap, uin
   // the feedback's absence.
   const uint64_t missed = gap - P.servo_period_us;
   s.t_last_fresh_us += missed;
+  if (s.waiting_for_measurement) s.t_wait_start_us += missed;
   if (s.halted) s.t_halted_us += missed;
   if (s.feedback_held) s.t_feedback_held_us += missed;
   if (gap <= P.drive_hold_us) {
@@ -360,7 +450,8 @@ bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexce
   if (in.has_measurement) {
     const bool future = in.measurement.t_capture_us > t;
     const uint64_t age = elapsed(t, in.measurement.t_capture_us);
-    fresh = !future && (P.meas_max_age_us == 0 || age <= P.meas_max_age_us);
+    const uint32_t max_age = frame_scaled_us(P.meas_max_age_us, kMaxAgeTenthFrames, s.frame_period_us);
+    fresh = !future && (max_age == 0 || age <= max_age);
     if (fresh) {
       s.t_last_fresh_us = t;
     } else if (cycle_active(s.phase) && !s.halted) {
@@ -368,15 +459,22 @@ bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexce
     }
   }
   if (cycle_active(s.phase)) {
+    const uint32_t timeout = frame_scaled_us(P.meas_timeout_us, kTimeoutTenthFrames, s.frame_period_us);
     if (s.halted && fresh) {
       resume(s, in.encoder, t);
-    } else if (!s.halted && P.meas_timeout_us != 0 &&
-               elapsed(t, s.t_last_fresh_us) > P.meas_timeout_us) {
+    } else if (!s.halted && timeout != 0 && elapsed(t, s.t_last_fresh_us) > timeout) {
       halt(s, Reason::no_measurement, t);
     } else if (s.halted && P.hold_give_up_us != 0 && elapsed(t, s.t_halted_us) > P.hold_give_up_us) {
       // No measurement came back: the cycle ends where the stage stands, saying why.
       finish(s, Phase::failed, s.halt_reason);
     }
+  }
+  // The wait for an evaluation after a movement, however often halts and re-plans came between:
+  // bounded, so a camera whose measurements never serve ends the cycle with the reason.
+  const uint32_t wait_limit = frame_scaled_us(P.hold_give_up_us, kMeasureWaitTenthFrames, s.frame_period_us);
+  if (cycle_active(s.phase) && s.waiting_for_measurement && wait_limit != 0 &&
+      elapsed(t, s.t_wait_start_us) > wait_limit) {
+    finish(s, Phase::failed, s.halted ? s.halt_reason : Reason::no_measurement);
   }
   return fresh;
 }
@@ -399,6 +497,11 @@ void advance_move(ControllerState& s, uint64_t t) noexcept {
   s.setpoint = sample_profile(s.profile, tau);
   if (tau >= s.profile.t_total_us) {
     s.setpoint = s.goal;
+    if (s.via_pending) {  // the first leg of a two-leg correction: on to the final goal
+      s.via_pending = false;
+      start_move(s, s.final_goal, t);
+      return;
+    }
     s.phase = Phase::settling;
     s.t_settle_start_us = t;
   }
@@ -415,6 +518,10 @@ void advance_settling(ControllerState& s, const Joints& encoder, uint64_t t) noe
   if (close && waited >= P.settle_time_us) {
     s.phase = Phase::measuring;
     s.t_settled_us = t;
+    if (!s.waiting_for_measurement) {
+      s.waiting_for_measurement = true;
+      s.t_wait_start_us = t;
+    }
   } else if (waited > P.settle_timeout_us) {
     finish(s, Phase::failed, Reason::settle_timeout);
   }
@@ -440,6 +547,7 @@ Outputs step(ControllerState& s, const Inputs& in) noexcept {
   const uint64_t t = in.t_us > s.t_prev_us ? in.t_us : s.t_prev_us;  // never backwards
   const uint64_t gap = s.initialized ? t - s.t_prev_us : 0;
   s.t_prev_us = t;
+  s.frame_period_us = in.frame_period_us;
   if (!s.initialized) {
     s.setpoint = in.encoder;  // no jump at start-up
     s.goal = in.encoder;

@@ -70,7 +70,7 @@ Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const
 }
 
 PoseVerdict gate_pose(const IntakeLimits& lim, int64_t last_capture_us, const msg::PoseMeasurement& m,
-                      int64_t now_us) noexcept {
+                      int64_t now_us, uint32_t frame_period_us) noexcept {
   // Absurd values are not a stage error but a bad or forged message: a pose outside any
   // workspace, a negative uncertainty, a 3-marker pose from fewer markers.
   const bool absurd = abs_i64(m.x_nm) > lim.max_pose_nm || abs_i64(m.y_nm) > lim.max_pose_nm ||
@@ -83,8 +83,26 @@ PoseVerdict gate_pose(const IntakeLimits& lim, int64_t last_capture_us, const ms
   // again, but its frames are newer.
   if (m.utime <= last_capture_us) return PoseVerdict::not_newer;
   if (m.utime > now_us) return PoseVerdict::future;
-  if (units::age_us(now_us, m.utime) > static_cast<uint64_t>(lim.meas_max_age_us)) return PoseVerdict::stale;
+  const uint32_t configured = lim.meas_max_age_us <= 0 ? 0
+                              : lim.meas_max_age_us >= int64_t{UINT32_MAX} ? UINT32_MAX
+                                                                            : static_cast<uint32_t>(lim.meas_max_age_us);
+  const uint32_t max_age = frame_scaled_us(configured, kMaxAgeTenthFrames, frame_period_us);
+  if (units::age_us(now_us, m.utime) > uint64_t{max_age}) return PoseVerdict::stale;
   return PoseVerdict::take;
+}
+
+void note_capture(CameraCadence& c, int64_t capture_us) noexcept {
+  if (c.last_capture_us != INT64_MIN && capture_us <= c.last_capture_us) return;
+  const uint64_t interval = c.last_capture_us == INT64_MIN ? 0 : units::age_us(capture_us, c.last_capture_us);
+  c.last_capture_us = capture_us;
+  if (interval == 0 || interval > kMaxFramePeriodUs) return;
+  c.interval_us[c.next] = static_cast<uint32_t>(interval);
+  c.next = static_cast<uint8_t>((c.next + 1) % kCadenceIntervals);
+  uint32_t smallest = 0;
+  for (uint32_t v : c.interval_us) {
+    if (v != 0 && (smallest == 0 || v < smallest)) smallest = v;
+  }
+  c.period_us = smallest;
 }
 
 Measurement measurement_from(const msg::PoseMeasurement& m) noexcept {
@@ -188,6 +206,7 @@ int8_t reason_code(Reason r) noexcept {
     case Reason::following_error: return S::REASON_FOLLOWING_ERROR;
     case Reason::feedback_lost: return S::REASON_FEEDBACK_LOST;
     case Reason::controller_stalled: return S::REASON_CONTROLLER_STALLED;
+    case Reason::no_progress: return S::REASON_NO_PROGRESS;
   }
   return S::REASON_BAD_REQUEST;
 }

@@ -60,6 +60,8 @@ void take_moves(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
     if (m.tolerance_xy_nm > 0) {
       s.pending_params.threshold_x_nm = m.tolerance_xy_nm;
       s.pending_params.threshold_y_nm = m.tolerance_xy_nm;
+      // Without a phi tolerance of its own, the xy one seen at the platform radius.
+      s.pending_params.threshold_phi_bam = phi_bam_for_length(m.tolerance_xy_nm, s.core.model);
     }
     if (m.tolerance_phi_nrad > 0) {
       s.pending_params.threshold_phi_bam = units::bam_from_nrad_wrapping(m.tolerance_phi_nrad).signed_raw();
@@ -84,7 +86,9 @@ void take_poses(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
                 Inputs& step_in) noexcept {
   for (size_t k = 0; k < in.n_poses; ++k) {
     const msg::PoseMeasurement& m = in.poses[k];
-    switch (gate_pose(cfg.limits, s.last_capture_us, m, t_us)) {
+    const PoseVerdict v = gate_pose(cfg.limits, s.last_capture_us, m, t_us, s.cadence.period_us);
+    if (v == PoseVerdict::take || v == PoseVerdict::stale) note_capture(s.cadence, m.utime);
+    switch (v) {
       case PoseVerdict::take:
         s.last_capture_us = m.utime;
         step_in.has_measurement = true;
@@ -97,6 +101,7 @@ void take_poses(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
       case PoseVerdict::stale: s.measurements_rejected = add_count(s.measurements_rejected, 1); break;
     }
   }
+  step_in.frame_period_us = s.cadence.period_us;
 }
 
 msg::ServoSetpoint servo_message(ServiceState& s, int64_t t_us, bool enabled) noexcept {

@@ -27,7 +27,7 @@ TEST(ExitCodes, OneCodeAndOneNamePerRowAndNoneTheShellReserves) {
     // 130 is the one exception, SIGINT's by the shell's convention.
     EXPECT_TRUE(c <= 125 || row.code == ExitCode::interrupted) << c;
   }
-  EXPECT_EQ(codes.size(), 15u);
+  EXPECT_EQ(codes.size(), 16u);
   EXPECT_EQ(code_of(ExitCode::converged), 0);
   EXPECT_EQ(code_of(ExitCode::usage), 2);
 }
@@ -50,12 +50,13 @@ TEST(ExitCodes, EveryControllerReasonButConvergedIsNonZeroAndAnUnknownOneHasItsO
       {S::REASON_INVALID_PARAMS, ExitCode::controller_fault},
       {S::REASON_NO_MODEL, ExitCode::controller_fault},
       {S::REASON_CONTROLLER_STALLED, ExitCode::controller_fault},
+      {S::REASON_NO_PROGRESS, ExitCode::no_progress},
   };
   for (const auto& e : expected) {
     EXPECT_EQ(exit_for_reason(e.reason), e.code) << "reason " << int(e.reason);
   }
   // Every code from REASON_CONVERGED up to the highest the message defines is covered above.
-  EXPECT_EQ(std::size(expected) + 1, static_cast<size_t>(S::REASON_CONTROLLER_STALLED));
+  EXPECT_EQ(std::size(expected) + 1, static_cast<size_t>(S::REASON_NO_PROGRESS));
   EXPECT_EQ(exit_for_reason(S::REASON_NONE), ExitCode::unknown_reason);
   EXPECT_EQ(exit_for_reason(99), ExitCode::unknown_reason);
 }

@@ -13,6 +13,7 @@ add_executable(rrr_test_core
   test_intake.cpp
   test_service.cpp
   test_backlash.cpp
+  test_approach.cpp
 )
 target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::golden rrr::common rrr::host_convert GTest::gtest_main)
 rrr_strict(rrr_test_core)

@@ -368,7 +368,7 @@ TEST(Intake, OneStatusCodePerReason) {
   const R all[] = {R::none, R::converged, R::max_adjustments, R::target_unreachable, R::correction_unreachable,
                    R::implausible_error, R::settle_timeout, R::following_error, R::move_too_long, R::stopped,
                    R::no_model, R::invalid_params, R::stale_measurement, R::no_measurement, R::feedback_lost,
-                   R::controller_stalled};
+                   R::controller_stalled, R::no_progress};
   std::set<int8_t> codes;
   for (R r : all) codes.insert(core::reason_code(r));
   // Only the two kinds of unreachable (target, corrected pose) share a code.
@@ -379,6 +379,7 @@ TEST(Intake, OneStatusCodePerReason) {
   EXPECT_EQ(core::reason_code(R::no_model), S::REASON_NO_MODEL);
   EXPECT_EQ(core::reason_code(R::feedback_lost), S::REASON_FEEDBACK_LOST);
   EXPECT_EQ(core::reason_code(R::controller_stalled), S::REASON_CONTROLLER_STALLED);
+  EXPECT_EQ(core::reason_code(R::no_progress), S::REASON_NO_PROGRESS);
   EXPECT_EQ(codes.count(S::REASON_BAD_REQUEST), 0u);   // kept for requests that break a bound
   EXPECT_EQ(core::state_code(core::Phase::moving, true), S::STATE_HOLD);
   EXPECT_EQ(core::state_code(core::Phase::converged, false), S::STATE_CONVERGED);

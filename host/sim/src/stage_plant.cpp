@@ -69,6 +69,15 @@ StageModel true_geometry(const StageModel& nominal, const FlawParams& f) {
     c.beta_rad += f.angle_sigma_rad * n01(rng);
     c.zero_offset_rad += f.zero_offset_sigma_rad * n01(rng);
   }
+  const double grown = 1.0 + f.growth_ppm * 1e-6;
+  for (int i = 0; i < 3; ++i) {
+    Chain& c = g.chains[i];
+    c.zero_offset_rad += (i == 1 ? -1.0 : 1.0) * f.rehome_shift_rad;
+    c.a_mm *= grown;
+    c.b_mm *= grown;
+    c.h_mm *= grown;
+    c.d_mm *= grown;
+  }
   validate_model(g, "true geometry (seed " + std::to_string(f.seed) + ")");
   return g;
 }

@@ -96,6 +96,10 @@ void add_stage_truth_options(CLI::App& app, StageTruthOptions& o) {
   size("--compliance-s2", o.compliance_s2,
        "Drive rod wind-up per motor acceleration, 1/(2 pi f)^2 for a drive train resonating at f "
        "(200 Hz: 6.3e-7)");
+  size("--rehome-shift-rad", o.rehome_shift_rad,
+       "Every encoder zero moved by this since the stage was identified, + on chains 1 and 3, - on 2 "
+       "(homed again)");
+  size("--growth-ppm", o.growth_ppm, "Every length grown by this since the stage was identified (thermal)");
   size("--flaw-scale", o.flaw_scale, "Multiplies every flaw size (0: the truth model, rigid and ideal)");
 }
 
@@ -119,6 +123,8 @@ PlantParams plant_params(const StageTruthOptions& o) {
       {o.joint_clearance_mm, "--joint-clearance-mm", &p.flaws.joint_clearance_mm},
       {o.dead_band_rad, "--dead-band-rad", &p.drive.dead_band_rad},
       {o.compliance_s2, "--compliance-s2", &p.drive.compliance_s2},
+      {o.rehome_shift_rad, "--rehome-shift-rad", &p.flaws.rehome_shift_rad},
+      {o.growth_ppm, "--growth-ppm", &p.flaws.growth_ppm},
   };
   for (const Size& s : sizes) {
     check_flaw_size(s.value, s.option);
@@ -159,6 +165,8 @@ std::string stage_truth_args(const StageTruthOptions& o) {
   num("--joint-clearance-mm", o.joint_clearance_mm, d.joint_clearance_mm);
   num("--dead-band-rad", o.dead_band_rad, d.dead_band_rad);
   num("--compliance-s2", o.compliance_s2, d.compliance_s2);
+  num("--rehome-shift-rad", o.rehome_shift_rad, d.rehome_shift_rad);
+  num("--growth-ppm", o.growth_ppm, d.growth_ppm);
   num("--flaw-scale", o.flaw_scale, d.flaw_scale);
   return a;
 }

@@ -54,6 +54,12 @@ std::vector<ExperimentRecord> run_experiment(
   for (const auto& r : runs) {
     bool have = false;
     for (const auto& m : models) have = have || m.first == r.model;
+    for (const auto& g : p.given_models) {
+      if (!have && g.name == r.model) {
+        models.emplace_back(r.model, g);
+        have = true;
+      }
+    }
     if (!have) models.emplace_back(r.model, load_model(r.model));
   }
   std::vector<ExperimentRecord> out(runs.size());
@@ -73,6 +79,8 @@ std::vector<ExperimentRecord> run_experiment(
           if (m.first == run.model) job.model = m.second;
         }
         job.max_adjustments = p.max_adjustments;
+        job.tolerance_xy_mm = p.tolerance_xy_mm;
+        job.tolerance_phi_rad = p.tolerance_phi_rad;
         job.trajectory_period_us = 0;
         for (const auto& t : p.trajectories) {
           if (t.first == run.point.number && t.second == run.model) job.trajectory_period_us = 2000;

@@ -15,6 +15,8 @@ World::World(const WorldParams& p) : lcm_(p.lcm_url) {
     for (core::ControllerParams* cp : {&cfg.fuzzy_params, &cfg.pi_params}) {
       if (p.correction_form) cp->form = *p.correction_form;
       if (p.pi_period_ms) cp->pi_period_ms = *p.pi_period_ms;
+      if (p.approach_overtravel_bam) cp->approach_overtravel_bam = *p.approach_overtravel_bam;
+      if (p.no_progress_limit) cp->no_progress_limit = *p.no_progress_limit;
     }
     if (p.fuzzy_ki0) {
       for (core::AxisGains& a : cfg.fuzzy_params.axis) a.ki0 = core::Q16::from_int(*p.fuzzy_ki0);
@@ -22,9 +24,10 @@ World::World(const WorldParams& p) : lcm_(p.lcm_url) {
     controller_ = std::make_unique<controller::ControllerNode>(lcm_, cfg);
     return;
   }
-  if (p.correction_form || p.pi_period_ms || p.fuzzy_ki0) {
-    throw std::invalid_argument("the correction form and the PI period are simulation study switches of the x86 "
-                                "controller; the firmware keeps its defaults");
+  if (p.correction_form || p.pi_period_ms || p.fuzzy_ki0 || p.approach_overtravel_bam || p.no_progress_limit) {
+    throw std::invalid_argument("the correction form, the PI period, Ki0, the approach overtravel and the no-progress "
+                                "limit are simulation study switches of the x86 controller; the firmware keeps its "
+                                "defaults");
   }
   if (p.controller_boot_model != "theoretical") {
     throw std::invalid_argument("the firmware's flash holds the theoretical model, not '" + p.controller_boot_model +

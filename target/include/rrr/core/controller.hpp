@@ -17,6 +17,23 @@
 // dragged at the far end of the play, stops where IK put it. Where the rod stands is known from
 // the drive's last direction of motion (ControllerState::approach): a reversal first crosses the
 // whole play. Unknown at start-up (the middle of the play is assumed), known after one move.
+//
+// Unidirectional final approach (ISO 230-2's unidirectional positioning): the first movement
+// of a cycle fixes, per drive, the side it ends on (ControllerState::side); every correction of
+// that cycle ends approaching each drive from that same side. A correction that would reverse a
+// drive first goes approach_overtravel past its goal and comes back (a two-leg movement), so the
+// drive takes up its play the same way at every evaluation. Whatever the play really is, and
+// whatever the model says it is, its effect is then one constant offset per drive within the
+// cycle, which the correction loop removes like any other model error. Compensating a play the
+// model over- or under-states on each reversal instead moves the rod by the modelled play
+// rather than the real one, at every correction, and the loop cycles without converging.
+//
+// Progress: a cycle whose corrections stop reducing the error (the same error coming back, or
+// alternating signs) ends early, Reason::no_progress, rather than running out its adjustments.
+//
+// Camera rate: the measurement time-outs follow the camera's frame period as the caller measures
+// it from the poses' own cadence (Inputs::frame_period_us), never below the configured ones, and
+// the wait for a measurement after settling is bounded (the cycle fails with the reason).
 #pragma once
 
 #include <array>
@@ -44,6 +61,9 @@ enum class CorrectionForm : uint8_t {
   // converges for Kp < 1. Kept for comparison.
   positional,
 };
+
+// The largest approach_overtravel_bam accepted: four times the largest play a model may hold.
+inline constexpr int32_t kMaxOvertravelBam = 4 * kMaxBacklashBam;
 
 struct ControllerParams {
   PiMode mode = PiMode::fuzzy;
@@ -74,12 +94,24 @@ struct ControllerParams {
   int32_t settle_tolerance_bam = 1024;           // 4 encoder counts
   int32_t max_following_error_bam = 23860929;    // 2 deg: beyond, the drive is not following
   // Watchdog: a measurement captured longer ago than max_age is stale; none fresh for timeout
-  // while a cycle is active stops motion. Zero disables the respective check.
+  // while a cycle is active stops motion. Zero disables the respective check. Both stretch with
+  // a slow camera: see meas_timeout_for() and meas_max_age_for().
   uint32_t meas_max_age_us = 100000;
   uint32_t meas_timeout_us = 250000;
   // Halted this long without a fresh measurement: give up the cycle (failed, with the halt's
-  // reason) instead of holding for ever. Zero: hold until a measurement or a command.
+  // reason) instead of holding for ever. Zero: hold until a measurement or a command. The same
+  // bound (stretched to 8 frame periods for a slow camera) limits the whole
+  // wait for a measurement after a movement, halts and re-plans included.
   uint32_t hold_give_up_us = 2000000;
+  // Every correction ends approaching each drive from the side its first movement ended on;
+  // one that would reverse a drive goes this far past its goal first (motor angle). It must
+  // exceed the largest play a drive may have (the model's bound is 1 degree; precision gear
+  // heads 0.3-0.9 mrad): 2 mrad. Zero: corrections go straight to their goal, crossing the
+  // modelled play on a reversal (the behaviour before the unidirectional approach).
+  int32_t approach_overtravel_bam = 1367131;     // 2 mrad
+  // Evaluations in a row whose error is not below 7/8 of the smallest yet seen in the cycle
+  // (each axis relative to its threshold) end it with Reason::no_progress. Zero: never.
+  uint16_t no_progress_limit = 3;
   // Stalls of the controller itself: a gap between two steps longer than two servo periods.
   // Up to drive_hold_us (the drives' own setpoint time-out: they went on following the last
   // setpoint) the profile resumes where it stopped; beyond it the drives held where they were,
@@ -97,6 +129,9 @@ const char* to_string(ParamStatus s) noexcept;
 // The defaults above, with the phi quantities (thresholds, ranges, limits) derived from the
 // model's characteristic length h (mean h_i): 10 um / h for the threshold, and so on.
 ControllerParams default_params(const PreparedModel& model) noexcept;
+// A length seen at the model's platform radius h as a rotation: len / h (112 mm without a
+// valid model). The rule for every phi quantity derived from a length (thresholds, ranges).
+int32_t phi_bam_for_length(int64_t len_nm, const PreparedModel& model) noexcept;
 
 enum class Phase : uint8_t {
   idle,       // no target (start-up, after stop)
@@ -124,6 +159,7 @@ enum class Reason : uint8_t {
   no_measurement,          // watchdog (halt): none fresh for meas_timeout
   feedback_lost,           // hold: no new encoder reading (Inputs::feedback_fresh false)
   controller_stalled,      // the controller itself did not run for longer than stall_limit
+  no_progress,             // the corrections stopped reducing the error (no_progress_limit)
 };
 const char* to_string(Phase p) noexcept;
 const char* to_string(Reason r) noexcept;
@@ -149,6 +185,9 @@ struct Inputs {
   bool feedback_fresh = true;
   bool has_measurement = false;      // a measurement arrived since the last step
   Measurement measurement{};
+  // The camera's frame period as the caller measured it from the measurements' capture stamps
+  // (0: not known yet; the configured time-outs alone then apply).
+  uint32_t frame_period_us = 0;
   Command command{};
   // Replacements, applied only while no cycle is active (else rejected, see Outputs):
   const ModelFx* new_model = nullptr;
@@ -192,6 +231,13 @@ struct ControllerState {
   // Each drive's last commanded direction of motion: +1, -1, 0 before its first move. A drive
   // that came up in the + direction has its rod half the play below the motor.
   std::array<int8_t, 3> approach{};
+  // The side every movement of this cycle ends on, per drive (set by the first movement; 0
+  // where it did not move a drive that had never moved: + is then taken at the first correction).
+  std::array<int8_t, 3> side{};
+  // A two-leg correction: the current profile goes to `goal` (past the final goal on the
+  // drives that reverse), then on to final_goal.
+  bool via_pending = false;
+  Joints final_goal{};
   Profile profile{};
   uint64_t t_move_start_us = 0;
   uint64_t t_settle_start_us = 0;
@@ -201,7 +247,27 @@ struct ControllerState {
   uint64_t t_prev_us = 0;
   std::array<AxisState, 3> axis{};
   uint16_t adjustments = 0;
+  // Progress: the smallest normalised error of the cycle so far (max over the axes of
+  // |e| * 1024 / threshold; -1 before the first evaluation) and the evaluations since it.
+  int64_t best_error_q10 = -1;
+  uint16_t stalled_evaluations = 0;
+  // The wait for a measurement after the cycle's last movement began (halts and their re-plans
+  // do not restart it): since when, and whether it has begun.
+  bool waiting_for_measurement = false;
+  uint64_t t_wait_start_us = 0;
+  uint32_t frame_period_us = 0;      // Inputs::frame_period_us of the last step
 };
+
+// The measurement waits for a camera whose frame period is `frame_period_us` (0: unknown). A
+// pose comes once a period, so a wait for one scales with it: the configured value (meant for
+// the nominal 30 fps) or `frames` periods, whichever is longer; zero (the check off) stays
+// zero. Saturates at UINT32_MAX. The one rule for every such wait, the intake's included.
+// In tenths of a frame period, so that at 30 fps every configured value still governs: 2.5
+// periods are 83 ms (the time-out 90 ms), 2 are 67 ms (the ages 70 and 100 ms).
+inline constexpr uint32_t kTimeoutTenthFrames = 25;      // no fresh measurement: halt
+inline constexpr uint32_t kMaxAgeTenthFrames = 20;       // captured longer ago: stale
+inline constexpr uint32_t kMeasureWaitTenthFrames = 80;  // no evaluation after a movement: fail
+uint32_t frame_scaled_us(uint32_t configured_us, uint32_t tenth_frames, uint32_t frame_period_us) noexcept;
 
 // A state ready for step(): the model (already prepared) and the parameters copied in.
 void init(ControllerState& s, const PreparedModel& model, const ControllerParams& params) noexcept;

@@ -31,7 +31,8 @@ struct IntakeLimits {
   // stamped within this (plus 1/64 of the gap, for the two clocks' rates) of the stall's end,
   // so that no re-plan and no re-enable starts from where the drives were then.
   int64_t stall_catch_up_margin_us = 2000;
-  // A measurement captured longer ago than this when it arrives is stale and refused.
+  // A measurement captured longer ago than this when it arrives is stale and refused (or two
+  // frame periods of a slower camera, frame_scaled_us()).
   int64_t meas_max_age_us = 70000;
   // A pose outside these is not a stage error but a bad or forged message: dropped.
   int32_t max_pose_nm = 500000000;         // 0.5 m
@@ -81,9 +82,26 @@ enum class PoseVerdict : uint8_t {
   future,      // captured after now: refused
   stale,       // older than meas_max_age when it arrives: refused
 };
-// `last_capture_us`: capture stamp of the last measurement taken (INT64_MIN: none yet).
+// `last_capture_us`: capture stamp of the last measurement taken (INT64_MIN: none yet);
+// `frame_period_us`: the camera's (CameraCadence; 0 unknown), which stretches the age limit.
 PoseVerdict gate_pose(const IntakeLimits& lim, int64_t last_capture_us, const msg::PoseMeasurement& m,
-                      int64_t now_us) noexcept;
+                      int64_t now_us, uint32_t frame_period_us = 0) noexcept;
+
+// The camera's frame period, from the capture stamps of the poses themselves: every pose that
+// is a pose and newer than the last one seen counts, stale ones too (a slow camera's poses may
+// all arrive older than the nominal age limit until its period is known). The period is the
+// smallest of the last kCadenceIntervals intervals: a dropped frame (a double interval) does not
+// stretch it, and a new rate is taken within that many frames. Intervals beyond
+// kMaxFramePeriodUs (a camera that stopped, a restart) are not a period and are skipped.
+inline constexpr unsigned kCadenceIntervals = 4;
+inline constexpr uint32_t kMaxFramePeriodUs = 2000000;  // 0.5 fps
+struct CameraCadence {
+  int64_t last_capture_us = INT64_MIN;
+  uint32_t interval_us[kCadenceIntervals] = {};  // 0: not yet seen
+  uint8_t next = 0;
+  uint32_t period_us = 0;                        // 0: no interval yet
+};
+void note_capture(CameraCadence& c, int64_t capture_us) noexcept;
 Measurement measurement_from(const msg::PoseMeasurement& m) noexcept;
 // A measurement is published when its processing is done, not when its frame was captured:
 // utime + processing_us, saturating (a forged stamp near INT64_MAX must not overflow). The

@@ -160,6 +160,7 @@ struct ControllerStatus {
   static constexpr int8_t REASON_INVALID_PARAMS = 14;
   static constexpr int8_t REASON_NO_MODEL = 15;
   static constexpr int8_t REASON_CONTROLLER_STALLED = 16;
+  static constexpr int8_t REASON_NO_PROGRESS = 17;
 
   static constexpr int8_t MODEL_NONE = 0;
   static constexpr int8_t MODEL_ACCEPTED = 1;

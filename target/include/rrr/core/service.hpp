@@ -58,6 +58,7 @@ struct ServiceState {
   FeedbackState feedback{};
   bool feedback_lost = false;
   int64_t last_capture_us = INT64_MIN;   // capture stamp of the last measurement taken
+  CameraCadence cadence{};               // the camera's frame period, from the poses' stamps
   int64_t last_used_capture_us = 0;      // ... that entered a step (servo_setpoint_t)
   int32_t request_id = 0;
   int64_t servo_seq = 0, status_seq = 0;

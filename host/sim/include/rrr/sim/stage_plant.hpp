@@ -45,6 +45,11 @@ struct FlawParams {
   // length; the platform moves only when a drive takes up a rod's play, so the play lands
   // with the direction of motion. Each rod starts at a seeded place within its play. 0: none.
   double joint_clearance_mm = 0.0;
+  // What changed since the stage was identified, on top of the seeded geometry (and without
+  // changing its draws): every encoder zero moved by this, + on chains 1 and 3 and - on chain 2
+  // (the drives homed again), and every length grown by this many ppm (warmer than then).
+  double rehome_shift_rad = 0.0;
+  double growth_ppm = 0.0;
 };
 
 struct PlantParams {

@@ -38,12 +38,14 @@ struct StageTruthOptions {
   double joint_clearance_mm = 0.0;          // play of each follower rod's length B_i C_i: +-this
   double dead_band_rad = 0.0;               // a drive at rest moves only for a larger error (stiction)
   double compliance_s2 = 0.0;               // drive rod wind-up per drive torque (rad per rad/s^2)
+  double rehome_shift_rad = 0.0;            // every encoder zero moved since identification (+ - +)
+  double growth_ppm = 0.0;                  // every length grown since identification
   double flaw_scale = 1.0;                  // multiplies every flaw size above
 };
 
 // Adds --truth-model, --flaw-seed, --link-sigma-mm, --joint-sigma-rad, --zero-offset-sigma-rad,
-// --backlash-rad, --drift-ppm-per-hour, --joint-clearance-mm, --dead-band-rad, --compliance-s2
-// and --flaw-scale to `app`, bound to `o`, each refusing a negative or non-finite value (and
+// --backlash-rad, --drift-ppm-per-hour, --joint-clearance-mm, --dead-band-rad, --compliance-s2,
+// --rehome-shift-rad, --growth-ppm and --flaw-scale to `app`, bound to `o`, each refusing a negative or non-finite value (and
 // --truth-model a model that does not load) with a parse error naming the option.
 void add_stage_truth_options(CLI::App& app, StageTruthOptions& o);
 

@@ -29,8 +29,13 @@ struct ExperimentParams {
   std::vector<std::string> models;          // empty: all five
   std::string points = "paper";
   std::vector<int> point_ids;               // only these points of the set (empty: all of them)
+  // Control models given whole (a calibration's result with its play changed, say), used for
+  // the runs whose model name is theirs; any other name is load_model()'s.
+  std::vector<StageModel> given_models;
   WorldParams world{};                      // world.firmware_elf: the firmware is the controller
   int16_t max_adjustments = 50;
+  double tolerance_xy_mm = 0.01;            // the request's tolerances (phi 0: 10 um / h)
+  double tolerance_phi_rad = 0;
   int threads = 2;
   // Keep the whole truth trajectory for these (point, model) pairs (the paper's Figs. 19, 20).
   std::vector<std::pair<int, std::string>> trajectories = {{4, "modified-1"}};

@@ -37,6 +37,11 @@ struct WorldParams {
   std::optional<core::CorrectionForm> correction_form;
   std::optional<int32_t> pi_period_ms;
   std::optional<int16_t> fuzzy_ki0;  // the fuzzy-PI's base integral gain Ki0 (unset: the core's 0)
+  // The unidirectional final approach's overtravel (0: corrections straight to their goal, as
+  // before it) and the no-progress limit (0: never ends early), both controllers; unset: the
+  // core's defaults. For comparisons with the behaviour they replace.
+  std::optional<int32_t> approach_overtravel_bam;
+  std::optional<uint16_t> no_progress_limit;
 };
 
 class World {
