@@ -28,12 +28,14 @@ def main():
         sys.exit(f"plot_robustness: no cells in {a.csv}")
     variants = list(OrderedDict.fromkeys(r["variant"] for r in rows))
     controllers = list(OrderedDict.fromkeys(r["controller"] for r in rows))
-    mplays = sorted({float(r["model_play_urad"]) for r in rows})
+    # The model's own play ("identified") first, then the plays it was given, in order.
+    mplays = sorted({r["model_play_urad"] for r in rows},
+                    key=lambda m: (-1.0 if m == "identified" else float(m)))
     splays = sorted({float(r["stage_play_urad"]) for r in rows})
     vmax = max(3.0, max(float(r["mean_adjustments"]) for r in rows))
     fig, axes = plt.subplots(len(variants), len(controllers), squeeze=False,
-                             figsize=(2.2 + 1.1 * len(mplays) * len(controllers),
-                                      1.2 + 0.95 * len(splays) * len(variants)))
+                             figsize=(2.4 + 0.85 * len(mplays) * len(controllers),
+                                      1.0 + 0.6 * len(splays) * len(variants)), layout="constrained")
     image = None
     for vi, v in enumerate(variants):
         for ci, c in enumerate(controllers):
@@ -42,12 +44,12 @@ def main():
             cells = [r for r in rows if r["variant"] == v and r["controller"] == c]
             for r in cells:
                 i = splays.index(float(r["stage_play_urad"]))
-                j = mplays.index(float(r["model_play_urad"]))
+                j = mplays.index(r["model_play_urad"])
                 grid[i, j] = float(r["mean_adjustments"])
             image = ax.imshow(grid, origin="lower", cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
             for r in cells:
                 i = splays.index(float(r["stage_play_urad"]))
-                j = mplays.index(float(r["model_play_urad"]))
+                j = mplays.index(r["model_play_urad"])
                 runs, conv = int(r["runs"]), int(r["converged"])
                 mean, mx = float(r["mean_adjustments"]), int(r["max_adjustments"])
                 ok = int(r["meets_bound"]) == 1
@@ -58,7 +60,8 @@ def main():
                 if not ok:
                     ax.plot([j - 0.45, j + 0.45], [i - 0.45, i + 0.45], color="red", lw=1)
             ax.set_xticks(range(len(mplays)))
-            ax.set_xticklabels([f"{m / 1000:g}" for m in mplays], fontsize=7)
+            ax.set_xticklabels(["as\nidentified" if m == "identified" else f"{float(m) / 1000:g}" for m in mplays],
+                               fontsize=7)
             ax.set_yticks(range(len(splays)))
             ax.set_yticklabels([f"{s / 1000:g}" for s in splays], fontsize=7)
             if vi == len(variants) - 1:

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -549,7 +550,7 @@ void run_experiment(const ExperimentOpts& o) {
 struct RobustnessOpts {
   ExperimentOpts ex;                    // model (the identified one), the stage identified on, ...
   std::vector<std::string> variants = {"identified", "sibling-2", "sibling-3", "rehomed", "grown"};
-  std::vector<double> model_plays_mrad = {0, 0.25, 0.5, 0.75, 1.0};
+  std::vector<std::string> model_plays_mrad = {"identified", "0", "0.25", "0.5", "0.75", "1"};
   std::vector<double> stage_plays_mrad = {0, 0.25, 0.5, 0.75, 1.0};
   double rehome_shift_mrad = 1.0;       // the "rehomed" stage: every encoder zero moved (+ - +)
   double growth_ppm = 50;               // the "grown" stage: every length grown (about 4 K of steel)
@@ -592,7 +593,18 @@ void run_robustness_map(RobustnessOpts o) {
   p.experiment = experiment_params(o.ex, plan);
   p.model = load_model(o.ex.model);
   p.variants = stage_variants(o);
-  for (double v : o.model_plays_mrad) p.model_play_rad.push_back(v * 1e-3);
+  for (const std::string& v : o.model_plays_mrad) {
+    if (v == "identified") {
+      p.model_play_rad.push_back(system::kIdentifiedPlay);
+      continue;
+    }
+    char* end = nullptr;
+    const double mrad = std::strtod(v.c_str(), &end);
+    if (v.empty() || end != v.c_str() + v.size() || !(mrad >= 0 && mrad <= 17.45)) {
+      throw UsageError("--model-plays-mrad: '" + v + "' is not identified or a play of 0 to 17.45 mrad");
+    }
+    p.model_play_rad.push_back(mrad * 1e-3);
+  }
   for (double v : o.stage_plays_mrad) p.stage_play_rad.push_back(v * 1e-3);
   p.max_adjustments_bound = o.bound;
   const size_t cells = p.variants.size() * p.model_play_rad.size() * p.stage_play_rad.size();
@@ -603,7 +615,11 @@ void run_robustness_map(RobustnessOpts o) {
   std::error_code ec;
   fs::create_directories(o.ex.out, ec);
   if (ec) throw std::runtime_error("cannot create directory '" + o.ex.out + "': " + ec.message());
-  const auto cells_out = system::run_robustness(p, [&](int done, int total, const std::vector<system::RobustnessCell>& c) {
+  const std::string runs_path = o.ex.out + "/robustness_runs.csv";
+  std::string runs_csv = system::robustness_runs_csv_header() + "\n";
+  const auto cells_out = system::run_robustness(p, [&](int done, int total, const std::vector<system::RobustnessCell>& c,
+                                                       const std::vector<system::ExperimentRecord>& records) {
+    for (const auto& r : records) runs_csv += system::robustness_runs_csv_row(c.front(), r) + "\n";
     std::string line;
     for (const auto& x : c) {
       char b[128];
@@ -611,9 +627,10 @@ void run_robustness_map(RobustnessOpts o) {
                     x.mean_adjustments, x.max_adjustments, x.meets(o.bound) ? "" : " MISSES");
       line += b;
     }
-    std::fprintf(stderr, "  [%3d/%d] %-11s model %4.0f urad, stage %4.0f urad:%s\n", done, total,
-                 c.front().variant.c_str(), c.front().model_play_rad * 1e6, c.front().stage_play_rad * 1e6,
-                 line.c_str());
+    const double mp = c.front().model_play_rad;
+    std::fprintf(stderr, "  [%3d/%d] %-11s model %s, stage %4.0f urad:%s\n", done, total, c.front().variant.c_str(),
+                 mp == system::kIdentifiedPlay ? "identified" : (fmt(mp * 1e6) + " urad").c_str(),
+                 c.front().stage_play_rad * 1e6, line.c_str());
   });
   std::string csv = system::robustness_csv_header() + "\n";
   int missing = 0;
@@ -623,9 +640,11 @@ void run_robustness_map(RobustnessOpts o) {
   }
   const std::string path = o.ex.out + "/robustness.csv";
   write_file_atomic(path, csv);
+  write_file_atomic(runs_path, runs_csv);
   std::fputs(csv.c_str(), stdout);
   if (o.ex.plots) run_plot_script("plot_robustness.py", {path, o.ex.out + "/robustness.png"});
-  std::fprintf(stderr, "robustness: %s%s\n", path.c_str(), o.ex.plots ? (", picture " + o.ex.out + "/robustness.png").c_str() : "");
+  std::fprintf(stderr, "robustness: %s, every run in %s%s\n", path.c_str(), runs_path.c_str(),
+               o.ex.plots ? (", picture " + o.ex.out + "/robustness.png").c_str() : "");
   if (missing > 0) {
     throw ExitError(ExitCode::max_adjustments, std::to_string(missing) + " of " + std::to_string(cells_out.size()) +
                                                    " cells miss the bound (every run converged, fuzzy-PI within " +
@@ -710,18 +729,18 @@ void register_system_commands(CLI::App& app) {
                    "rehomed (every encoder zero moved), grown (every length grown)")
       ->delimiter(',')
       ->capture_default_str();
-  c_rb->add_option("--model-plays-mrad", rb->model_plays_mrad, "The plays the model says each drive has")
+  c_rb->add_option("--model-plays-mrad", rb->model_plays_mrad,
+                   "The plays the model says each drive has (identified: the model's own)")
       ->delimiter(',')
-      ->check(CLI::Range(0.0, 17.45))
       ->capture_default_str();
   c_rb->add_option("--stage-plays-mrad", rb->stage_plays_mrad, "The plays each drive of the stage has")
       ->delimiter(',')
       ->check(CLI::Range(0.0, 17.45))
       ->capture_default_str();
-  c_rb->add_option("--rehome-shift-mrad", rb->rehome_shift_mrad, "The rehomed stage's zero shift")
+  c_rb->add_option("--rehomed-by-mrad", rb->rehome_shift_mrad, "The rehomed stage's zero shift")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  c_rb->add_option("--growth-ppm", rb->growth_ppm, "The grown stage's growth")->check(CLI::NonNegativeNumber)->capture_default_str();
+  c_rb->add_option("--grown-by-ppm", rb->growth_ppm, "The grown stage's growth")->check(CLI::NonNegativeNumber)->capture_default_str();
   c_rb->add_option("--bound", rb->bound, "The fuzzy-PI's adjustments bound a cell must meet")->capture_default_str();
   sim::add_stage_truth_options(*c_rb, rb->ex.truth);
   c_rb->add_option("--approach-overtravel-mrad", rb->ex.approach_overtravel_mrad,

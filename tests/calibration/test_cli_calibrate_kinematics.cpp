@@ -54,11 +54,13 @@ TEST(CliCalibrateKinematics, SimulatedStageFromModifiedModelHitsThePaperPoints) 
         EXPECT_LT(std::max({std::abs(v[10]), std::abs(v[11]), std::abs(v[12])}), 10.0) << line;
       }
     }
-    // 30 poses, then 12 again: from modified-1 every move ends with a correction, which turns
-    // each drive (here drives 2 and 3) the same way at every pose, so their play needs the
-    // second round.
-    EXPECT_EQ(rows, 42);
-    EXPECT_GE(good, 38);
+    // 30 poses and no second round: every correction ends each drive on the side of its first
+    // movement (the unidirectional final approach), and the first movements to the designed
+    // poses turn the drives both ways, so the play is identified from these poses alone.
+    // (Before that approach, the correction turned drives 2 and 3 the same way at every pose and
+    // 12 poses had to be visited again.)
+    EXPECT_EQ(rows, 30);
+    EXPECT_GE(good, 27);
     std::sort(start_worst.begin(), start_worst.end());
     EXPECT_GT(start_worst[start_worst.size() / 2], 500.0);
   }
@@ -68,14 +70,13 @@ TEST(CliCalibrateKinematics, SimulatedStageFromModifiedModelHitsThePaperPoints) 
   for (const std::string& line : rrr::test::lines(r.out)) {
     progress += line.rfind("pose ", 0) == 0 && line.find("/30: target") != std::string::npos &&
                 line.find("from 10 frames") != std::string::npos && line.find(", approached ") != std::string::npos;
-    again += line.rfind("pose ", 0) == 0 && line.find("/42: target") != std::string::npos &&
-             line.find("from 10 frames") != std::string::npos;
+    again += line.rfind("pose ", 0) == 0 && line.find("/42: target") != std::string::npos;
     second_round |= line.rfind("the play of drive ", 0) == 0 && line.find(" is not identified") != std::string::npos &&
                     line.find("12 poses again") != std::string::npos;
   }
   EXPECT_EQ(progress, 30) << r.out;
-  EXPECT_EQ(again, 12) << r.out;
-  EXPECT_TRUE(second_round) << r.out;
+  EXPECT_EQ(again, 0) << r.out;
+  EXPECT_FALSE(second_round) << r.out;
   // The play identified, against the simulator's (4 urad per drive by default).
   for (const std::string& line : rrr::test::lines(r.out)) {
     if (line.find("].backlash_mrad") == std::string::npos) continue;
@@ -105,18 +106,18 @@ TEST(CliCalibrateKinematics, AHiddenMarkerAndAnOutlierAreReportedAndTheResultHol
   const auto r = run_rrr({"calibrate", "kinematics", "--start-model", "modified-1", "--out", out, "--sim",
                           "--sim-hide-marker", "5:1", "--sim-plate-offset", "9:50"});
   ASSERT_EQ(r.status, 0) << r.err << r.out;
-  bool left_out = false, down_weighted = false, fit_41 = false;
+  bool left_out = false, down_weighted = false, fit_29 = false;
   int others_down = 0;
   for (const std::string& line : rrr::test::lines(r.out)) {
     left_out |= line.rfind("pose 5/30: ", 0) == 0 && line.find("no measurement") != std::string::npos &&
                 line.find("left out") != std::string::npos;
     down_weighted |= line.rfind("  pose 9 down-weighted", 0) == 0;
     if (line.find(" down-weighted: residuals") != std::string::npos && line.rfind("  pose 9 ", 0) != 0) ++others_down;
-    fit_41 |= line.rfind("fit: 41 poses", 0) == 0;  // 29 of the 30, and 12 again for the play
+    fit_29 |= line.rfind("fit: 29 poses", 0) == 0;  // 29 of the 30; the play needs no second round
   }
   EXPECT_TRUE(left_out) << r.out;
   EXPECT_TRUE(down_weighted) << r.out;
-  EXPECT_TRUE(fit_41) << r.out;
+  EXPECT_TRUE(fit_29) << r.out;
   EXPECT_LE(others_down, 2) << r.out;  // the loss's stages may take a little weight from a good pose
   const StageModel fitted = load_model(out);
   std::filesystem::remove(out);

@@ -1,8 +1,11 @@
 // `rrr experiment`'s simulation study switches (docs/pi_adjustments.md) reach the x86 controller:
 // the positional form of eq. (13), a longer sampling period T and the fuzzy-PI's base Ki0 change the
-// adjustments of one run, the defaults do not, and bad values exit 2 naming the option.
+// adjustments of one run, the defaults do not, and bad values exit 2 naming the option. The
+// studies let a loop that does not converge run out its adjustments (--no-progress-limit 0);
+// by default it ends early, exit status 14.
 #include <stdlib.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -41,15 +44,17 @@ TEST(CliExperimentCorrectionForm, TheSwitchesReachTheController) {
     std::vector<std::string> args = {"experiment", "--controller", "pi", "--model", "modified-1", "--point-ids", "4",
                                      "--max-adjustments", "8", "--threads", "1", "--no-plots", "--out", dir};
     args.insert(args.end(), extra.begin(), extra.end());
+    const bool runs_out = std::find(extra.begin(), extra.end(), "--no-progress-limit") != extra.end();
     const RunResult r = run_rrr(args);
     const Row row = only_row(dir);
-    EXPECT_EQ(r.status, row.converged == 1 ? 0 : 4) << r.err;
+    EXPECT_EQ(r.status, row.converged == 1 ? 0 : runs_out ? 4 : 14) << r.err;
     return row;
   };
   const Row deflt = run({});
   const Row incremental = run({"--correction-form", "incremental", "--pi-period-ms", "1"});
-  const Row positional = run({"--correction-form", "positional"});
-  const Row period = run({"--pi-period-ms", "33"});
+  const Row positional = run({"--correction-form", "positional", "--no-progress-limit", "0"});
+  const Row positional_early = run({"--correction-form", "positional"});
+  const Row period = run({"--pi-period-ms", "33", "--no-progress-limit", "0"});
   std::printf("[ experiment ] PI, modified-1, point 4, adjustments (converged): default %d (%d), incremental "
               "T = 1 ms %d (%d), positional %d (%d), T = 33 ms %d (%d)\n", deflt.adjustments, deflt.converged,
               incremental.adjustments, incremental.converged, positional.adjustments, positional.converged,
@@ -62,6 +67,9 @@ TEST(CliExperimentCorrectionForm, TheSwitchesReachTheController) {
   // Kp = 1 in the positional form: a pole on the unit circle, never within 10 um in 8 corrections.
   EXPECT_EQ(positional.converged, 0);
   EXPECT_EQ(positional.adjustments, 8);
+  // By default that loop ends as soon as three corrections in a row bring no progress.
+  EXPECT_EQ(positional_early.converged, 0);
+  EXPECT_LT(positional_early.adjustments, 8);
   // Ki T = 0.033: the integral of the first (mm-sized) error drags the pose past the target.
   EXPECT_GT(period.adjustments, deflt.adjustments);
   std::filesystem::remove_all(dir);
@@ -73,7 +81,7 @@ TEST(CliExperimentCorrectionForm, FuzzyKi0ReachesTheFuzzyPi) {
   auto run = [&](const std::vector<std::string>& extra) {
     std::vector<std::string> args = {"experiment", "--controller", "fuzzy-pi", "--model", "modified-1",
                                      "--point-ids", "4", "--max-adjustments", "8", "--threads", "1",
-                                     "--no-plots", "--pi-period-ms", "33", "--out", dir};
+                                     "--no-plots", "--pi-period-ms", "33", "--no-progress-limit", "0", "--out", dir};
     args.insert(args.end(), extra.begin(), extra.end());
     const RunResult r = run_rrr(args);
     const Row row = only_row(dir);

@@ -38,6 +38,32 @@ TEST(World, FuzzyPiReachesAPaperPoint) {
 }
 
 
+// The move to (30, 60) mm with modified-1 (two corrections) at 2 to 100 frames per second:
+// converged every time, and a correction costs a settle and the frames it waits for, so a move
+// at a slow rate takes at most about one frame period per evaluation longer than at 30 fps.
+// Before the waits followed the camera's period, 10 fps took 9.7-35.8 s and 5 fps never ended.
+TEST(World, AMoveConvergesAtEveryCameraRate) {
+  double at30_s = 0;
+  for (int fps : {30, 2, 5, 10, 100}) {
+    WorldParams wp;
+    wp.stage.camera_period_us = 1000000 / fps;
+    World w(wp);
+    MoveJob job;
+    job.target = Pose{30, 60, 0};
+    job.model = load_model("modified-1");
+    job.controller = rrr_msgs::move_request_t::CONTROLLER_FUZZY_PI;
+    const MoveResult r = w.run(job);
+    std::printf("%3d fps: %s in %.3f s of stage time, %d adjustments, final error %.2f %.2f um\n", fps,
+                r.converged ? "converged" : "NOT converged", r.sim_time_s, r.adjustments, r.final_error_x_um,
+                r.final_error_y_um);
+    ASSERT_TRUE(r.finished) << fps << " fps";
+    EXPECT_TRUE(r.converged) << fps << " fps, reason " << int(r.reason);
+    if (fps == 30) at30_s = r.sim_time_s;
+    const double period_s = 1.0 / fps;
+    EXPECT_LE(r.sim_time_s, at30_s + (r.adjustments + 1) * (period_s + 0.02)) << fps << " fps";
+  }
+}
+
 TEST(World, SameScenarioGivesTheSameResultEveryRun) {
   MoveJob job;
   job.target = Pose{-60, 30, 0};
@@ -55,18 +81,18 @@ TEST(World, SameScenarioGivesTheSameResultEveryRun) {
 // states: every run converges by the simulator's truth (|e_x|, |e_y| < 10 um), each controller
 // and model needs at most the table's maximum of adjustments, its worst final error is at most
 // the table's (printed to 0.01 um, so + 0.005), and the fuzzy-PI needs 2 or fewer in at least
-// 114 of its 120 runs. A change of these figures is a change of the README too.
+// 108 of its 120 runs. A change of these figures is a change of the README too.
 TEST(Experiment, PapersProtocolWithEveryModelAndController) {
   struct Claim {
     int max_adjustments;
     double worst_final_um;
   };
   const std::map<std::pair<std::string, std::string>, Claim> readme = {
-      {{"fuzzy-pi", "theoretical"}, {1, 1.74}}, {{"fuzzy-pi", "modified-1"}, {2, 4.06}},
-      {{"fuzzy-pi", "modified-2"}, {3, 4.72}},  {{"fuzzy-pi", "modified-3"}, {3, 4.72}},
-      {{"fuzzy-pi", "modified-4"}, {3, 4.65}},  {{"pi", "theoretical"}, {1, 1.68}},
-      {{"pi", "modified-1"}, {2, 2.62}},        {{"pi", "modified-2"}, {3, 2.71}},
-      {{"pi", "modified-3"}, {3, 2.71}},        {{"pi", "modified-4"}, {3, 2.48}},
+      {{"fuzzy-pi", "theoretical"}, {1, 0.82}}, {{"fuzzy-pi", "modified-1"}, {3, 4.73}},
+      {{"fuzzy-pi", "modified-2"}, {3, 3.89}},  {{"fuzzy-pi", "modified-3"}, {3, 3.89}},
+      {{"fuzzy-pi", "modified-4"}, {3, 5.23}},  {{"pi", "theoretical"}, {1, 0.95}},
+      {{"pi", "modified-1"}, {3, 3.42}},        {{"pi", "modified-2"}, {3, 3.03}},
+      {{"pi", "modified-3"}, {3, 3.03}},        {{"pi", "modified-4"}, {3, 2.51}},
   };
   struct Seen {
     int runs = 0, converged = 0, max_adjustments = 0;
@@ -104,8 +130,8 @@ TEST(Experiment, PapersProtocolWithEveryModelAndController) {
     EXPECT_LE(s.max_adjustments, claim.max_adjustments) << what;
     EXPECT_LE(s.worst_final_um, claim.worst_final_um + 0.005) << what;
   }
-  std::printf("fuzzy-PI: %d of 120 runs within 2 adjustments (README: 114)\n", two);
-  EXPECT_GE(two, 114);
+  std::printf("fuzzy-PI: %d of 120 runs within 2 adjustments (README: 108)\n", two);
+  EXPECT_GE(two, 108);
 }
 
 // What the host puts on the wire: a target beyond the int32 nm range saturates (it used to wrap

@@ -18,6 +18,7 @@ namespace {
 // The cell's model: the identified one, every drive's play replaced, under a name of its own
 // (the experiment's records and model lookup go by name).
 StageModel with_play(const StageModel& m, double play_rad) {
+  if (play_rad == kIdentifiedPlay) return m;
   StageModel out = m;
   for (Chain& c : out.chains) c.backlash_rad = play_rad;
   char name[64];
@@ -47,13 +48,12 @@ RobustnessCell summarise(const std::vector<ExperimentRecord>& records, const std
 
 }  // namespace
 
-std::vector<RobustnessCell> run_robustness(
-    const RobustnessParams& p, const std::function<void(int, int, const std::vector<RobustnessCell>&)>& progress) {
+std::vector<RobustnessCell> run_robustness(const RobustnessParams& p, const RobustnessProgress& progress) {
   if (p.variants.empty() || p.model_play_rad.empty() || p.stage_play_rad.empty()) {
     throw std::invalid_argument("robustness map: no stage variant, model play or stage play to run");
   }
   for (double v : p.model_play_rad) {
-    if (!(v >= 0)) throw std::invalid_argument("robustness map: a model play is negative or not a number");
+    if (!(v >= 0) && v != kIdentifiedPlay) throw std::invalid_argument("robustness map: a model play is negative or not a number");
   }
   for (double v : p.stage_play_rad) {
     if (!(v >= 0)) throw std::invalid_argument("robustness map: a stage play is negative or not a number");
@@ -81,7 +81,7 @@ std::vector<RobustnessCell> run_robustness(
         }
         cells.insert(cells.end(), these.begin(), these.end());
         ++done;
-        if (progress) progress(done, total, these);
+        if (progress) progress(done, total, these, records);
       }
     }
   }
@@ -93,11 +93,31 @@ std::string robustness_csv_header() {
          "no_progress,worst_first_move_um,worst_final_um,meets_bound";
 }
 
+namespace {
+
+// "variant,model_play_urad,stage_play_urad": the model's own play is written "identified".
+std::string cell_columns(const RobustnessCell& c) {
+  char buf[160];
+  if (c.model_play_rad == kIdentifiedPlay) {
+    std::snprintf(buf, sizeof buf, "%s,identified,%.1f", c.variant.c_str(), c.stage_play_rad * 1e6);
+  } else {
+    std::snprintf(buf, sizeof buf, "%s,%.1f,%.1f", c.variant.c_str(), c.model_play_rad * 1e6, c.stage_play_rad * 1e6);
+  }
+  return buf;
+}
+
+}  // namespace
+
+std::string robustness_runs_csv_header() { return "variant,model_play_urad,stage_play_urad," + results_csv_header(); }
+
+std::string robustness_runs_csv_row(const RobustnessCell& cell, const ExperimentRecord& r) {
+  return cell_columns(cell) + "," + results_csv_row(r);
+}
+
 std::string robustness_csv_row(const RobustnessCell& c, int bound) {
   char buf[320];
-  std::snprintf(buf, sizeof buf, "%s,%.1f,%.1f,%s,%d,%d,%.3f,%d,%d,%.3f,%.3f,%d", c.variant.c_str(),
-                c.model_play_rad * 1e6, c.stage_play_rad * 1e6, c.controller.c_str(), c.runs, c.converged,
-                c.mean_adjustments, c.max_adjustments, c.no_progress, c.worst_first_move_um, c.worst_final_um,
+  std::snprintf(buf, sizeof buf, "%s,%s,%d,%d,%.3f,%d,%d,%.3f,%.3f,%d", cell_columns(c).c_str(), c.controller.c_str(),
+                c.runs, c.converged, c.mean_adjustments, c.max_adjustments, c.no_progress, c.worst_first_move_um, c.worst_final_um,
                 c.meets(bound) ? 1 : 0);
   return buf;
 }

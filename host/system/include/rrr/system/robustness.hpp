@@ -23,10 +23,13 @@ struct StageVariant {
   sim::PlantParams plant{};
 };
 
+inline constexpr double kIdentifiedPlay = -1;
+
 struct RobustnessParams {
   StageModel model;                       // the identified model; its play is the cell's
   std::vector<StageVariant> variants;
-  std::vector<double> model_play_rad;     // the play the model says each drive has
+  // The play the model says each drive has; kIdentifiedPlay: the model's own, per drive.
+  std::vector<double> model_play_rad;
   std::vector<double> stage_play_rad;     // the play each drive of the stage has
   // Controllers, points, threads, adjustments, tolerances and the world (firmware, switches);
   // its models and the stage's plant are set per cell.
@@ -36,7 +39,7 @@ struct RobustnessParams {
 
 struct RobustnessCell {
   std::string variant;
-  double model_play_rad = 0, stage_play_rad = 0;
+  double model_play_rad = 0, stage_play_rad = 0;  // model: kIdentifiedPlay for the model's own
   std::string controller;
   int runs = 0, converged = 0, max_adjustments = 0;
   double mean_adjustments = 0;
@@ -47,13 +50,17 @@ struct RobustnessCell {
   bool meets(int bound) const;
 };
 
-// Cells in the order variant, model play, stage play, controller. `progress(done, total, cell)`
-// after each (variant, model play, stage play), with that cell's controllers.
-std::vector<RobustnessCell> run_robustness(
-    const RobustnessParams& p,
-    const std::function<void(int, int, const std::vector<RobustnessCell>&)>& progress = {});
+// Cells in the order variant, model play, stage play, controller. `progress(done, total, cells,
+// records)` after each (variant, model play, stage play), with that cell's controllers and its
+// experiment's records.
+using RobustnessProgress =
+    std::function<void(int, int, const std::vector<RobustnessCell>&, const std::vector<ExperimentRecord>&)>;
+std::vector<RobustnessCell> run_robustness(const RobustnessParams& p, const RobustnessProgress& progress = {});
 
 std::string robustness_csv_header();
 std::string robustness_csv_row(const RobustnessCell& c, int bound);
+// Every run of a cell: the cell's variant and plays, then results_csv_row's columns.
+std::string robustness_runs_csv_header();
+std::string robustness_runs_csv_row(const RobustnessCell& cell, const ExperimentRecord& r);
 
 }  // namespace rrr::system
