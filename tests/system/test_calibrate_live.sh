@@ -49,12 +49,18 @@ else
   [ "$(grep -c '^pose [0-9]*/12: target .* from 5 frames' "$work/calibrate.out")" -eq 12 ] || fail "not 12 progress lines"
   grep -q '^sent the identified model on RRR_MODEL: accepted' "$work/calibrate.out" || fail "the model was not accepted"
   [ -s "$work/identified.yaml" ] || fail "no model written"
-  # 12 poses, and 12 again with the model of the first 12: from modified-1 the corrections turn
-  # every drive the same way at every pose, and the drives' play needs poses from both sides.
-  grep -q '^the play of drive .* is not identified .*; 12 poses again' "$work/calibrate.out" || fail "no second round for the play"
-  [ "$(grep -c '^pose [0-9]*/24: target .* from 5 frames' "$work/calibrate.out")" -eq 12 ] || fail "not 12 progress lines in the second round"
+  # The drives' play needs poses approached from both sides. Every correction ends a drive on
+  # the side its first movement ended it on, so the sides are those of the moves from pose to
+  # pose; where the 12 poses still leave a drive approached from one side only, 12 are visited
+  # again with the model of the first 12. Either way no play may stay held at the end.
+  poses=12
+  if grep -q '^the play of drive .* is not identified .*; 12 poses again' "$work/calibrate.out"; then
+    poses=24
+    [ "$(grep -c '^pose [0-9]*/24: target .* from 5 frames' "$work/calibrate.out")" -eq 12 ] || fail "not 12 progress lines in the second round"
+  fi
+  echo "poses visited: $poses"
   grep -q '^chains\[.\]\.backlash_mrad .* held' "$work/calibrate.out" && fail "a drive's play still held"
-  [ "$(wc -l < "$work/residuals.csv")" -eq 25 ] || fail "residuals: not 24 rows"
+  [ "$(wc -l < "$work/residuals.csv")" -eq $((poses + 1)) ] || fail "residuals: not $poses rows"
   # First moves with the model the controller now has (no --model): within the 10 um tolerance
   # by the camera with no correction, at three of the 24 paper points (none an identification pose).
   for p in "30 60 0" "-60 -30 0" "60 -60 0"; do

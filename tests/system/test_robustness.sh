@@ -10,7 +10,7 @@
 #   sibling DIR           identified_large_flaws.yaml on a sibling with the default flaws, points 4, 17
 #   map_short DIR         the map's short version: 4 stages x 3 model plays x 2 stage plays, 4 points
 #   early_end DIR         rrr experiment whose loop cannot progress ends every run early: exit 14
-#   tolerance DIR         a 1 um tolerance at four points, within 3 adjustments
+#   tolerance DIR         a 1 um tolerance (phi 50 urad) at four points, within 3 adjustments
 #   firmware DIR ELF QEMU a row of the map with the firmware as the controller: every run's record
 #                         byte for byte the x86 controller's
 # Usage: test_robustness.sh RRR CASE DIR [ELF QEMU]
@@ -91,9 +91,13 @@ case $case in
     ;;
   tolerance)
     need_models
-    expect 0 experiment --controller both --model "$model" "${stage[@]}" --point-ids 4,10,17,21 --tolerance-um 1 \
+    expect 0 experiment --controller both --model "$model" "${stage[@]}" --point-ids 4,10,17,21 --tolerance-um 1 --tolerance-urad 50 \
       --max-adjustments 3 --no-plots --out "$dir/tolerance_1um"
     cut -d, -f1,3,7,8,9,11,12 "$dir/tolerance_1um/results.csv"
+    # From the theoretical model (a first move 130 um off) the fuzzy-PI's corrections get there too.
+    expect 0 experiment --controller fuzzy-pi --model theoretical --point-ids 4,10,17,21 --tolerance-um 1 \
+      --tolerance-urad 50 --max-adjustments 3 --no-plots --out "$dir/tolerance_1um_theoretical"
+    cut -d, -f1,3,7,8,9,11,12 "$dir/tolerance_1um_theoretical/results.csv"
     ;;
   firmware)
     need_models
