@@ -69,7 +69,7 @@ def main():
     ax.legend(fontsize=7, ncol=2)
     ax.grid(True, which="both", alpha=0.3)
     ax2.set_ylabel("converged (%)")
-    ax2.set_xlabel("tolerance |e_x|, |e_y| (um; phi: the same over h)")
+    ax2.set_xlabel("tolerance |e_x|, |e_y| (um); phi: the same over h, or 50 urad (_phi50urad)")
     ax2.set_ylim(-5, 105)
     ax2.grid(True, which="both", alpha=0.3)
     path = os.path.join(out, "tolerance_curve.png")
