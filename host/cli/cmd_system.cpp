@@ -652,6 +652,31 @@ void run_robustness_map(RobustnessOpts o) {
   }
 }
 
+// The options of a set of runs on the simulated system, shared by `experiment` and `robustness`:
+// which runs, where the records go, the controller (x86 or firmware), the stage's truth, the
+// request's tolerances and the x86 study switches that both take.
+void add_run_options(CLI::App& c, ExperimentOpts& o) {
+  c.add_option("--controller", o.controller, "fuzzy-pi, pi or both")->capture_default_str();
+  c.add_option("--points", o.points, "Point set")->capture_default_str();
+  c.add_option("--out", o.out, "Output directory")->capture_default_str();
+  c.add_option("--threads", o.threads, "Runs in parallel")->capture_default_str();
+  c.add_option("--max-adjustments", o.max_adjustments, "Give up after this many corrections")->capture_default_str();
+  c.add_flag("!--no-plots", o.plots, "Skip the pictures");
+  c.add_option("--point-ids", o.point_ids, "Only these points of the set, e.g. 4,17")->delimiter(',');
+  c.add_option("--firmware", o.firmware,
+               "The controller firmware (rrr_mcu_firmware.elf) under QEMU as the controller of every run");
+  c.add_option("--qemu", o.qemu, "QEMU binary for --firmware")->capture_default_str();
+  sim::add_stage_truth_options(c, o.truth);
+  c.add_option("--approach-overtravel-mrad", o.approach_overtravel_mrad,
+               "Simulation study: the unidirectional final approach's overtravel (default 2; 0: corrections go "
+               "straight to their goal, crossing the modelled play)")
+      ->check(CLI::NonNegativeNumber);
+  c.add_option("--no-progress-limit", o.no_progress_limit,
+               "Simulation study: evaluations without progress before a cycle ends early (default 3; 0: never)")
+      ->check(CLI::NonNegativeNumber);
+  add_tolerance_options(c, o.tolerance);
+}
+
 }  // namespace
 
 void register_system_commands(CLI::App& app) {
@@ -674,19 +699,8 @@ void register_system_commands(CLI::App& app) {
 
   auto ex = std::make_shared<ExperimentOpts>();
   auto* c_ex = app.add_subcommand("experiment", "The paper's experiment: every point, model and controller");
-  c_ex->add_option("--controller", ex->controller, "fuzzy-pi, pi or both")->capture_default_str();
   c_ex->add_option("--model", ex->model, "A control model name or all")->capture_default_str();
-  c_ex->add_option("--points", ex->points, "Point set")->capture_default_str();
-  c_ex->add_option("--out", ex->out, "Output directory")->capture_default_str();
-  c_ex->add_option("--threads", ex->threads, "Runs in parallel")->capture_default_str();
-  c_ex->add_option("--max-adjustments", ex->max_adjustments, "Give up after this many corrections")
-      ->capture_default_str();
-  c_ex->add_flag("!--no-plots", ex->plots, "Skip the pictures");
-  c_ex->add_option("--point-ids", ex->point_ids, "Only these points of the set, e.g. 4,17")->delimiter(',');
-  c_ex->add_option("--firmware", ex->firmware,
-                   "The controller firmware (rrr_mcu_firmware.elf) under QEMU as the controller of every run");
-  c_ex->add_option("--qemu", ex->qemu, "QEMU binary for --firmware")->capture_default_str();
-  sim::add_stage_truth_options(*c_ex, ex->truth);
+  add_run_options(*c_ex, *ex);
   c_ex->add_option("--correction-form", ex->correction_form,
                    "Simulation study: incremental (default, commanded += u) or positional (commanded = target + u) "
                    "form of eq. (13), both controllers (docs/pi_adjustments.md)");
@@ -694,14 +708,6 @@ void register_system_commands(CLI::App& app) {
                    "Simulation study: T of eq. (13) in ms, both controllers (default 1, the servo period)");
   c_ex->add_option("--fuzzy-ki0", ex->fuzzy_ki0, "Simulation study: the fuzzy-PI's base integral gain Ki0, 0 to 4 "
                    "(default 0)");
-  c_ex->add_option("--approach-overtravel-mrad", ex->approach_overtravel_mrad,
-                   "Simulation study: the unidirectional final approach's overtravel (default 2; 0: corrections go "
-                   "straight to their goal, crossing the modelled play)")
-      ->check(CLI::NonNegativeNumber);
-  c_ex->add_option("--no-progress-limit", ex->no_progress_limit,
-                   "Simulation study: evaluations without progress before a cycle ends early (default 3; 0: never)")
-      ->check(CLI::NonNegativeNumber);
-  add_tolerance_options(*c_ex, ex->tolerance);
   c_ex->add_option("--camera-period-us", ex->camera_period_us, "The simulated camera's frame period")
       ->capture_default_str()
       ->check(CLI::Range(int64_t{1000}, int64_t{2000000}));
@@ -714,16 +720,7 @@ void register_system_commands(CLI::App& app) {
   auto* c_rb = app.add_subcommand("robustness", "The experiment over what the model gets wrong: play, geometry, zeros");
   c_rb->add_option("--model", rb->ex.model, "The identified control model (name or file); its play is each cell's")
       ->required();
-  c_rb->add_option("--controller", rb->ex.controller, "fuzzy-pi, pi or both")->capture_default_str();
-  c_rb->add_option("--points", rb->ex.points, "Point set")->capture_default_str();
-  c_rb->add_option("--point-ids", rb->ex.point_ids, "Only these points of the set, e.g. 4,17")->delimiter(',');
-  c_rb->add_option("--out", rb->ex.out, "Output directory (robustness.csv, robustness.png)")->capture_default_str();
-  c_rb->add_option("--threads", rb->ex.threads, "Runs in parallel")->capture_default_str();
-  c_rb->add_option("--max-adjustments", rb->ex.max_adjustments, "Give up after this many corrections")
-      ->capture_default_str();
-  c_rb->add_flag("!--no-plots", rb->ex.plots, "Skip the picture");
-  c_rb->add_option("--firmware", rb->ex.firmware, "The controller firmware under QEMU as the controller of every run");
-  c_rb->add_option("--qemu", rb->ex.qemu, "QEMU binary for --firmware")->capture_default_str();
+  add_run_options(*c_rb, rb->ex);
   c_rb->add_option("--variants", rb->variants,
                    "Stages the model is used on: identified (the stage of the truth options), sibling-N (flaw seed N), "
                    "rehomed (every encoder zero moved), grown (every length grown)")
@@ -740,15 +737,10 @@ void register_system_commands(CLI::App& app) {
   c_rb->add_option("--rehomed-by-mrad", rb->rehome_shift_mrad, "The rehomed stage's zero shift")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  c_rb->add_option("--grown-by-ppm", rb->growth_ppm, "The grown stage's growth")->check(CLI::NonNegativeNumber)->capture_default_str();
+  c_rb->add_option("--grown-by-ppm", rb->growth_ppm, "The grown stage's growth")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   c_rb->add_option("--bound", rb->bound, "The fuzzy-PI's adjustments bound a cell must meet")->capture_default_str();
-  sim::add_stage_truth_options(*c_rb, rb->ex.truth);
-  c_rb->add_option("--approach-overtravel-mrad", rb->ex.approach_overtravel_mrad,
-                   "Simulation study: the unidirectional approach's overtravel (0: corrections straight to their goal)")
-      ->check(CLI::NonNegativeNumber);
-  c_rb->add_option("--no-progress-limit", rb->ex.no_progress_limit, "Simulation study: 0 never ends a cycle early")
-      ->check(CLI::NonNegativeNumber);
-  add_tolerance_options(*c_rb, rb->ex.tolerance);
   c_rb->footer("Exit status: 0 when every cell meets the bound (every run converged, the fuzzy-PI within --bound\n"
                "adjustments); 4 when a cell misses it (the map is written either way).");
   c_rb->callback([rb] { run_robustness_map(*rb); });

@@ -150,7 +150,6 @@ void init(ControllerState& s, const PreparedModel& model, const ControllerParams
   s.stalled_evaluations = 0;
   s.waiting_for_measurement = false;
   s.t_wait_start_us = 0;
-  s.frame_period_us = 0;
 }
 
 bool cycle_active(Phase p) noexcept {
@@ -213,7 +212,7 @@ Joints motor_goal(const ControllerState& s, const Joints& rod) noexcept {
 void start_correction(ControllerState& s, const Joints& rod, uint64_t t) noexcept {
   const int32_t over = s.params.approach_overtravel_bam;
   if (over == 0) return start_move(s, motor_goal(s, rod), t);
-  Joints goal = rod, via = rod;
+  Joints goal{}, via{};
   bool two_legs = false;
   for (unsigned i = 0; i < 3; ++i) {
     if (s.side[i] == 0) s.side[i] = 1;
@@ -221,8 +220,7 @@ void start_correction(ControllerState& s, const Joints& rod, uint64_t t) noexcep
     goal[i] = rod[i] + Bam32::from_signed(side * s.model.chains[i].half_backlash_bam);
     const int32_t d = bam_diff(goal[i], s.setpoint[i]);
     const bool onward = s.approach[i] == side && (d == 0 || (d > 0) == (side > 0));
-    if (!onward) via[i] = goal[i] - Bam32::from_signed(side * over);
-    else via[i] = goal[i];
+    via[i] = onward ? goal[i] : goal[i] - Bam32::from_signed(side * over);
     two_legs = two_legs || !onward;
   }
   if (!two_legs) return start_move(s, goal, t);
@@ -450,7 +448,7 @@ bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexce
   if (in.has_measurement) {
     const bool future = in.measurement.t_capture_us > t;
     const uint64_t age = elapsed(t, in.measurement.t_capture_us);
-    const uint32_t max_age = frame_scaled_us(P.meas_max_age_us, kMaxAgeTenthFrames, s.frame_period_us);
+    const uint32_t max_age = frame_scaled_us(P.meas_max_age_us, kMaxAgeTenthFrames, in.frame_period_us);
     fresh = !future && (max_age == 0 || age <= max_age);
     if (fresh) {
       s.t_last_fresh_us = t;
@@ -459,7 +457,7 @@ bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexce
     }
   }
   if (cycle_active(s.phase)) {
-    const uint32_t timeout = frame_scaled_us(P.meas_timeout_us, kTimeoutTenthFrames, s.frame_period_us);
+    const uint32_t timeout = frame_scaled_us(P.meas_timeout_us, kTimeoutTenthFrames, in.frame_period_us);
     if (s.halted && fresh) {
       resume(s, in.encoder, t);
     } else if (!s.halted && timeout != 0 && elapsed(t, s.t_last_fresh_us) > timeout) {
@@ -471,7 +469,7 @@ bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexce
   }
   // The wait for an evaluation after a movement, however often halts and re-plans came between:
   // bounded, so a camera whose measurements never serve ends the cycle with the reason.
-  const uint32_t wait_limit = frame_scaled_us(P.hold_give_up_us, kMeasureWaitTenthFrames, s.frame_period_us);
+  const uint32_t wait_limit = frame_scaled_us(P.hold_give_up_us, kMeasureWaitTenthFrames, in.frame_period_us);
   if (cycle_active(s.phase) && s.waiting_for_measurement && wait_limit != 0 &&
       elapsed(t, s.t_wait_start_us) > wait_limit) {
     finish(s, Phase::failed, s.halted ? s.halt_reason : Reason::no_measurement);
@@ -547,7 +545,6 @@ Outputs step(ControllerState& s, const Inputs& in) noexcept {
   const uint64_t t = in.t_us > s.t_prev_us ? in.t_us : s.t_prev_us;  // never backwards
   const uint64_t gap = s.initialized ? t - s.t_prev_us : 0;
   s.t_prev_us = t;
-  s.frame_period_us = in.frame_period_us;
   if (!s.initialized) {
     s.setpoint = in.encoder;  // no jump at start-up
     s.goal = in.encoder;

@@ -53,7 +53,9 @@ std::vector<RobustnessCell> run_robustness(const RobustnessParams& p, const Robu
     throw std::invalid_argument("robustness map: no stage variant, model play or stage play to run");
   }
   for (double v : p.model_play_rad) {
-    if (!(v >= 0) && v != kIdentifiedPlay) throw std::invalid_argument("robustness map: a model play is negative or not a number");
+    if (!(v >= 0) && v != kIdentifiedPlay) {
+      throw std::invalid_argument("robustness map: a model play is negative or not a number");
+    }
   }
   for (double v : p.stage_play_rad) {
     if (!(v >= 0)) throw std::invalid_argument("robustness map: a stage play is negative or not a number");

@@ -95,13 +95,13 @@ struct ControllerParams {
   int32_t max_following_error_bam = 23860929;    // 2 deg: beyond, the drive is not following
   // Watchdog: a measurement captured longer ago than max_age is stale; none fresh for timeout
   // while a cycle is active stops motion. Zero disables the respective check. Both stretch with
-  // a slow camera: see meas_timeout_for() and meas_max_age_for().
+  // a slow camera: see frame_scaled_us().
   uint32_t meas_max_age_us = 100000;
   uint32_t meas_timeout_us = 250000;
   // Halted this long without a fresh measurement: give up the cycle (failed, with the halt's
   // reason) instead of holding for ever. Zero: hold until a measurement or a command. The same
-  // bound (stretched to 8 frame periods for a slow camera) limits the whole
-  // wait for a measurement after a movement, halts and re-plans included.
+  // bound (stretched to 8 frame periods for a slow camera) limits the whole wait for a
+  // measurement after a movement, halts and re-plans included.
   uint32_t hold_give_up_us = 2000000;
   // Every correction ends approaching each drive from the side its first movement ended on;
   // one that would reverse a drive goes this far past its goal first (motor angle). It must
@@ -255,7 +255,6 @@ struct ControllerState {
   // do not restart it): since when, and whether it has begun.
   bool waiting_for_measurement = false;
   uint64_t t_wait_start_us = 0;
-  uint32_t frame_period_us = 0;      // Inputs::frame_period_us of the last step
 };
 
 // The measurement waits for a camera whose frame period is `frame_period_us` (0: unknown). A

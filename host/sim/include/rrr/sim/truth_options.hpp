@@ -45,8 +45,9 @@ struct StageTruthOptions {
 
 // Adds --truth-model, --flaw-seed, --link-sigma-mm, --joint-sigma-rad, --zero-offset-sigma-rad,
 // --backlash-rad, --drift-ppm-per-hour, --joint-clearance-mm, --dead-band-rad, --compliance-s2,
-// --rehome-shift-rad, --growth-ppm and --flaw-scale to `app`, bound to `o`, each refusing a negative or non-finite value (and
-// --truth-model a model that does not load) with a parse error naming the option.
+// --rehome-shift-rad, --growth-ppm and --flaw-scale to `app`, bound to `o`, each refusing a
+// negative or non-finite value (and --truth-model a model that does not load) with a parse error
+// naming the option.
 void add_stage_truth_options(CLI::App& app, StageTruthOptions& o);
 
 // The plant's parameters for these options (servo period left at its default). Throws
