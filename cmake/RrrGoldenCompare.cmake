@@ -13,7 +13,7 @@ endif()
 # QEMU 7.2 writes the semihosting console (SYS_WRITE0) to stderr; stdout carries the (unused)
 # serial port and monitor of -nographic.
 execute_process(
-  COMMAND ${QEMU} -M mps2-an386 -nographic -semihosting-config enable=on,target=native
+  COMMAND ${QEMU} -M netduinoplus2 -nographic -semihosting-config enable=on,target=native
           -kernel ${IMAGE}
   INPUT_FILE /dev/null
   OUTPUT_VARIABLE mcu_stdout ERROR_VARIABLE mcu_out RESULT_VARIABLE mcu_rc

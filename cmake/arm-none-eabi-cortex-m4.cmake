@@ -15,6 +15,7 @@ set(CMAKE_AR ${_rrr_arm_bin}/arm-none-eabi-ar CACHE FILEPATH "")
 set(CMAKE_RANLIB ${_rrr_arm_bin}/arm-none-eabi-ranlib CACHE FILEPATH "")
 set(CMAKE_SIZE ${_rrr_arm_bin}/arm-none-eabi-size CACHE FILEPATH "")
 set(CMAKE_NM ${_rrr_arm_bin}/arm-none-eabi-nm CACHE FILEPATH "")
+set(CMAKE_OBJCOPY ${_rrr_arm_bin}/arm-none-eabi-objcopy CACHE FILEPATH "")
 
 set(RRR_MCU_FLOAT_ABI soft CACHE STRING "-mfloat-abi for the Cortex-M4 image (soft, softfp, hard)")
 set(_rrr_cpu "-mcpu=cortex-m4 -mthumb -mfloat-abi=${RRR_MCU_FLOAT_ABI}")

@@ -22,6 +22,8 @@ packages=(
   python3 python3-matplotlib python3-numpy
   # the controller image: Cortex-M4 cross toolchain with newlib, and QEMU to run it
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  # flashing a board (scripts/flash-firmware.sh): OpenOCD, or st-flash from stlink-tools
+  openocd stlink-tools
   # loopback tests in a private network namespace
   iproute2 util-linux
   # fuzz targets (tests/fuzz): clang and its libFuzzer and sanitizer runtimes

@@ -40,6 +40,17 @@ target_include_directories(rrr_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rrr_wire PUBLIC rrr_core)
 rrr_strict_core(rrr_wire)
 
+# ---- the firmware's shell: bytes on the serial line <-> service_tick, and the boot configuration
+# (allocation-free; the firmware's, and on x86 the reference its QEMU tests compare against)
+add_library(rrr_shell STATIC
+  shell/shell.cpp
+  shell/boot_config.cpp
+)
+add_library(rrr::shell ALIAS rrr_shell)
+target_include_directories(rrr_shell PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rrr_shell PUBLIC rrr_core rrr_wire)
+rrr_strict_core(rrr_shell)
+
 # ---- golden scenarios and the scripted plant: same sources on x86 and in the MCU image -------
 add_library(rrr_golden STATIC
   golden/builtin_models.cpp
@@ -53,19 +64,19 @@ target_link_libraries(rrr_golden PUBLIC rrr_core rrr_wire)
 rrr_strict_core(rrr_golden)
 
 if(CMAKE_CROSSCOMPILING)
-  # ---- the Cortex-M4 image (this directory configured with the toolchain file) --------------
-  foreach(t rrr_core rrr_wire rrr_golden)
+  # ---- the STM32F405 images (this directory configured with the toolchain file) -------------
+  # Both run on the chip and in QEMU's netduinoplus2 (its STM32F405 model): mcu/stm32f405.ld.
+  set(_ld ${CMAKE_CURRENT_SOURCE_DIR}/mcu/stm32f405.ld)
+  foreach(t rrr_core rrr_wire rrr_shell rrr_golden)
     target_compile_options(${t} PRIVATE -fstack-usage)
   endforeach()
-  add_executable(rrr_mcu_image mcu/startup.cpp mcu/main.cpp)
+  add_executable(rrr_mcu_image mcu/startup_stm32f405.cpp mcu/main.cpp)
   set_target_properties(rrr_mcu_image PROPERTIES SUFFIX ".elf")
   target_compile_options(rrr_mcu_image PRIVATE -fstack-usage)
   rrr_strict_core(rrr_mcu_image)
   target_link_libraries(rrr_mcu_image PRIVATE rrr_golden)
-  target_link_options(rrr_mcu_image PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/mcu/mps2_an386.ld
-                      -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_image.map)
-  set_target_properties(rrr_mcu_image PROPERTIES LINK_DEPENDS
-                        ${CMAKE_CURRENT_SOURCE_DIR}/mcu/mps2_an386.ld)
+  target_link_options(rrr_mcu_image PRIVATE -T${_ld} -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_image.map)
+  set_target_properties(rrr_mcu_image PROPERTIES LINK_DEPENDS ${_ld})
   # Printed by every build (not only on relink): flash, RAM, largest -fstack-usage frame.
   add_custom_target(rrr_mcu_footprint_report ALL
     COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DIMAGE=$<TARGET_FILE:rrr_mcu_image>
@@ -74,25 +85,29 @@ if(CMAKE_CROSSCOMPILING)
     DEPENDS rrr_mcu_image
     VERBATIM)
 
-  # ---- the controller firmware: the core service behind UART0 (mcu/board.hpp, one board file) --
+  # ---- the controller firmware: the shell and the core service behind USART1 (mcu/board.hpp) --
   # The built-in model comes from golden/builtin_models.cpp compiled in, not the golden library,
   # so that the firmware's stack-usage files (copied to mcu_firmware_su/ beside this build
-  # directory, outside the golden report's) are exactly those of its own code.
-  add_executable(rrr_mcu_firmware mcu/startup.cpp mcu/board_mps2_an386.cpp mcu/firmware_main.cpp
+  # directory, outside the golden report's) are exactly those of its own code. Beside the ELF:
+  # .bin (st-flash) and .hex, for flashing a board (scripts/flash-firmware.sh).
+  add_executable(rrr_mcu_firmware mcu/startup_stm32f405.cpp mcu/board_stm32f405.cpp mcu/firmware_main.cpp
                  golden/builtin_models.cpp)
-  set_target_properties(rrr_mcu_firmware PROPERTIES SUFFIX ".elf"
-                        LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mcu/mps2_an386.ld)
+  set_target_properties(rrr_mcu_firmware PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${_ld})
   target_include_directories(rrr_mcu_firmware PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/golden)
   target_compile_options(rrr_mcu_firmware PRIVATE -fstack-usage)
   rrr_strict_core(rrr_mcu_firmware)
-  target_link_libraries(rrr_mcu_firmware PRIVATE rrr_wire rrr_core)
-  target_link_options(rrr_mcu_firmware PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/mcu/mps2_an386.ld
-                      -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_firmware.map)
+  target_link_libraries(rrr_mcu_firmware PRIVATE rrr_shell rrr_wire rrr_core)
+  target_link_options(rrr_mcu_firmware PRIVATE -T${_ld} -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_firmware.map)
+  add_custom_command(TARGET rrr_mcu_firmware POST_BUILD
+    COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:rrr_mcu_firmware> ${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_firmware.bin
+    COMMAND ${CMAKE_OBJCOPY} -O ihex $<TARGET_FILE:rrr_mcu_firmware> ${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_firmware.hex
+    VERBATIM)
   set(_fw_su ${CMAKE_CURRENT_BINARY_DIR}_firmware_su)
   add_custom_target(rrr_mcu_firmware_footprint_report ALL
     COMMAND ${CMAKE_COMMAND} -E rm -rf ${_fw_su}
     COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_core.dir ${_fw_su}/rrr_core
     COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_wire.dir ${_fw_su}/rrr_wire
+    COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_shell.dir ${_fw_su}/rrr_shell
     COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_mcu_firmware.dir ${_fw_su}/rrr_mcu_firmware
     COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DIMAGE=$<TARGET_FILE:rrr_mcu_firmware>
             -DCORE_LIB=$<TARGET_FILE:rrr_core> -DSU_DIR=${_fw_su}
@@ -103,6 +118,12 @@ else()
   add_executable(rrr_golden_host golden/host_main.cpp)
   target_link_libraries(rrr_golden_host PRIVATE rrr_golden)
   rrr_strict(rrr_golden_host)
+
+  # The boot record the firmware reads from flash sector 11, for scripts/flash-firmware.sh:
+  # written and read back by the shell's own make_boot_record and parse_boot_record.
+  add_executable(rrr-boot-record tools/boot_record_main.cpp)
+  target_link_libraries(rrr-boot-record PRIVATE rrr_shell)
+  rrr_strict(rrr-boot-record)
 
   # ---- the same directory cross-compiled, as a sub-build, when the toolchain is installed ----
   option(RRR_BUILD_MCU_IMAGE "Cross-compile the Cortex-M4 image when arm-none-eabi-gcc exists" ON)

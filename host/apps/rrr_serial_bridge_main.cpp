@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
   auto* o_sock = app.add_option("--socket", socket,
                                 "Unix socket of a QEMU started with -chardev socket,id=ser0,path=PATH,server=on "
                                 "-serial chardev:ser0");
-  auto* o_fw = app.add_option("--firmware", elf, "Start QEMU (mps2-an386) on this image: rrr_mcu_firmware.elf");
+  auto* o_fw = app.add_option("--firmware", elf, "Start QEMU (netduinoplus2, an STM32F405) on this image: rrr_mcu_firmware.elf");
   app.add_option("--qemu", qemu, "QEMU binary for --firmware")->capture_default_str();
   app.add_option("--qemu-log", qemu_log, "With --firmware: QEMU's and the firmware's own output to this file");
   app.add_option("--boot-id", boot_id, "With --firmware: the firmware's boot id (its status carries it)")

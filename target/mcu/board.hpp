@@ -1,27 +1,27 @@
 // The board layer: what the firmware's controller loop needs from the hardware, and nothing else.
-// One header, one implementation file per board (board_mps2_an386.cpp: QEMU's MPS2 AN386); the
-// firmware shell (firmware_main.cpp) is its only user and the control core never includes it.
+// One header, one implementation file per board (board_stm32f405.cpp: the STM32F405, on silicon
+// and in QEMU's netduinoplus2); the firmware's glue (firmware_main.cpp) is its only user, and
+// neither the shell (rrr/shell/shell.hpp) nor the control core includes it.
 // Every function is nonblocking unless it says otherwise; none allocates, throws or uses float.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
-namespace rrr::board {
+#include "rrr/shell/boot_config.hpp"
 
-// How this start of the controller was configured (a real board: jumpers or flash; QEMU: the
-// semihosting command line "rrr_firmware --boot-id=N [--lockstep]").
-struct BootConfig {
-  int64_t boot_id = 1;    // controller_status_t.boot_id of this start, > 0
-  bool lockstep = false;  // true: step on RRR_SIM_TICK frames; false: on the servo timer, real clock
-};
+namespace rrr::board {
 
 // Clocks, serial port (8N1), monotonic clock, interrupts. Once, before anything else.
 void init() noexcept;
+// One line on what init found (clock source and frequency, emulator or silicon), for the boot
+// diagnostics.
+const char* clock_summary() noexcept;
 
-// The boot configuration; false, with `error` naming the problem, when it cannot be read or is
+// The boot configuration (rrr/shell/boot_config.hpp: silicon, the flash boot record; QEMU, the
+// semihosting command line); false, with `error` naming the problem, when it cannot be read or is
 // malformed (the firmware then refuses to run: a controller must know who it is).
-bool boot_config(BootConfig& out, const char*& error) noexcept;
+bool boot_config(shell::BootConfig& out, const char*& error) noexcept;
 
 // ---- serial line to the host ---------------------------------------------------------------
 // Up to cap received bytes into buf, oldest first; how many (0: none waiting).
@@ -30,6 +30,11 @@ size_t serial_read(uint8_t* buf, size_t cap) noexcept;
 size_t serial_write(const uint8_t* buf, size_t n) noexcept;
 // Bytes lost on reception since init (hardware overrun, or the receive buffer was full).
 uint32_t serial_rx_overruns() noexcept;
+// What the receive interrupt spent since the last call (cost_counter units): its share of the
+// tick's cost.
+uint32_t serial_rx_cost_take() noexcept;
+// The line's rate (8N1), bits per second.
+uint32_t serial_baud() noexcept;
 
 // ---- servo tick and clock ------------------------------------------------------------------
 // Starts (or restarts) the periodic servo tick; the clock below keeps counting across a restart.
@@ -41,7 +46,8 @@ int64_t now_us() noexcept;
 
 // ---- measuring work ------------------------------------------------------------------------
 // A free-running counter for timing a piece of work (wraps; use differences), and a difference
-// of it in nanoseconds. Resolution and source are the board's (QEMU: 40 ns, a 25 MHz timer).
+// of it in nanoseconds. Resolution and source are the board's (F405: TIM2, 11.9 ns on silicon at
+// 84 MHz; 1 ns in QEMU, whose timers count at 1 GHz: one instruction under -icount shift=0).
 uint32_t cost_counter() noexcept;
 uint32_t cost_counter_ns(uint32_t counter_delta) noexcept;
 
@@ -53,7 +59,7 @@ void diag_write(const char* text) noexcept;
 // The deepest the stack has been since reset, bytes, and the reserve it has.
 uint32_t stack_high_water_bytes() noexcept;
 uint32_t stack_reserve_bytes() noexcept;
-// Stops the board for good (QEMU: exits with this status).
+// Stops the board for good (QEMU: exits with this status; silicon: interrupts off, no output).
 [[noreturn]] void halt(int status) noexcept;
 
 }  // namespace rrr::board

@@ -9,7 +9,7 @@ get_property(_fw GLOBAL PROPERTY RRR_MCU_FIRMWARE)
 find_program(RRR_QEMU_ARM qemu-system-arm)
 if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu)
   add_executable(rrr_test_firmware_qemu test_firmware_qemu.cpp)
-  target_link_libraries(rrr_test_firmware_qemu PRIVATE rrr::firmware_host rrr::core rrr::golden
+  target_link_libraries(rrr_test_firmware_qemu PRIVATE rrr::firmware_host rrr::shell rrr::core rrr::golden
                         rrr::host_convert rrr::common GTest::gtest_main)
   target_compile_definitions(rrr_test_firmware_qemu PRIVATE RRR_MCU_FIRMWARE="${_fw}"
                              RRR_QEMU="${RRR_QEMU_ARM}" RRR_FW_LOG_DIR="${CMAKE_CURRENT_BINARY_DIR}")

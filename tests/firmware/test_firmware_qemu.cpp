@@ -1,8 +1,8 @@
-// The controller firmware (rrr_mcu_firmware.elf) in QEMU's mps2-an386, driven over its UART by
-// this process: lockstep ticks, an ideal drive, a camera, garbage on the line, and the real
-// clock. Every servo and status payload of a lockstep run is compared byte for byte with
-// core::service_tick on x86 fed the same messages (the "mirror": the firmware shell's dispatch
-// rules over the same bytes, the same core sources built for x86).
+// The controller firmware (rrr_mcu_firmware.elf, the STM32F405 image) in QEMU's netduinoplus2,
+// driven over its USART1 by this process: lockstep ticks, an ideal drive, a camera, garbage on
+// the line, and the real clock. Every servo and status payload of a lockstep run is compared byte
+// for byte with the firmware's own shell (rrr/shell/shell.hpp) built for x86 and fed the same
+// bytes (the "mirror": the same shell and core sources, another compiler and instruction set).
 //   RRR_MCU_FIRMWARE, RRR_QEMU: paths (CMake); the QEMU logs go to RRR_FW_LOG_DIR.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <random>
 #include <regex>
@@ -30,6 +31,7 @@
 #include "rrr/firmware/qemu.hpp"
 #include "rrr/firmware/serial_link.hpp"
 #include "rrr/host/convert.hpp"
+#include "rrr/shell/shell.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/stage_model.hpp"
 #include "rrr/wire/frame.hpp"
@@ -71,7 +73,7 @@ std::vector<uint8_t> cobs_frame(const std::vector<uint8_t>& payload) {
   return out;
 }
 
-// ---- the mirror: the firmware's shell on x86 ------------------------------------------------
+// ---- the mirror: the firmware's own shell (rrr/shell/shell.hpp), built for x86 -------------
 struct Expected {
   int64_t t_us = 0, tick = 0;
   bool has_servo = false, has_status = false, busy = false;
@@ -80,82 +82,53 @@ struct Expected {
 
 class Mirror {
  public:
-  explicit Mirror(int64_t boot_id) : cfg_(rrr::core::default_service_config(theoretical_fx())) {
-    cfg_.boot_id = boot_id;
-    rrr::core::service_init(state_, cfg_);
+  explicit Mirror(int64_t boot_id) {
+    rrr::core::ServiceConfig cfg = rrr::core::default_service_config(theoretical_fx());
+    cfg.boot_id = boot_id;
+    rrr::shell::BoardHooks hooks;
+    hooks.ctx = this;
+    hooks.write = [](void* ctx, const uint8_t* p, size_t n) noexcept {
+      auto* self = static_cast<Mirror*>(ctx);
+      self->tx_.insert(self->tx_.end(), p, p + n);
+    };
+    shell_ = std::make_unique<rrr::shell::Shell>();
+    rrr::shell::init(*shell_, cfg, /*lockstep=*/true, hooks);
   }
 
-  // The bytes the firmware is sent; a tick frame among them gives the expected answer.
+  // The bytes the firmware is sent; each tick frame among them gives the expected answer: the
+  // shell's own output, read back frame by frame.
   void feed(const std::vector<uint8_t>& bytes, std::vector<Expected>& out) {
     for (uint8_t b : bytes) {
-      if (dec_.push(b)) on_frame(out);
+      if (rrr::shell::receive(*shell_, &b, 1, 0, 0) == 0) continue;
+      Expected e;
+      rrr::wire::FrameDecoder d;
+      for (uint8_t c : tx_) {
+        if (!d.push(c)) continue;
+        const std::string ch(d.channel(), d.channel_len());
+        const std::vector<uint8_t> payload(d.message(), d.message() + d.message_len());
+        if (ch == msg::kChannelServo) {
+          e.has_servo = true;
+          e.servo = payload;
+        } else if (ch == msg::kChannelStatus) {
+          e.has_status = true;
+          e.status = payload;
+        } else if (ch == msg::kChannelSimAck) {
+          msg::SimAck ack;
+          EXPECT_TRUE(rrr::wire::decode(d.message(), d.message_len(), ack));
+          e.t_us = ack.utime;
+          e.tick = ack.tick;
+          e.busy = ack.busy != 0;
+        }
+      }
+      tx_.clear();
+      out.push_back(std::move(e));
     }
   }
-  const rrr::wire::FrameDecoder& decoder() const { return dec_; }
+  const rrr::wire::FrameDecoder& decoder() const { return shell_->dec; }
 
  private:
-  template <class X>
-  void take(std::vector<X>& box, size_t cap) {
-    X m;
-    if (!rrr::wire::decode(dec_.message(), dec_.message_len(), m)) {
-      ++undecodable_;
-      return;
-    }
-    if (box.size() == cap) {
-      box.erase(box.begin());
-      ++overflowed_;
-    }
-    box.push_back(m);
-  }
-
-  void on_frame(std::vector<Expected>& out) {
-    const std::string ch(dec_.channel(), dec_.channel_len());
-    if (ch == msg::kChannelEncoder) return take(encoders_, 8);
-    if (ch == msg::kChannelPose) return take(poses_, 8);
-    if (ch == msg::kChannelMove) return take(moves_, 4);
-    if (ch == msg::kChannelModel) return take(models_, 2);
-    msg::SimTick t;
-    if (ch != msg::kChannelSimTick || !rrr::wire::decode(dec_.message(), dec_.message_len(), t)) {
-      ++undecodable_;
-      return;
-    }
-    rrr::core::TickMessages in;
-    in.encoders = encoders_.data();
-    in.n_encoders = encoders_.size();
-    in.poses = poses_.data();
-    in.n_poses = poses_.size();
-    in.moves = moves_.data();
-    in.n_moves = moves_.size();
-    in.models = models_.data();
-    in.n_models = models_.size();
-    in.undecodable = undecodable_;
-    in.overflowed = overflowed_;
-    rrr::core::LinkCounters link{dec_.crc_errors, dec_.framing_errors, dec_.overruns};
-    const rrr::core::ServiceOutputs o = rrr::core::service_tick(state_, cfg_, t.utime, in, link);
-    encoders_.clear();
-    poses_.clear();
-    moves_.clear();
-    models_.clear();
-    undecodable_ = overflowed_ = 0;
-    Expected e;
-    e.t_us = t.utime;
-    e.tick = t.tick;
-    e.has_servo = o.has_servo;
-    e.has_status = o.has_status;
-    e.busy = o.busy;
-    if (o.has_servo) e.servo = encoded(o.servo);
-    if (o.has_status) e.status = encoded(o.status);
-    out.push_back(std::move(e));
-  }
-
-  rrr::core::ServiceConfig cfg_;
-  rrr::core::ServiceState state_;
-  rrr::wire::FrameDecoder dec_;
-  std::vector<msg::EncoderFeedback> encoders_;
-  std::vector<msg::PoseMeasurement> poses_;
-  std::vector<msg::MoveRequest> moves_;
-  std::vector<msg::ControlModel> models_;
-  uint32_t undecodable_ = 0, overflowed_ = 0;
+  std::unique_ptr<rrr::shell::Shell> shell_;
+  std::vector<uint8_t> tx_;
 };
 
 // ---- the rig: QEMU, the line, the mirror ----------------------------------------------------
@@ -180,16 +153,18 @@ std::string read_file(const std::string& path) {
 
 class Rig {
  public:
-  Rig(const std::string& name, int64_t boot_id, bool lockstep = true)
-      : log_(log_path(name)), qemu_(options(boot_id, lockstep, log_)), link_(qemu_.fd()), mirror_(boot_id) {}
+  Rig(const std::string& name, int64_t boot_id, bool lockstep = true, bool trace_cost = false)
+      : log_(log_path(name)), qemu_(options(boot_id, lockstep, trace_cost, log_)), link_(qemu_.fd()),
+        mirror_(boot_id) {}
 
-  static QemuOptions options(int64_t boot_id, bool lockstep, const std::string& log) {
+  static QemuOptions options(int64_t boot_id, bool lockstep, bool trace_cost, const std::string& log) {
     QemuOptions o;
     o.elf = RRR_MCU_FIRMWARE;
     o.qemu = RRR_QEMU;
     o.boot_id = boot_id;
     o.lockstep = lockstep;
     o.icount = lockstep;
+    o.trace_cost = trace_cost;
     o.log_path = log;
     return o;
   }
@@ -552,17 +527,25 @@ TEST(FirmwareQemu, GarbageIsDroppedCountedAndTheLineRecovers) {
               st.inbox_overflows, rig.servo_compared(), rig.status_compared());
 }
 
-// The cost of a tick on the Cortex-M4 and the bytes on the line, on an experiment-like move:
+// The cost of a tick on the STM32F405 and the bytes on the line, on an experiment-like move:
 // the controller's model is the theoretical one, the stage is modified-1 (so the move needs
 // correction movements: fuzzy-PI, IK and the measurement path all run), lockstep, -icount
-// shift=0 (one instruction = 1 ns of QEMU's virtual time; SysTick at 25 MHz reads it to 40 ns).
+// shift=0 (one instruction = 1 ns of QEMU's virtual time, and TIM2 counts at 1 GHz: one count an
+// instruction). A tick's cost runs from the first byte received for it (the receive interrupt
+// included) to the last byte handed to the transmitter; the firmware prints each tick's.
+// Budget: a tenth of a 1 ms period on a 168 MHz Cortex-M4 at one cycle per instruction, 16,800
+// instructions for the worst tick, and 5,000 for the median tick of the correction phase.
+constexpr int64_t kWorstTickBudget = 16800, kMedianCorrectionTickBudget = 5000;
+
 TEST(FirmwareQemu, TickCostAndBytesPerTickOfAnExperimentMove) {
-  Rig rig("tick_cost", 7);
+  Rig rig("tick_cost", 7, true, /*trace_cost=*/true);
   World world(rig, rrr::load_model("modified-1"));
   constexpr int64_t kMoveTick = 50, kMaxTicks = 6000;
   std::vector<uint64_t> to_fw, from_fw, to_fw_rc, from_fw_rc;
-  int64_t done_at = -1;
+  std::vector<int8_t> state_at;      // the controller's state in each tick (from its statuses)
+  int64_t done_at = -1, first_measuring = -1;
   msg::ControllerStatus last;
+  int8_t state = msg::ControllerStatus::STATE_IDLE;
   for (int64_t n = 1; n <= kMaxTicks && !rig.dead(); ++n) {
     const int64_t t = tick_time(n);
     world.send_encoder(t);
@@ -575,13 +558,16 @@ TEST(FirmwareQemu, TickCostAndBytesPerTickOfAnExperimentMove) {
     from_fw.push_back(r.bytes_from_fw);
     to_fw_rc.push_back(r.bytes_to_fw_rc);
     from_fw_rc.push_back(r.bytes_from_fw_rc);
-    if (r.has_status) {
+    if (r.has_status) {  // a status on every change of state: the state of every tick is known
       last = r.status;
+      state = r.status.state;
+      if (first_measuring < 0 && state == msg::ControllerStatus::STATE_MEASURING) first_measuring = n;
       if (done_at < 0 && (r.status.state == msg::ControllerStatus::STATE_CONVERGED ||
                           r.status.state == msg::ControllerStatus::STATE_FAILED)) {
         done_at = n;
       }
     }
+    state_at.push_back(state);
     // Two whole windows of the firmware's per-1000-tick figure: the first holds the request,
     // the second the correction movements (the move ends near tick 1450).
     if (done_at > 0 && n >= std::max<int64_t>(done_at + 10, 2000)) break;
@@ -590,6 +576,7 @@ TEST(FirmwareQemu, TickCostAndBytesPerTickOfAnExperimentMove) {
   ASSERT_FALSE(rig.dead());
   EXPECT_EQ(rig.mismatches(), 0);
   ASSERT_GT(done_at, 0) << "the move did not end in " << kMaxTicks << " ticks";
+  ASSERT_GT(first_measuring, 0);
   EXPECT_EQ(last.state, msg::ControllerStatus::STATE_CONVERGED);
   EXPECT_GE(last.adjustments, 1) << "modified-1 should need a correction movement";
 
@@ -597,77 +584,89 @@ TEST(FirmwareQemu, TickCostAndBytesPerTickOfAnExperimentMove) {
   rig.qemu().kill(SIGTERM);
   for (int i = 0; i < 100 && rig.qemu().running(); ++i) usleep(10000);
   const std::string log = read_file(rig.log());
+  std::vector<int64_t> cost(static_cast<size_t>(ticks_run) + 1, -1);
+  const std::regex trace_re(R"(# cost (\d+) (\d+))");
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), trace_re); it != std::sregex_iterator(); ++it) {
+    const int64_t tick = std::stoll((*it)[1]);
+    if (tick >= 1 && tick <= ticks_run) cost[static_cast<size_t>(tick)] = std::stoll((*it)[2]);
+  }
+  int64_t worst = -1, worst_tick = -1, missing = 0;
+  std::vector<uint64_t> correction, before_move;
+  for (int64_t n = 1; n <= ticks_run; ++n) {
+    const int64_t c = cost[static_cast<size_t>(n)];
+    if (c < 0) {
+      ++missing;
+      continue;
+    }
+    if (c > worst) {
+      worst = c;
+      worst_tick = n;
+    }
+    if (n >= first_measuring && n < done_at) correction.push_back(static_cast<uint64_t>(c));
+    if (n < kMoveTick) before_move.push_back(static_cast<uint64_t>(c));
+  }
+  EXPECT_EQ(missing, 0) << "ticks without a cost line";
+  ASSERT_GT(worst, 0) << "no tick cost in the log:\n" << log.substr(0, 2000);
+  ASSERT_GT(correction.size(), 100u);
+  // The firmware's running worst agrees with its per-tick lines.
   std::smatch m;
-  int64_t worst_ns = -1, worst_tick = -1;
-  const std::regex cost_re(R"(# tick cost: worst (\d+) ns \(tick (-?\d+)\))");
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), cost_re); it != std::sregex_iterator(); ++it) {
-    worst_ns = std::stoll((*it)[1]);
-    worst_tick = std::stoll((*it)[2]);
+  int64_t running_worst = -1;
+  const std::regex worst_re(R"(# tick cost: worst (\d+) ns \(tick (-?\d+)\))");
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), worst_re); it != std::sregex_iterator(); ++it) {
+    running_worst = std::stoll((*it)[1]);
   }
-  ASSERT_GT(worst_ns, 0) << "no tick cost in the log:\n" << log;
-  const std::regex window_re(R"(# tick cost: worst (\d+) ns in ticks (\d+)\.\.(\d+))");
-  int windows = 0;
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), window_re); it != std::sregex_iterator(); ++it) {
-    std::printf("tick cost: worst %s ns in ticks %s..%s\n", (*it)[1].str().c_str(), (*it)[2].str().c_str(),
-                (*it)[3].str().c_str());
-    EXPECT_LE(std::stoll((*it)[1]), worst_ns);
-    ++windows;
-  }
-  EXPECT_EQ(windows, ticks_run / 1000) << "one line per 1000 ticks";
-  const std::regex intake_re(R"(# frame intake: (\d+) ns for (\d+) bytes)");
-  ASSERT_TRUE(std::regex_search(log, m, intake_re)) << log;
-  const double intake_ns_per_byte = std::stod(m[1]) / std::stod(m[2]);
+  EXPECT_EQ(running_worst, worst);
   int64_t stack_used = 0;
   const std::regex stack_re(R"(# stack high-water: (\d+) of (\d+) bytes)");
   for (auto it = std::sregex_iterator(log.begin(), log.end(), stack_re); it != std::sregex_iterator(); ++it) {
     stack_used = std::max<int64_t>(stack_used, std::stoll((*it)[1]));
   }
-
-  // Conversion: under -icount shift=0 QEMU charges 1 ns of virtual time per instruction, so the
-  // worst tick's N ns is N instructions. A 168 MHz Cortex-M4 runs them in N * CPI cycles; CPI
-  // 1.0 is the ideal, 1.5 allows for loads (2 cycles), taken branches (2-4) and flash wait
-  // states behind the accelerator. Budget: one 1 ms servo period = 168,000 cycles.
-  const uint64_t worst_in = *std::max_element(to_fw.begin(), to_fw.end());
-  const double intake_worst_insn = intake_ns_per_byte * static_cast<double>(worst_in);
-  const double insn = static_cast<double>(worst_ns) + intake_worst_insn;
-  constexpr double kBudgetCycles = 168000.0;
-  std::printf("tick cost (decode + service_tick + encode): worst %lld ns virtual = %lld instructions "
-              "(tick %lld of %lld)\n",
-              static_cast<long long>(worst_ns), static_cast<long long>(worst_ns),
-              static_cast<long long>(worst_tick), static_cast<long long>(ticks_run));
-  std::printf("frame intake (COBS + CRC, FrameDecoder::push): %.1f instructions per byte; the worst tick's "
-              "%llu bytes add %.0f\n",
-              intake_ns_per_byte, static_cast<unsigned long long>(worst_in), intake_worst_insn);
-  std::printf("on a 168 MHz Cortex-M4: %.0f instructions = %.1f us at CPI 1.0, %.1f us at CPI 1.5, "
-              "against a 1000 us servo period (%.0f cycles): %.1f %% .. %.1f %% of it\n",
-              insn, insn / 168.0, insn * 1.5 / 168.0, kBudgetCycles, 100.0 * insn / kBudgetCycles,
-              150.0 * insn / kBudgetCycles);
+  const uint64_t median_correction = median(correction);
+  std::printf("tick cost on the STM32F405 image (first byte in .. last byte out, receive interrupt included), "
+              "instructions over %lld ticks:\n", static_cast<long long>(ticks_run));
+  std::printf("  worst tick      %6lld (tick %lld; the move request arrives at tick %lld)   budget %lld\n",
+              static_cast<long long>(worst), static_cast<long long>(worst_tick), static_cast<long long>(kMoveTick),
+              static_cast<long long>(kWorstTickBudget));
+  std::printf("  correction      median %6llu, worst %6llu over %zu ticks (%lld..%lld)   budget (median) %lld\n",
+              static_cast<unsigned long long>(median_correction),
+              static_cast<unsigned long long>(*std::max_element(correction.begin(), correction.end())),
+              correction.size(), static_cast<long long>(first_measuring), static_cast<long long>(done_at - 1),
+              static_cast<long long>(kMedianCorrectionTickBudget));
+  std::printf("  holding at home median %6llu\n", static_cast<unsigned long long>(median(before_move)));
+  std::printf("  worst tick at 168 MHz, one cycle an instruction: %.1f us = %.1f %% of a 1000 us period\n",
+              static_cast<double>(worst) / 168.0, 100.0 * static_cast<double>(worst) / 168000.0);
   std::printf("stack high-water %lld bytes of 4096\n", static_cast<long long>(stack_used));
-  EXPECT_LT(insn * 1.5, kBudgetCycles) << "a tick would not fit in the servo period";
+  EXPECT_LE(worst, kWorstTickBudget) << "the worst tick is over a tenth of the servo period";
+  EXPECT_LE(static_cast<int64_t>(median_correction), kMedianCorrectionTickBudget);
   EXPECT_LT(stack_used, 4096);
 
-  // Bytes per tick, each way, against the line: 921,600 baud 8N1 is 92,160 B/s = 92 B/ms each
-  // way; 12 Mbit/s USB CDC (full speed; bulk payload at most ~1,216 B/ms) ~1,200 B/ms.
+  // Bytes per tick, each way, against the line (8N1: baud / 10 bytes a second).
   auto mean = [](const std::vector<uint64_t>& v) {
     double s = 0;
     for (uint64_t x : v) s += static_cast<double>(x);
     return v.empty() ? 0.0 : s / static_cast<double>(v.size());
   };
+  // The line's rate as the firmware reports it in its boot line.
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(serial (\d+) baud)"))) << log.substr(0, 2000);
+  const long baud = std::stol(m[1]);
+  const double line_bytes_per_ms = static_cast<double>(baud) / 10.0 / 1000.0;
   auto row = [&](const char* what, const std::vector<uint64_t>& v) {
-    std::printf("  %-38s typical (median) %4llu B, mean %6.1f B, worst %4llu B\n", what,
-                static_cast<unsigned long long>(median(v)), mean(v),
-                static_cast<unsigned long long>(*std::max_element(v.begin(), v.end())));
+    const uint64_t w = *std::max_element(v.begin(), v.end());
+    std::printf("  | %-38s | %4llu B | %6.1f B | %4llu B | %5.1f %% |\n", what,
+                static_cast<unsigned long long>(median(v)), mean(v), static_cast<unsigned long long>(w),
+                100.0 * static_cast<double>(w) / line_bytes_per_ms);
   };
-  std::printf("bytes per 1 ms tick over %zu ticks (921,600 baud: 92 B/ms each way; 12 Mbit/s USB CDC: "
-              "~1,200 B/ms):\n", to_fw.size());
+  std::printf("bytes per 1 ms tick over %zu ticks, against the firmware's line (%ld baud 8N1: %.0f B/ms each way):\n",
+              to_fw.size(), baud, line_bytes_per_ms);
+  std::printf("  | direction | median | mean | worst | worst / line |\n  | --- | --- | --- | --- | --- |\n");
   row("host -> firmware, lockstep", to_fw);
   row("firmware -> host, lockstep", from_fw);
   row("host -> firmware, real clock (no tick)", to_fw_rc);
   row("firmware -> host, real clock (no ack)", from_fw_rc);
-  // Real clock: the line must carry the mean load (the 512-byte receive ring absorbs a tick with
-  // a pose on top; the transmitter blocks the loop otherwise), at 921,600 baud in each direction.
-  EXPECT_LT(mean(to_fw_rc), 92.0);
-  EXPECT_LT(mean(from_fw_rc), 92.0);
+  // Real clock (the lockstep frames exist only with the simulator): the worst tick each way
+  // within 75 % of what the line carries in a period.
+  EXPECT_LE(static_cast<double>(*std::max_element(to_fw_rc.begin(), to_fw_rc.end())), 0.75 * line_bytes_per_ms);
+  EXPECT_LE(static_cast<double>(*std::max_element(from_fw_rc.begin(), from_fw_rc.end())), 0.75 * line_bytes_per_ms);
 }
 
 // Real clock: no servo before the host's clock sync; after it, the firmware steps on its own
@@ -776,9 +775,9 @@ TEST(FirmwareQemu, RealClockStepsOnItsOwnTickAfterTheSync) {
 // A boot configuration the firmware cannot use is refused before it runs: a diagnostic line and
 // exit status 2 (QEMU returns the firmware's semihosting exit status).
 TEST(FirmwareQemu, RefusesAMalformedBootConfiguration) {
-  for (const std::string arg : {"--boot-id=12x", "--boot-id=0", "--speed=9"}) {
+  for (const std::string arg : {"--boot-id=12x", "--boot-id=0", "--speed=9", "--period-us=50", "--period-us=5ms"}) {
     const std::string log = log_path("bad_boot");
-    const std::string cmd = std::string("timeout 30 ") + RRR_QEMU + " -M mps2-an386 -cpu cortex-m4 -kernel " +
+    const std::string cmd = std::string("timeout 30 ") + RRR_QEMU + " -M netduinoplus2 -kernel " +
                             RRR_MCU_FIRMWARE + " -display none -monitor none -serial null"
                             " -semihosting-config enable=on,target=native,arg=rrr_firmware,arg=" + arg +
                             " > " + log + " 2>&1";

@@ -205,12 +205,15 @@ TEST(QemuProcess, CommandLineIsThatOfTheProtocol) {
   std::string joined;
   for (const auto& s : a) joined += s + " ";
   EXPECT_EQ(joined,
-            "qemu-system-arm -M mps2-an386 -cpu cortex-m4 -kernel fw.elf -display none -monitor none "
+            "qemu-system-arm -M netduinoplus2 -kernel fw.elf -display none -monitor none "
             "-semihosting-config enable=on,target=native,arg=rrr_firmware,arg=--boot-id=17,arg=--lockstep "
             "-chardev socket,id=ser0,fd=3 -serial chardev:ser0 -icount shift=0 ");
   o.lockstep = false;
   o.icount = false;
   const auto b = rrr::firmware::qemu_command(o, 3);
   EXPECT_EQ(b.size(), a.size() - 2);
-  EXPECT_EQ(b[12], "enable=on,target=native,arg=rrr_firmware,arg=--boot-id=17");
+  EXPECT_EQ(b[10], "enable=on,target=native,arg=rrr_firmware,arg=--boot-id=17");
+  o.period_us = 5000;
+  EXPECT_EQ(rrr::firmware::qemu_command(o, 3)[10],
+            "enable=on,target=native,arg=rrr_firmware,arg=--boot-id=17,arg=--period-us=5000");
 }

@@ -40,6 +40,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 
   # The fixed-point core and the controller's LCM shell (its inboxes are header-only).
   add_library(fz_controller STATIC ${RRR_FUZZ_SOURCES_rrr_core} ${RRR_FUZZ_SOURCES_rrr_wire}
+              ${RRR_FUZZ_SOURCES_rrr_shell}
               ${RRR_ROOT}/host/controller/src/controller_node.cpp
               ${RRR_ROOT}/target/golden/builtin_models.cpp)
   target_include_directories(fz_controller PUBLIC ${RRR_ROOT}/target/include ${RRR_ROOT}/target/golden
@@ -120,7 +121,7 @@ message(STATUS "fuzz: libFuzzer targets built with ${RRR_CLANGXX}")
 # The sources of the libraries the fuzzers link, from the real targets (all defined by now:
 # tests/ is added after target/, common/ and host/). Rewritten only when a list changes.
 set(_lists "")
-foreach(lib rrr_core rrr_wire rrr_common rrr_vision)
+foreach(lib rrr_core rrr_wire rrr_shell rrr_common rrr_vision)
   get_target_property(_srcs ${lib} SOURCES)
   get_target_property(_dir ${lib} SOURCE_DIR)
   set(_abs "")

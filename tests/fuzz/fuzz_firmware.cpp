@@ -1,6 +1,6 @@
 // The controller firmware's serial line end to end: the x86 build of target/mcu/firmware_main.cpp
-// (its frame decoder, per-tick buffers, wire decoding, the core's intake and service_tick, the
-// encoding of its answers) on a board whose serial line is the fuzzer's input. Klipper's way: the
+// and its shell (rrr/shell/shell.hpp: frame decoder, per-tick buffers, wire decoding, the core's
+// intake and service_tick, the encoding of its answers) on a board whose serial line is the fuzzer's input. Klipper's way: the
 // same shell sources on a host "board" (this file implements target/mcu/board.hpp).
 // Input: byte 0 bit 0: lockstep (1) or real clock; then records [kind][n][n bytes]: kind % 8 =
 //   0: the n bytes raw on the line;
@@ -54,7 +54,8 @@ void put_frame(const char* channel, const uint8_t* bytes, size_t n) {
 namespace rrr::board {
 
 void init() noexcept {}
-bool boot_config(BootConfig& out, const char*& error) noexcept {
+const char* clock_summary() noexcept { return "fuzzer's board"; }
+bool boot_config(shell::BootConfig& out, const char*& error) noexcept {
   out.boot_id = 1;
   out.lockstep = g_lockstep;
   error = nullptr;
@@ -91,6 +92,8 @@ size_t serial_write(const uint8_t* buf, size_t n) noexcept {
   return n;
 }
 uint32_t serial_rx_overruns() noexcept { return 0; }
+uint32_t serial_rx_cost_take() noexcept { return 0; }
+uint32_t serial_baud() noexcept { return 3000000; }
 void servo_timer_start(uint32_t) noexcept {}
 uint32_t servo_ticks_take() noexcept {
   static int64_t last_us = 0;

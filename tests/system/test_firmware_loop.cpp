@@ -1,4 +1,4 @@
-// Fault rows with the firmware in the loop: the Cortex-M4 image under QEMU (mps2-an386, lockstep,
+// Fault rows with the firmware in the loop: the STM32F405 image under QEMU (netduinoplus2, lockstep,
 // -icount shift=0) is the controller, behind a BridgeNode in this test process; rrr-stage and
 // rrr-vision run as processes in lockstep over udpm (ttl=0) inside the private network namespace
 // of in_netns.sh, as in the other fault tests. The test owns QEMU and puts a tap on the serial line

@@ -14,8 +14,9 @@ add_executable(rrr_test_core
   test_service.cpp
   test_backlash.cpp
   test_approach.cpp
+  test_shell.cpp
 )
-target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::golden rrr::common rrr::host_convert GTest::gtest_main)
+target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::shell rrr::golden rrr::common rrr::host_convert GTest::gtest_main)
 rrr_strict(rrr_test_core)
 gtest_discover_tests(rrr_test_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
@@ -85,10 +86,10 @@ if(_image AND RRR_ARM_NM)
     add_test(NAME rrr_mcu_firmware_no_soft_float
       COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=" "-DFORBID_PREFIX=__aeabi_d;__aeabi_f"
               -P ${_cmake_dir}/RrrSymbolCheck.cmake)
-    # ... and those checks read the firmware itself: its UART handler and service_tick, which
+    # ... and those checks read the firmware itself: its USART1 handler and service_tick, which
     # the golden image does not have, are found when forbidden.
     add_test(NAME rrr_mcu_firmware_symbol_check_reads_the_firmware
-      COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=UART0RX_Handler"
+      COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=USART1_IRQHandler"
               "-DFORBID_PREFIX=_ZN3rrr4core12service_tick" -P ${_cmake_dir}/RrrSymbolCheck.cmake)
     set_tests_properties(rrr_mcu_firmware_symbol_check_reads_the_firmware PROPERTIES WILL_FAIL TRUE)
     add_test(NAME rrr_mcu_firmware_footprint
@@ -121,7 +122,7 @@ rrr_strict(rrr_bench_core)
 option(RRR_CORE_SANITIZER_TESTS "Also build and run the core tests under UBSan + ASan" ON)
 if(RRR_CORE_SANITIZER_TESTS)
   set(_san -fsanitize=undefined,address -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  foreach(lib rrr_core rrr_golden rrr_wire)
+  foreach(lib rrr_core rrr_golden rrr_wire rrr_shell)
     get_target_property(_srcs ${lib} SOURCES)
     get_target_property(_dir ${lib} SOURCE_DIR)
     list(TRANSFORM _srcs PREPEND ${_dir}/)
@@ -132,11 +133,12 @@ if(RRR_CORE_SANITIZER_TESTS)
   endforeach()
   target_link_libraries(rrr_wire_sanitized PUBLIC rrr_core_sanitized)
   target_link_libraries(rrr_golden_sanitized PUBLIC rrr_core_sanitized rrr_wire_sanitized)
+  target_link_libraries(rrr_shell_sanitized PUBLIC rrr_core_sanitized rrr_wire_sanitized)
   get_target_property(_test_srcs rrr_test_core SOURCES)
   add_executable(rrr_test_core_sanitized ${_test_srcs})
   target_compile_options(rrr_test_core_sanitized PRIVATE ${_san})
   target_link_options(rrr_test_core_sanitized PRIVATE ${_san})
-  target_link_libraries(rrr_test_core_sanitized PRIVATE rrr_golden_sanitized rrr::common GTest::gtest_main)
+  target_link_libraries(rrr_test_core_sanitized PRIVATE rrr_golden_sanitized rrr_shell_sanitized rrr::common GTest::gtest_main)
   # The host conversions' header only: linking rrr::host_convert would bring the unsanitized core.
   target_include_directories(rrr_test_core_sanitized PRIVATE ${PROJECT_SOURCE_DIR}/host/convert/include)
   rrr_strict(rrr_test_core_sanitized)

@@ -42,7 +42,9 @@ std::string log_tail(const std::string& path) {
 std::vector<std::string> qemu_command(const QemuOptions& o, int serial_fd) {
   std::string semi = "enable=on,target=native,arg=rrr_firmware,arg=--boot-id=" + std::to_string(o.boot_id);
   if (o.lockstep) semi += ",arg=--lockstep";
-  std::vector<std::string> argv = {o.qemu,  "-M", "mps2-an386", "-cpu", "cortex-m4", "-kernel", o.elf,
+  if (o.period_us != 1000) semi += ",arg=--period-us=" + std::to_string(o.period_us);
+  if (o.trace_cost) semi += ",arg=--trace-cost";
+  std::vector<std::string> argv = {o.qemu,  "-M", kQemuMachine, "-kernel", o.elf,
                                    "-display", "none", "-monitor", "none", "-semihosting-config", semi,
                                    "-chardev", "socket,id=ser0,fd=" + std::to_string(serial_fd),
                                    "-serial", "chardev:ser0"};

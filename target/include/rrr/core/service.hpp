@@ -19,6 +19,7 @@ namespace rrr::core {
 struct ServiceConfig {
   int64_t boot_id = 1;                 // this start of the controller (status)
   int64_t status_period_us = 20000;    // 50 Hz, and on every change
+  uint32_t servo_period_us = 1000;     // the servo tick (1 kHz)
   IntakeLimits limits{};
   ModelFx initial_model{};             // the model in the controller's flash
   ControllerParams fuzzy_params{};     // per controller; the move request picks one

@@ -132,7 +132,7 @@ class BridgeNode : public runtime::Node {
 // One line for a process's exit report: "link: up=1 downs=0 frames_out=... frames_in=... ...".
 std::string format_status(const rrr_msgs::serial_bridge_status_t& s);
 
-// The firmware image under QEMU (mps2-an386) and the bridge to it, as one node: what
+// The firmware image under QEMU (netduinoplus2) and the bridge to it, as one node: what
 // `rrr-controller --firmware`, `rrr-serial-bridge --firmware` and the in-process World run in
 // place of the x86 controller. Lockstep runs QEMU with -icount shift=0 (instruction-counted,
 // deterministic time); the real clock without.

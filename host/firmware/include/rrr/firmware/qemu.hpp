@@ -1,5 +1,5 @@
-// The controller firmware (rrr_mcu_firmware.elf) in QEMU's mps2-an386, as a child process whose
-// UART0 is a connected socket in this process: what tests and the serial bridge use to run the
+// The controller firmware (rrr_mcu_firmware.elf, the STM32F405 image) in QEMU's netduinoplus2 (its
+// STM32F405 model), as a child process whose USART1 is a connected socket in this process: what tests and the serial bridge use to run the
 // firmware without a board. Host code: may throw (std::runtime_error, with what went wrong).
 //
 // The serial line is one end of a socketpair(AF_UNIX, SOCK_STREAM) that QEMU inherits as
@@ -23,9 +23,14 @@ struct QemuOptions {
   std::string qemu = "qemu-system-arm";  // looked up in PATH unless it holds a '/'
   int64_t boot_id = 1;                   // --boot-id=N on the semihosting command line, > 0
   bool lockstep = true;                  // --lockstep: step on RRR_SIM_TICK frames
+  uint32_t period_us = 1000;             // --period-us=P: the servo tick on the real clock
+  bool trace_cost = false;               // --trace-cost: a "# cost T N" line per tick in the log
   bool icount = true;                    // -icount shift=0: one instruction = 1 ns of virtual time
   std::string log_path;                  // QEMU's stdout + stderr (the '#' diagnostics); "" = inherit
 };
+
+// QEMU's machine for the image: the STM32F405 of the Netduino Plus 2 (QEMU has no Olimex H405).
+inline constexpr const char* kQemuMachine = "netduinoplus2";
 
 // The argument vector for these options, the serial line being descriptor `serial_fd` in QEMU.
 std::vector<std::string> qemu_command(const QemuOptions& options, int serial_fd);
