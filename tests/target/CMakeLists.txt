@@ -166,3 +166,15 @@ if(TARGET rrr AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../host/cli_runner.cpp)
   rrr_strict(rrr_test_cli_core)
   gtest_discover_tests(rrr_test_cli_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 endif()
+
+# The boot record on the build machine (rrr-boot-record, through the shell's own parser) and the
+# flashing script without a board (--dry-run and stand-in tools). Each script exits non-zero unless
+# every one of its checks ran.
+if(TARGET rrr-boot-record)
+  add_test(NAME rrr_boot_record_round_trip
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_boot_record.sh $<TARGET_FILE:rrr-boot-record>)
+  add_test(NAME rrr_flash_firmware_dry_run
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_flash_firmware.sh ${PROJECT_SOURCE_DIR}/scripts/flash-firmware.sh
+            $<TARGET_FILE:rrr-boot-record>)
+  set_tests_properties(rrr_boot_record_round_trip rrr_flash_firmware_dry_run PROPERTIES TIMEOUT 60)
+endif()
