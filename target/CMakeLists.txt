@@ -135,7 +135,7 @@ else()
       SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
       BINARY_DIR ${_mcu_dir}
       CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${CMAKE_CURRENT_LIST_DIR}/../cmake/arm-none-eabi-cortex-m4.cmake
-                 -DCMAKE_BUILD_TYPE=MinSizeRel
+                 -DCMAKE_BUILD_TYPE=Release
       BUILD_ALWAYS ON
       INSTALL_COMMAND ""
       BUILD_BYPRODUCTS ${_mcu_dir}/rrr_mcu_image.elf ${_mcu_dir}/librrr_core.a

@@ -24,8 +24,11 @@ const char* clock_summary() noexcept;
 bool boot_config(shell::BootConfig& out, const char*& error) noexcept;
 
 // ---- serial line to the host ---------------------------------------------------------------
-// Up to cap received bytes into buf, oldest first; how many (0: none waiting).
-size_t serial_read(uint8_t* buf, size_t cap) noexcept;
+// The received bytes waiting, oldest first, as one span of n bytes in the board's receive
+// buffer (n = 0: none; the rest of a wrapped buffer comes at the next call). They stay valid
+// until serial_consume, which hands the first n of them back.
+const uint8_t* serial_peek(size_t& n) noexcept;
+void serial_consume(size_t n) noexcept;
 // Hands up to n bytes to the transmitter; how many it took (0: transmitter full, try again).
 size_t serial_write(const uint8_t* buf, size_t n) noexcept;
 // Bytes lost on reception since init (hardware overrun, or the receive buffer was full).

@@ -142,22 +142,26 @@ Ring<1024> g_diag;
 volatile uint32_t g_rx_overruns = 0;
 volatile uint32_t g_rx_cost = 0;
 
-// Moves what USART1 holds into the receive ring. In the interrupt, or with interrupts masked.
-// With the ring full the byte stays in DR and the receive interrupt is switched off: QEMU then
-// keeps the rest in the host's socket (it offers the next byte only once DR is read); silicon
-// overruns, and that is counted. serial_read switches it back on once there is room.
+// One received byte from USART1 (status sr) into the receive ring. In the interrupt, or with
+// interrupts masked. With the ring full the byte stays in DR and the receive interrupt is
+// switched off: QEMU then keeps the rest in the host's socket (it offers the next byte only once
+// DR is read); silicon overruns, and that is counted. serial_consume switches it back on.
+inline bool rx_take(uint32_t sr) noexcept {
+  const uint32_t head = g_rx.head;
+  if (head - g_rx.tail >= sizeof g_rx.buf) {
+    Line1::Cr1::ref() = Line1::Cr1::ref() & ~kCr1Rxneie;
+    return false;
+  }
+  if ((sr & kSrOre) != 0) g_rx_overruns = g_rx_overruns + 1;  // cleared by the DR read below
+  g_rx.buf[head & (sizeof g_rx.buf - 1)] = static_cast<uint8_t>(Line1::Dr::ref());
+  g_rx.head = head + 1;
+  return true;
+}
+
+// Everything USART1 holds, polled (interrupts masked by the caller).
 void rx_drain() noexcept {
-  for (;;) {
-    const uint32_t sr = Line1::Sr::ref();
-    if ((sr & kSrOre) != 0) g_rx_overruns = g_rx_overruns + 1;  // cleared by the DR read below
-    if ((sr & (kSrRxne | kSrOre)) == 0) return;
-    const uint32_t head = g_rx.head;
-    if (head - g_rx.tail >= sizeof g_rx.buf) {
-      Line1::Cr1::ref() = Line1::Cr1::ref() & ~kCr1Rxneie;
-      return;
-    }
-    g_rx.buf[head & (sizeof g_rx.buf - 1)] = static_cast<uint8_t>(Line1::Dr::ref());
-    g_rx.head = head + 1;
+  for (uint32_t sr = Line1::Sr::ref(); (sr & (kSrRxne | kSrOre)) != 0; sr = Line1::Sr::ref()) {
+    if (!rx_take(sr)) return;
   }
 }
 
@@ -173,12 +177,17 @@ void tx_pump(Ring<Size>& r) noexcept {
   if (want != cr1) U::Cr1::ref() = want;
 }
 
-// Up to n bytes into a transmit ring, then pumped; how many it took.
+// Up to n bytes to a USART: straight into its data register while the ring is empty and the
+// register takes them (QEMU: always, so the ring is never used), the rest into the ring for the
+// TXE interrupt; how many it took.
 template <class U, uint32_t Size>
 size_t tx_put(Ring<Size>& r, const uint8_t* p, size_t n) noexcept {
   const uint32_t primask = irq_save();
-  uint32_t head = r.head;
   size_t k = 0;
+  if (r.head == r.tail) {
+    while (k < n && (U::Sr::ref() & kSrTxe) != 0) U::Dr::ref() = p[k++];
+  }
+  uint32_t head = r.head;
   while (k < n && head - r.tail < Size) r.buf[head++ & (Size - 1)] = p[k++];
   r.head = head;
   tx_pump<U>(r);
@@ -285,23 +294,27 @@ bool boot_config(shell::BootConfig& out, const char*& error) noexcept {
 }
 
 // ---- serial line ---------------------------------------------------------------------------
-size_t serial_read(uint8_t* buf, size_t cap) noexcept {
-  // Take what the USART holds now as well (also restarts a receive stopped by a full ring).
-  uint32_t primask = irq_save();
+const uint8_t* serial_peek(size_t& n) noexcept {
+  // Take what the USART holds now as well.
+  const uint32_t primask = irq_save();
   rx_drain();
   irq_restore(primask);
-  const uint32_t head = g_rx.head;
-  uint32_t tail = g_rx.tail;
-  size_t n = 0;
-  while (n < cap && tail != head) buf[n++] = g_rx.buf[tail++ & (sizeof g_rx.buf - 1)];
-  g_rx.tail = tail;
-  if ((Line1::Cr1::ref() & kCr1Rxneie) == 0 && n > 0) {
-    primask = irq_save();
+  const uint32_t tail = g_rx.tail;
+  const uint32_t used = g_rx.head - tail;
+  const uint32_t at = tail & (sizeof g_rx.buf - 1);
+  const uint32_t to_end = sizeof g_rx.buf - at;
+  n = used < to_end ? used : to_end;
+  return g_rx.buf + at;
+}
+
+void serial_consume(size_t n) noexcept {
+  g_rx.tail = g_rx.tail + static_cast<uint32_t>(n);
+  if (n > 0 && (Line1::Cr1::ref() & kCr1Rxneie) == 0) {  // a receive stopped by a full ring
+    const uint32_t primask = irq_save();
     Line1::Cr1::ref() = Line1::Cr1::ref() | kCr1Rxneie;
     rx_drain();
     irq_restore(primask);
   }
-  return n;
 }
 
 size_t serial_write(const uint8_t* buf, size_t n) noexcept { return tx_put<Line1>(g_tx, buf, n); }
@@ -387,11 +400,14 @@ extern "C" void SysTick_Handler() {
   (void)rrr::board::now_counts();  // keeps the clock's wrap count current; waking is the point
 }
 
+// One byte an interrupt (the F405's USART has no FIFO; at 3 Mbaud a byte takes 3.3 us, hundreds
+// of instructions): its cost, timer reads included, is counted for the tick that takes the byte.
 extern "C" void USART1_IRQHandler() {
   using namespace rrr::board;
   const uint32_t c0 = Tim2Cnt::ref();
-  rx_drain();
-  if ((Line1::Cr1::ref() & kCr1Txeie) != 0) tx_pump<Line1>(g_tx);
+  const uint32_t sr = Line1::Sr::ref();
+  if ((sr & (kSrRxne | kSrOre)) != 0) (void)rx_take(sr);
+  if ((sr & kSrTxe) != 0 && (Line1::Cr1::ref() & kCr1Txeie) != 0) tx_pump<Line1>(g_tx);
   g_rx_cost = g_rx_cost + (Tim2Cnt::ref() - c0);
 }
 

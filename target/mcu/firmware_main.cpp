@@ -68,13 +68,30 @@ int main() {
   shell::Line(hooks).s("# rrr-firmware: boot id ").i(boot.boot_id).s(boot.lockstep ? ", lockstep" : ", real clock")
       .s(", servo period ").i(boot.servo_period_us).s(" us, serial ").i(board::serial_baud()).s(" baud").emit();
   shell::Line(hooks).s("# clock: ").s(board::clock_summary()).emit();
+  // Ready: a frame delimiter (idle filler to every decoder) tells the host the line is on; an
+  // emulated USART drops what arrives before it is enabled.
+  constexpr uint8_t kReady = 0;
+  write_all(nullptr, &kReady, 1);
   if (!boot.lockstep) board::servo_timer_start(boot.servo_period_us);
 
+  uint32_t worst_ns = 0;
   for (;;) {
-    uint8_t buf[64];
-    const size_t n = board::serial_read(buf, sizeof buf);
-    if (n > 0) shell::receive(g_shell, buf, n, board::serial_rx_cost_take(), board::now_us());
-    if (!boot.lockstep) shell::servo_tick(g_shell, board::servo_ticks_take(), board::now_us());
+    size_t n = 0;
+    const uint8_t* bytes = board::serial_peek(n);
+    if (n > 0) {
+      // The board's clock only for a clock sync: the real clock (a 64-bit division per read).
+      shell::receive(g_shell, bytes, n, board::serial_rx_cost_take(), boot.lockstep ? 0 : board::now_us());
+      board::serial_consume(n);
+    }
+    if (!boot.lockstep) {
+      const uint32_t due = board::servo_ticks_take();
+      if (due > 0) shell::servo_tick(g_shell, due, board::now_us());
+    }
+    if (g_shell.cost.worst_ns != worst_ns) {  // a new worst tick: how deep the stack went
+      worst_ns = g_shell.cost.worst_ns;
+      shell::Line(hooks).s("# stack high-water: ").i(board::stack_high_water_bytes()).s(" of ")
+          .i(board::stack_reserve_bytes()).s(" bytes").emit();
+    }
     if (n == 0) board::idle();
   }
 }

@@ -187,8 +187,11 @@ uint32_t receive(Shell& sh, const uint8_t* bytes, size_t n, uint32_t rx_cost, in
   sh.pending_cost += rx_cost;
   uint32_t c0 = counter(sh);
   uint32_t ticks = 0;
-  for (size_t k = 0; k < n; ++k) {
-    if (sh.dec.push(bytes[k]) && on_frame(sh, c0, board_us)) ++ticks;
+  size_t k = 0;
+  while (k < n) {
+    bool frame = false;
+    k += sh.dec.push(bytes + k, n - k, frame);
+    if (frame && on_frame(sh, c0, board_us)) ++ticks;
   }
   sh.pending_cost += counter(sh) - c0;
   return ticks;

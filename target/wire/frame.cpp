@@ -6,18 +6,21 @@
 namespace rrr::wire {
 namespace {
 
-// Reflected CRC-32 a nibble at a time: a 64-byte table instead of zlib's 1 KiB, two look-ups
-// per byte, fast enough for a serial line on the Cortex-M4.
+// Reflected CRC-32 a byte at a time: zlib's 1 KiB table, built at compile time. One look-up per
+// byte (about six instructions on the Cortex-M4, against twelve for a nibble table): the line's
+// CRC is a large part of the firmware's per-byte cost.
 constexpr uint32_t kCrcPolyReflected = 0xEDB88320u;
-constexpr auto kCrcNibble = [] {
-  std::array<uint32_t, 16> t{};
-  for (uint32_t i = 0; i < 16; ++i) {
+constexpr auto kCrcTable = [] {
+  std::array<uint32_t, 256> t{};
+  for (uint32_t i = 0; i < 256; ++i) {
     uint32_t c = i;
-    for (int k = 0; k < 4; ++k) c = (c & 1u) != 0 ? (c >> 1) ^ kCrcPolyReflected : c >> 1;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) != 0 ? (c >> 1) ^ kCrcPolyReflected : c >> 1;
     t[i] = c;
   }
   return t;
 }();
+
+inline uint32_t crc_byte(uint32_t c, uint8_t b) noexcept { return (c >> 8) ^ kCrcTable[(c ^ b) & 0xFFu]; }
 
 constexpr uint8_t kCobsFullBlock = 0xFF;  // code of a block of 254 non-zero bytes, no zero after
 
@@ -85,32 +88,83 @@ std::size_t bounded_strlen(const char* s, std::size_t max) noexcept {
 
 uint32_t crc32(const uint8_t* data, std::size_t n, uint32_t crc) noexcept {
   uint32_t c = ~crc;
-  for (std::size_t i = 0; i < n; ++i) {
-    c ^= data[i];
-    c = (c >> 4) ^ kCrcNibble[c & 0xFu];
-    c = (c >> 4) ^ kCrcNibble[c & 0xFu];
-  }
+  for (std::size_t i = 0; i < n; ++i) c = crc_byte(c, data[i]);
   return ~c;
 }
+
+namespace {
+
+// COBS of the spans of a frame straight into out, which the caller has checked holds the largest
+// encoding (no bounds checks per byte): the same bytes as CobsWriter, in about a third of its
+// instructions (the firmware frames every answer it sends).
+class FastCobs {
+ public:
+  explicit FastCobs(uint8_t* out) noexcept : start_(out), o_(out + 1), code_p_(out) {}
+
+  void put(const uint8_t* p, std::size_t n) noexcept {
+    for (std::size_t i = 0; i < n; ++i) {
+      const uint8_t b = p[i];
+      if (!open_) open();
+      if (b == 0) {
+        *code_p_ = code_;
+        open();
+      } else {
+        *o_++ = b;
+        if (++code_ == kCobsFullBlock) {
+          *code_p_ = code_;
+          open_ = false;
+        }
+      }
+    }
+  }
+  std::size_t finish() noexcept {
+    if (open_) *code_p_ = code_;
+    *o_++ = 0;
+    return static_cast<std::size_t>(o_ - start_);
+  }
+
+ private:
+  void open() noexcept {
+    code_p_ = o_++;
+    code_ = 1;
+    open_ = true;
+  }
+  uint8_t* start_;
+  uint8_t* o_;
+  uint8_t* code_p_;
+  uint8_t code_ = 1;
+  bool open_ = true;
+};
+
+}  // namespace
 
 std::size_t frame_encode(const char* channel, const uint8_t* msg, std::size_t n, uint8_t* out,
                          std::size_t cap) noexcept {
   if (channel == nullptr || out == nullptr || (msg == nullptr && n != 0)) return 0;
   const std::size_t channel_len = bounded_strlen(channel, kMaxChannel);
   if (channel_len == 0 || channel_len > kMaxChannel) return 0;
-
-  CobsWriter w(out, cap);
   const uint8_t len_byte = static_cast<uint8_t>(channel_len);
+  const auto* ch = reinterpret_cast<const uint8_t*>(channel);
   uint32_t crc = crc32(&len_byte, 1);
-  w.put(len_byte);
-  for (std::size_t i = 0; i < channel_len; ++i) {
-    const uint8_t b = static_cast<uint8_t>(channel[i]);
-    crc = crc32(&b, 1, crc);
-    w.put(b);
-  }
+  crc = crc32(ch, channel_len, crc);
   crc = crc32(msg, n, crc);
+  uint8_t crc_le[kCrcBytes];
+  for (std::size_t i = 0; i < kCrcBytes; ++i) crc_le[i] = static_cast<uint8_t>(crc >> (8 * i));
+  const std::size_t payload = 1 + channel_len + n + kCrcBytes;
+  if (cap >= cobs_max_encoded(payload) + 1) {
+    FastCobs w(out);
+    w.put(&len_byte, 1);
+    w.put(ch, channel_len);
+    w.put(msg, n);
+    w.put(crc_le, kCrcBytes);
+    return w.finish();
+  }
+  // A buffer that may be too small: the checked writer, byte by byte.
+  CobsWriter w(out, cap);
+  w.put(len_byte);
+  for (std::size_t i = 0; i < channel_len; ++i) w.put(ch[i]);
   for (std::size_t i = 0; i < n; ++i) w.put(msg[i]);
-  for (std::size_t i = 0; i < kCrcBytes; ++i) w.put(static_cast<uint8_t>(crc >> (8 * i)));
+  for (std::size_t i = 0; i < kCrcBytes; ++i) w.put(crc_le[i]);
   return w.finish();
 }
 
@@ -134,6 +188,30 @@ bool FrameDecoderState::push_into(uint8_t* buf, std::size_t cap, uint8_t byte) n
   --left_;
   (void)append(buf, cap, byte);
   return false;
+}
+
+std::size_t FrameDecoderState::push_into(uint8_t* buf, std::size_t cap, const uint8_t* bytes, std::size_t n,
+                                         bool& frame) noexcept {
+  frame = false;
+  std::size_t k = 0;
+  while (k < n) {
+    // Inside a block that fits: its data bytes copied in a tight loop, up to a zero (which ends
+    // the frame early) or the end of the input. The same effect as push() of each.
+    if (left_ != 0 && !skipping_ && len_ + left_ <= cap) {
+      const std::size_t run = left_ < n - k ? left_ : n - k;
+      std::size_t i = 0;
+      for (; i < run && bytes[k + i] != 0; ++i) buf[len_ + i] = bytes[k + i];
+      len_ += i;
+      left_ = static_cast<uint8_t>(left_ - i);
+      k += i;
+      if (k == n) return k;
+    }
+    if (push_into(buf, cap, bytes[k++])) {
+      frame = true;
+      return k;
+    }
+  }
+  return k;
 }
 
 bool FrameDecoderState::append(uint8_t* buf, std::size_t cap, uint8_t b) noexcept {

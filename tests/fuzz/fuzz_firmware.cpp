@@ -61,18 +61,19 @@ bool boot_config(shell::BootConfig& out, const char*& error) noexcept {
   error = nullptr;
   return true;
 }
-size_t serial_read(uint8_t* buf, size_t cap) noexcept {
+// The line in spans that end where the clock is due to advance.
+const uint8_t* serial_peek(size_t& n) noexcept {
   while (!g_clock_steps.empty() && g_clock_steps.front().first <= g_pos) {
     g_now_us += g_clock_steps.front().second;
     g_clock_steps.erase(g_clock_steps.begin());
   }
-  size_t n = 0;
-  while (n < cap && g_pos < g_line.size()) {
-    buf[n++] = g_line[g_pos++];
-    if (!g_clock_steps.empty() && g_clock_steps.front().first <= g_pos) break;
-  }
-  return n;
+  size_t end = g_line.size();
+  if (!g_clock_steps.empty() && g_clock_steps.front().first < end) end = g_clock_steps.front().first;
+  n = end > g_pos ? end - g_pos : 0;
+  if (n > 64) n = 64;
+  return g_line.data() + g_pos;
 }
+void serial_consume(size_t n) noexcept { g_pos += n; }
 size_t serial_write(const uint8_t* buf, size_t n) noexcept {
   for (size_t k = 0; k < n; ++k) {
     if (!g_out.push(buf[k])) continue;

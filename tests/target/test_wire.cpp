@@ -783,3 +783,58 @@ TEST(Frame, DocumentedExample) {
 }
 
 }  // namespace
+
+// The bulk push (a span at a time, as the firmware's shell feeds it) is push() of each byte in
+// turn: the same frames, in the same order, with the same channels, messages and counters, over
+// good frames, long frames, garbage and overruns cut into spans of every size.
+TEST(Frame, BulkPushIsBytewisePush) {
+  std::mt19937_64 rng(77);
+  Bytes s;
+  for (int k = 0; k < 400; ++k) {
+    switch (rng() % 5) {
+      case 0: s.insert(s.end(), kGood.begin(), kGood.end()); break;
+      case 1: {  // a long frame: several full COBS blocks
+        Bytes m(200 + rng() % 600);
+        for (auto& x : m) x = rng() % 7 == 0 ? 0 : static_cast<uint8_t>(rng());
+        Bytes f(wire::kMaxFrame);
+        f.resize(wire::frame_encode("RRR_LONG", m.data(), m.size(), f.data(), f.size()));
+        s.insert(s.end(), f.begin(), f.end());
+        break;
+      }
+      case 2: for (int i = 0; i < 50; ++i) s.push_back(static_cast<uint8_t>(rng() % 3 == 0 ? 0 : rng())); break;
+      case 3: s.insert(s.end(), 3000, 0x55); s.push_back(0); break;  // an overrun
+      default: s.insert(s.end(), kGood.begin(), kGood.begin() + static_cast<std::ptrdiff_t>(rng() % kGood.size()));
+    }
+  }
+  struct Seen {
+    std::string channel;
+    Bytes message;
+    bool operator==(const Seen&) const = default;
+  };
+  std::vector<Seen> one, bulk;
+  wire::FrameDecoder a, b;
+  for (uint8_t x : s) {
+    if (a.push(x)) one.push_back({a.channel(), Bytes(a.message(), a.message() + a.message_len())});
+  }
+  std::size_t k = 0;
+  while (k < s.size()) {
+    const std::size_t span = std::min<std::size_t>(s.size() - k, 1 + rng() % 300);
+    std::size_t used = 0;
+    while (used < span) {
+      bool frame = false;
+      const std::size_t took = b.push(s.data() + k + used, span - used, frame);
+      ASSERT_GT(took, 0u);
+      used += took;
+      if (frame) bulk.push_back({b.channel(), Bytes(b.message(), b.message() + b.message_len())});
+    }
+    k += span;
+  }
+  EXPECT_GT(one.size(), 40u);
+  EXPECT_TRUE(one == bulk) << one.size() << " frames byte by byte, " << bulk.size() << " in spans";
+  EXPECT_EQ(a.frames_ok, b.frames_ok);
+  EXPECT_EQ(a.crc_errors, b.crc_errors);
+  EXPECT_EQ(a.framing_errors, b.framing_errors);
+  EXPECT_EQ(a.overruns, b.overruns);
+  EXPECT_GT(a.overruns, 0u);
+  EXPECT_GT(a.framing_errors + a.crc_errors, 0u);
+}

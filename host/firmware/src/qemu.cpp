@@ -1,18 +1,22 @@
 #include "rrr/firmware/qemu.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <spawn.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+
+#include "rrr/firmware/serial_link.hpp"
 
 extern char** environ;
 
@@ -101,6 +105,27 @@ QemuProcess::QemuProcess(const QemuOptions& o) {
       ::close(fd_);
       fd_ = -1;
       throw std::runtime_error("QEMU exited at start (" + describe_status(status_) + ")" + log_tail(o.log_path));
+    }
+  }
+  // The firmware's first byte on the line (a frame delimiter, idle filler to every decoder) says
+  // its USART is on: QEMU's STM32 USART drops what arrives before that, so nothing is sent
+  // before it. Peeked, not read: the line's reader takes it as filler.
+  const int64_t deadline = monotonic_ms() + kReadyTimeoutMs;
+  for (;;) {
+    pollfd p{fd_, POLLIN, 0};
+    const int64_t left = deadline - monotonic_ms();
+    if (left <= 0 || ::poll(&p, 1, static_cast<int>(std::min<int64_t>(left, 100))) < 0) {
+      if (errno == EINTR && left > 0) continue;
+      throw std::runtime_error("the firmware sent nothing within " + std::to_string(kReadyTimeoutMs / 1000) +
+                               " s of starting (no ready byte on its line)" + log_tail(o.log_path));
+    }
+    uint8_t b = 0;
+    if ((p.revents & POLLIN) != 0 && ::recv(fd_, &b, 1, MSG_PEEK) == 1) break;
+    if (reap(false) || (p.revents & (POLLHUP | POLLERR)) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+      throw std::runtime_error("QEMU ended before the firmware was ready (" + describe_status(status_) + ")" +
+                               log_tail(o.log_path));
     }
   }
 }

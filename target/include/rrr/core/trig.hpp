@@ -60,6 +60,9 @@ constexpr int64_t atan2_turn62(int64_t y, int64_t x) noexcept {
   };
   x = scale(x);
   y = scale(y);
+  // Unrolled: on a 32-bit core a 64-bit shift by a constant is three instructions, by a
+  // variable a branch and six (the firmware's IK runs this six times a request).
+#pragma GCC unroll 34
   for (int i = 0; i < kVectorSteps; ++i) {
     const int64_t xs = x >> i, ys = y >> i;  // arithmetic shifts (defined in C++20)
     if (y > 0) { x += ys; y -= xs; z += kAtanTurn62[static_cast<unsigned>(i)]; }

@@ -70,6 +70,7 @@ class FrameDecoderState {
 
  protected:
   bool push_into(uint8_t* buf, std::size_t cap, uint8_t byte) noexcept;
+  std::size_t push_into(uint8_t* buf, std::size_t cap, const uint8_t* bytes, std::size_t n, bool& frame) noexcept;
   std::size_t message_offset() const noexcept { return 1 + channel_len_; }
 
  private:
@@ -90,6 +91,11 @@ template <std::size_t kCapacity>
 class BasicFrameDecoder : public FrameDecoderState {
  public:
   bool push(uint8_t byte) noexcept { return push_into(buf_, kCapacity, byte); }
+  // Up to n bytes, as push() of each in turn but faster: stops after a good frame's last byte
+  // (frame = true; channel()/message() describe it) and returns how many bytes it took.
+  std::size_t push(const uint8_t* bytes, std::size_t n, bool& frame) noexcept {
+    return push_into(buf_, kCapacity, bytes, n, frame);
+  }
   const uint8_t* message() const noexcept { return buf_ + message_offset(); }
 
  private:

@@ -32,6 +32,10 @@ struct QemuOptions {
 // QEMU's machine for the image: the STM32F405 of the Netduino Plus 2 (QEMU has no Olimex H405).
 inline constexpr const char* kQemuMachine = "netduinoplus2";
 
+// How long QemuProcess waits for the firmware's ready byte (QEMU can take seconds to start on a
+// busy host).
+inline constexpr int64_t kReadyTimeoutMs = 30000;
+
 // The argument vector for these options, the serial line being descriptor `serial_fd` in QEMU.
 std::vector<std::string> qemu_command(const QemuOptions& options, int serial_fd);
 
