@@ -1,8 +1,9 @@
 // rrr-controller: the control core of target/ (the MCU image's sources) as an x86 process.
-// --period-us changes the servo rate safely: the core samples its profile, settling and
-// watchdogs by the time it is given, not by counting steps, and its PI period T
-// (pi_period_ms) is a tuning constant applied once per evaluation of a measurement, not per
-// servo step, so the correction loop is the same at 1 kHz and at 2 kHz.
+// --period-us changes the servo rate safely: it is the service's servo period
+// (ServiceConfig::servo_period_us), so the core tells a stall from a normal tick by it; the core
+// samples its profile, settling and watchdogs by the time it is given, not by counting steps,
+// and its PI period T (pi_period_ms) is a tuning constant applied once per evaluation of a
+// measurement, not per servo step, so the correction loop is the same at 200 Hz, 1 kHz and 2 kHz.
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
     }
     auto p = rrr::core::default_service_config(rrr::core::host::to_fixed(rrr::load_model(model)));
     p.boot_id = boot_id;
+    p.servo_period_us = static_cast<uint32_t>(common.period_us);  // the core's period is the clock's
     return std::make_unique<rrr::controller::ControllerNode>(lcm, p);
   });
 }

@@ -36,6 +36,7 @@ __attribute__((noinline)) CycleResult run_cycle(const CycleSetup& setup, core::C
   for (uint64_t t = 0; t <= setup.max_time_us; t += setup.servo_period_us) {
     if (setup.stop_at_us != 0 && t == setup.stop_at_us) in.command = {core::CommandKind::stop, {}};
     if (setup.model_at != nullptr && t == setup.model_at_us) in.new_model = setup.model_at;
+    in.servo_period_us = setup.servo_period_us;  // the scripted plant steps at the core's period
     const core::Outputs out = core::step(state, in);
     if (out.model_update != core::ReplaceStatus::none) {
       r.model_update = out.model_update;

@@ -18,7 +18,7 @@ struct CycleSetup {
   bool use_default_params = true;      // params = default_params(model) with golden speeds
   PlantScript script{};
   core::PoseFx target{};
-  uint64_t servo_period_us = 1000;     // 1 kHz
+  uint32_t servo_period_us = core::kDefaultServoPeriodUs;  // the plant's step, and the period step() is told
   uint64_t max_time_us = 30000000;
   uint64_t stop_at_us = 0;             // 0: never
   const core::ModelFx* model_at = nullptr;  // offered as new_model at model_at_us

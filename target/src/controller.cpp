@@ -48,7 +48,7 @@ const char* to_string(Reason r) noexcept {
   return "unknown";
 }
 
-ParamStatus validate_params(const ControllerParams& p) noexcept {
+ParamStatus validate_params(const ControllerParams& p, uint32_t servo_period_us) noexcept {
   if (p.joint_speed_bam_per_s < 1 || p.joint_speed_bam_per_s > kMaxJointSpeed ||
       p.joint_accel_bam_per_s2 < 1 || p.joint_accel_bam_per_s2 > kMaxJointAccel) {
     return ParamStatus::bad_profile_limits;
@@ -69,7 +69,8 @@ ParamStatus validate_params(const ControllerParams& p) noexcept {
   }
   if (p.approach_overtravel_bam < 0 || p.approach_overtravel_bam > kMaxOvertravelBam) return ParamStatus::bad_limit;
   if (p.pi_period_ms <= 0) return ParamStatus::bad_period;
-  if (p.servo_period_us == 0 || p.drive_hold_us < 2 * uint64_t{p.servo_period_us} || p.stall_limit_us < p.drive_hold_us) {
+  if (servo_period_us == 0 || p.drive_hold_us < longest_running_gap_us(servo_period_us) ||
+      p.stall_limit_us < p.drive_hold_us) {
     return ParamStatus::bad_period;
   }
   return ParamStatus::ok;
@@ -307,7 +308,7 @@ void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out
   start_correction(s, ik.theta, t);
 }
 
-void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept {
+void begin_cycle(ControllerState& s, const PoseFx& target, uint32_t servo_period_us, uint64_t t) noexcept {
   s.target = target;
   s.commanded = target;
   s.last_error = PoseFx{};
@@ -322,7 +323,9 @@ void begin_cycle(ControllerState& s, const PoseFx& target, uint64_t t) noexcept 
   s.waiting_for_measurement = false;
   s.t_last_fresh_us = t;  // the watchdog's grace starts with the command
   if (!s.model.valid) return finish(s, Phase::failed, Reason::no_model);
-  if (validate_params(s.params) != ParamStatus::ok) return finish(s, Phase::failed, Reason::invalid_params);
+  if (validate_params(s.params, servo_period_us) != ParamStatus::ok) {
+    return finish(s, Phase::failed, Reason::invalid_params);
+  }
   const IkFx ik = inverse_kinematics(s.model, target);
   if (ik.status != IkStatus::ok) return finish(s, Phase::failed, Reason::target_unreachable);
   const Joints goal = motor_goal(s, ik.theta);
@@ -359,8 +362,9 @@ void resume(ControllerState& s, const Joints& encoder, uint64_t t) noexcept {
   if (!s.feedback_held) replan_from_encoders(s, encoder, t);
 }
 
-// The controller did not run for `gap` (more than two periods): see ControllerParams.
-void ride_out_stall(ControllerState& s, const Joints& encoder, uint64_t gap, uint64_t t) noexcept {
+// The controller did not run for `gap` (more than two servo periods): see ControllerParams.
+void ride_out_stall(ControllerState& s, const Joints& encoder, uint64_t gap, uint32_t servo_period_us,
+                    uint64_t t) noexcept {
   const ControllerParams& P = s.params;
   if (gap > P.stall_limit_us) {
     s.setpoint = encoder;  // the drives held on their own, where they stood
@@ -370,7 +374,7 @@ void ride_out_stall(ControllerState& s, const Joints& encoder, uint64_t gap, uin
   ++s.stalls;
   // The watchdogs count the time the controller ran: what it missed is not a measurement's or
   // the feedback's absence.
-  const uint64_t missed = gap - P.servo_period_us;
+  const uint64_t missed = gap - servo_period_us;  // gap > 2 periods: no wrap
   s.t_last_fresh_us += missed;
   if (s.waiting_for_measurement) s.t_wait_start_us += missed;
   if (s.halted) s.t_halted_us += missed;
@@ -422,7 +426,7 @@ void take_replacements(ControllerState& s, const Inputs& in, bool active, Output
   if (in.new_params != nullptr) {
     if (active) {
       out.params_update = ReplaceStatus::rejected_busy;
-    } else if (validate_params(*in.new_params) != ParamStatus::ok) {
+    } else if (validate_params(*in.new_params, in.servo_period_us) != ParamStatus::ok) {
       out.params_update = ReplaceStatus::rejected_invalid;
     } else {
       s.params = *in.new_params;
@@ -431,11 +435,11 @@ void take_replacements(ControllerState& s, const Inputs& in, bool active, Output
   }
 }
 
-void take_command(ControllerState& s, const Command& c, uint64_t t) noexcept {
+void take_command(ControllerState& s, const Command& c, uint32_t servo_period_us, uint64_t t) noexcept {
   if (c.kind == CommandKind::stop) {
     if (cycle_active(s.phase)) finish(s, Phase::idle, Reason::stopped);
   } else if (c.kind == CommandKind::move_to) {
-    begin_cycle(s, c.target, t);
+    begin_cycle(s, c.target, servo_period_us, t);
   }
 }
 
@@ -550,9 +554,11 @@ Outputs step(ControllerState& s, const Inputs& in) noexcept {
     s.goal = in.encoder;
     s.initialized = true;
   }
-  if (cycle_active(s.phase) && gap > 2 * uint64_t{s.params.servo_period_us}) ride_out_stall(s, in.encoder, gap, t);
+  if (cycle_active(s.phase) && gap > longest_running_gap_us(in.servo_period_us)) {
+    ride_out_stall(s, in.encoder, gap, in.servo_period_us, t);
+  }
   take_replacements(s, in, cycle_active(s.phase), out);
-  take_command(s, in.command, t);
+  take_command(s, in.command, in.servo_period_us, t);
   watch_feedback(s, in, t);
   const bool fresh = watch_measurements(s, in, t);
   const bool held = s.halted || s.feedback_held;

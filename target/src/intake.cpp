@@ -132,8 +132,8 @@ bool take_feedback(FeedbackState& fb, const msg::EncoderFeedback& m, int64_t now
   return true;
 }
 
-void feedback_wait(const IntakeLimits& lim, FeedbackState& fb, uint64_t gap_us) noexcept {
-  const uint64_t cap = lim.feedback_wait_step_cap_us > 0 ? static_cast<uint64_t>(lim.feedback_wait_step_cap_us) : 0;
+void feedback_wait(FeedbackState& fb, uint64_t gap_us, uint32_t servo_period_us) noexcept {
+  const uint64_t cap = longest_running_gap_us(servo_period_us);  // < 2^33
   const int64_t step = static_cast<int64_t>(gap_us < cap ? gap_us : cap);
   fb.waited_us = units::add_us_sat(fb.waited_us, step);
 }

@@ -151,6 +151,11 @@ ServiceConfig default_service_config(const ModelFx& model) noexcept {
   return c;
 }
 
+ParamStatus validate_config(const ServiceConfig& cfg) noexcept {
+  const ParamStatus fuzzy = validate_params(cfg.fuzzy_params, cfg.servo_period_us);
+  return fuzzy != ParamStatus::ok ? fuzzy : validate_params(cfg.pi_params, cfg.servo_period_us);
+}
+
 void service_init(ServiceState& s, const ServiceConfig& cfg) noexcept {
   // Re-initialised in place: an assigned ServiceState{} temporary would be a ~1 KiB stack frame.
   s.~ServiceState();
@@ -171,7 +176,7 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
 
   // Encoder feedback: the newest reading, in sequence within one boot of the drives; the wait
   // for it counts the time this controller ran, not a stall of its own.
-  feedback_wait(cfg.limits, s.feedback, gap_us);
+  feedback_wait(s.feedback, gap_us, cfg.servo_period_us);
   if (gap_us > s.core.params.drive_hold_us) feedback_after_stall(cfg.limits, s.feedback, gap_us);
   for (size_t k = 0; k < in.n_encoders; ++k) {
     if (!take_feedback(s.feedback, in.encoders[k], t_us)) {
@@ -196,6 +201,7 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
 
   Inputs step_in;
   step_in.t_us = static_cast<uint64_t>(t_us < 0 ? 0 : t_us);
+  step_in.servo_period_us = cfg.servo_period_us;
   step_in.encoder = s.feedback.encoder;
   const bool fresh = feedback_fresh(cfg.limits, s.feedback);
   take_models(s, cfg, in);

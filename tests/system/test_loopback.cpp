@@ -1,12 +1,13 @@
 // The three processes as separate OS processes over LCM udpm (ttl=0) inside a private network
 // namespace (scripts/in_netns.sh), pinned to the machine's two cores: lockstep moves that must give the
 // same result as the same scenario in one process over memq://, fault rows that kill a process
-// or flood every channel, and a real-clock run that measures the latency from a frame's capture
-// stamp to the first servo setpoint that uses it.
+// or flood every channel, a real-clock run that measures the latency from a frame's capture
+// stamp to the first servo setpoint that uses it, and real-clock moves at 1 kHz, 200 Hz and 2 kHz.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -311,6 +312,62 @@ TEST_F(Loopback, RealClockMoveAndMeasurementLatency) {
   RecordProperty("latency_p50_us", static_cast<int>(p50));
   RecordProperty("latency_p99_us", static_cast<int>(p99));
   EXPECT_GT(p50, 0);
+}
+
+// The servo period reaches the core: rrr-controller --period-us gives it to the service
+// (ServiceConfig::servo_period_us), so its ticks 5 ms apart are the controller running, not
+// stalls, and the move to (30, 60) mm takes the profile's own time at 200 Hz and at 2 kHz, as at
+// 1 kHz (within 5 %). All three runs on the real clock, here; the times are the controller's own
+// (its status stamps): the first movement from the first status in STATE_MOVING to the next in
+// another state (the profile's duration, to a tick), the whole move from the request to its end
+// (sim_time_s). (Told nothing of the period, the core took every 5 ms gap for a stall and moved
+// the profile on by 1 ms a tick: the move took 4.86 s.)
+struct TimedMove {
+  MoveResult r;
+  double first_move_s = 0;
+};
+
+void timed_move(const std::vector<std::string>& controller, TimedMove& out) {
+  System sys({.lockstep = false, .controller = controller});
+  ASSERT_TRUE(sys.ready());
+  MoveJob job = job_to(30, 60);
+  const int64_t t0 = runtime::wall_clock_us();
+  job.start_us = t0 + 1500000;  // let the processes come up
+  job.timeout_us = 20000000;
+  MoveDriver driver(sys.lcm, job);
+  pump(sys.lcm, t0 + 30000000, [&](int64_t t) {
+    driver.tick(t);
+    return driver.done();
+  });
+  out.r = driver.result();
+  ASSERT_TRUE(out.r.finished) << "no end of move reported";
+  EXPECT_TRUE(converged_within(out.r, 10.0));
+  const auto& st = sys.watch.statuses;
+  size_t k = 0;
+  while (k < st.size() && !(st[k].state == S::STATE_MOVING && st[k].request_id == job.request_id)) ++k;
+  size_t j = k;
+  while (j < st.size() && st[j].state == S::STATE_MOVING) ++j;
+  ASSERT_LT(j, st.size()) << "no first movement seen in the status";
+  EXPECT_EQ(st[j].state, S::STATE_SETTLING);
+  out.first_move_s = static_cast<double>(st[j].utime - st[k].utime) * 1e-6;
+}
+
+TEST_F(Loopback, RealClockMoveAt5msAnd500usPeriodsInTheProfilesTime) {
+  TimedMove at1;
+  ASSERT_NO_FATAL_FAILURE(timed_move({}, at1));
+  std::printf("move to (30, 60) mm, --period-us 1000: %.3f s (first movement %.3f s), %s\n", at1.r.sim_time_s,
+              at1.first_move_s, summary(at1.r).c_str());
+  RecordProperty("move_1000us_ms", static_cast<int>(std::lround(at1.r.sim_time_s * 1e3)));
+  EXPECT_GT(at1.first_move_s, 0.5);  // a movement of its own, not a settle in place
+  for (const char* period : {"5000", "500"}) {
+    TimedMove at;
+    ASSERT_NO_FATAL_FAILURE(timed_move({"--period-us", period}, at));
+    std::printf("move to (30, 60) mm, --period-us %s: %.3f s (first movement %.3f s), %s\n", period,
+                at.r.sim_time_s, at.first_move_s, summary(at.r).c_str());
+    RecordProperty(std::string("move_") + period + "us_ms", static_cast<int>(std::lround(at.r.sim_time_s * 1e3)));
+    EXPECT_NEAR(at.first_move_s, at1.first_move_s, 0.05 * at1.first_move_s) << "--period-us " << period;
+    EXPECT_NEAR(at.r.sim_time_s, at1.r.sim_time_s, 0.05 * at1.r.sim_time_s) << "--period-us " << period;
+  }
 }
 
 }  // namespace

@@ -55,7 +55,7 @@ struct Bench {
     params.no_progress_limit = no_progress_limit;
     params.meas_timeout_us = 90000;  // the service's
     if (overtravel_bam >= 0) params.approach_overtravel_bam = overtravel_bam;
-    ASSERT_EQ(core::validate_params(params), core::ParamStatus::ok);
+    ASSERT_EQ(core::validate_params(params, core::kDefaultServoPeriodUs), core::ParamStatus::ok);
     core::ControllerState st;
     core::init(st, pm, params);
     const int32_t play = bam(stage_play_rad);
@@ -237,9 +237,9 @@ TEST(Approach, ProgressIsMeasuredAgainstTheBestErrorOfTheCycle) {
   EXPECT_EQ(p.no_progress_limit, 3);
   EXPECT_EQ(p.approach_overtravel_bam, bam(2e-3));
   p.approach_overtravel_bam = -1;
-  EXPECT_EQ(core::validate_params(p), core::ParamStatus::bad_limit);
+  EXPECT_EQ(core::validate_params(p, core::kDefaultServoPeriodUs), core::ParamStatus::bad_limit);
   p.approach_overtravel_bam = core::kMaxOvertravelBam + 1;
-  EXPECT_EQ(core::validate_params(p), core::ParamStatus::bad_limit);
+  EXPECT_EQ(core::validate_params(p, core::kDefaultServoPeriodUs), core::ParamStatus::bad_limit);
 }
 
 // ---- the camera's rate ------------------------------------------------------------------------

@@ -30,7 +30,7 @@ core::PreparedModel prepared(const std::string& name) {
 TEST(Controller, DefaultsFollowThePaper) {
   const core::PreparedModel pm = prepared("theoretical");
   const core::ControllerParams p = core::default_params(pm);
-  EXPECT_EQ(core::validate_params(p), core::ParamStatus::ok);
+  EXPECT_EQ(core::validate_params(p, core::kDefaultServoPeriodUs), core::ParamStatus::ok);
   EXPECT_EQ(p.threshold_x_nm, 10000);
   EXPECT_EQ(p.threshold_y_nm, 10000);
   // 10 um over h = 112 mm, in bam: 8.93e-5 rad.

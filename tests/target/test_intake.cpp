@@ -19,6 +19,11 @@ namespace core = rrr::core;
 namespace msg = rrr::core::msg;
 using S = msg::ControllerStatus;
 
+// The normal 1 kHz servo period; a gap between two ticks counts at most two of it (2 ms) towards
+// the wait for the drives' next reading.
+constexpr uint32_t kPeriodUs = core::kDefaultServoPeriodUs;
+constexpr int64_t kCapUs = 2000;
+
 core::PreparedModel prepared(const std::string& name) {
   core::PreparedModel pm;
   EXPECT_EQ(core::prepare_model(core::host::to_fixed(rrr::load_model(name)), pm), core::ModelStatus::ok);
@@ -231,9 +236,9 @@ TEST(Intake, EncoderFeedbackInSequenceWithinABootAndItsTimeOut) {
   EXPECT_TRUE(core::take_feedback(fb, e, 3000));
   EXPECT_EQ(fb.waited_us, 0);
   // The wait is the controller's running time, one tick at a time: 1 ms ticks up to the time-out.
-  for (int64_t k = 0; k < lim.feedback_timeout_us / 1000; ++k) core::feedback_wait(lim, fb, 1000);
+  for (int64_t k = 0; k < lim.feedback_timeout_us / 1000; ++k) core::feedback_wait(fb, 1000, kPeriodUs);
   EXPECT_TRUE(core::feedback_fresh(lim, fb));
-  core::feedback_wait(lim, fb, 1);
+  core::feedback_wait(fb, 1, kPeriodUs);
   EXPECT_FALSE(core::feedback_fresh(lim, fb));
 }
 
@@ -246,26 +251,47 @@ TEST(Intake, AStallOfTheControllerIsNotLostFeedback) {
   e.utime = 1000;
   ASSERT_TRUE(core::take_feedback(fb, e, 1000));
   // The controller did not run for 500 ms: that gap counts as one capped step, not 500 ms.
-  core::feedback_wait(lim, fb, 500000);
-  EXPECT_EQ(fb.waited_us, lim.feedback_wait_step_cap_us);
+  core::feedback_wait(fb, 500000, kPeriodUs);
+  EXPECT_EQ(fb.waited_us, kCapUs);
   EXPECT_TRUE(core::feedback_fresh(lim, fb));
   // A reading with a new sequence number but the same drive stamp (a drive whose own loop
   // stopped) does not restart the wait; a later stamp does.
-  core::feedback_wait(lim, fb, 1000);
+  core::feedback_wait(fb, 1000, kPeriodUs);
   e.seq = 2;
   ASSERT_TRUE(core::take_feedback(fb, e, 502000));
-  EXPECT_EQ(fb.waited_us, lim.feedback_wait_step_cap_us + 1000);
+  EXPECT_EQ(fb.waited_us, kCapUs + 1000);
   e.seq = 3;
   e.utime = 2000;
   ASSERT_TRUE(core::take_feedback(fb, e, 503000));
   EXPECT_EQ(fb.waited_us, 0);
   // The drives' process stalls: the controller runs 1 ms ticks without a reading.
-  for (int k = 0; k <= lim.feedback_timeout_us / 1000; ++k) core::feedback_wait(lim, fb, 1000);
+  for (int k = 0; k <= lim.feedback_timeout_us / 1000; ++k) core::feedback_wait(fb, 1000, kPeriodUs);
   EXPECT_FALSE(core::feedback_fresh(lim, fb));
   // A gap given as the largest value still adds only the cap, and the wait saturates.
   fb.waited_us = INT64_MAX - 1;
-  core::feedback_wait(lim, fb, UINT64_MAX);
+  core::feedback_wait(fb, UINT64_MAX, kPeriodUs);
   EXPECT_EQ(fb.waited_us, INT64_MAX);
+}
+
+// At a 5 ms servo period a tick's gap is the controller running, counted whole; the cap is two
+// periods (10 ms), so the 50 ms time-out is 50 ms of running time at any period.
+TEST(Intake, TheFeedbackWaitFollowsTheServoPeriod) {
+  const core::IntakeLimits lim;
+  core::FeedbackState fb;
+  msg::EncoderFeedback e;
+  e.boot_id = 1;
+  e.seq = 1;
+  e.utime = 1000;
+  ASSERT_TRUE(core::take_feedback(fb, e, 1000));
+  core::feedback_wait(fb, 5000, 5000);
+  EXPECT_EQ(fb.waited_us, 5000);
+  core::feedback_wait(fb, 500000, 5000);
+  EXPECT_EQ(fb.waited_us, 15000);
+  for (int k = 0; k < 7; ++k) core::feedback_wait(fb, 5000, 5000);
+  EXPECT_EQ(fb.waited_us, 50000);
+  EXPECT_TRUE(core::feedback_fresh(lim, fb));
+  core::feedback_wait(fb, 5000, 5000);
+  EXPECT_FALSE(core::feedback_fresh(lim, fb));
 }
 
 // After a stall of the controller, the readings that piled up during it (oldest first) are
@@ -282,7 +308,7 @@ TEST(Intake, AfterAStallOnlyAReadingFromItsEndIsFresh) {
   EXPECT_EQ(fb.catch_up_us, INT64_MIN);
   ASSERT_TRUE(core::take_feedback(fb, e, 1000000));
   const uint64_t gap = 1500000;
-  core::feedback_wait(lim, fb, gap);
+  core::feedback_wait(fb, gap, kPeriodUs);
   core::feedback_after_stall(lim, fb, gap);
   const int64_t need = 1000000 + static_cast<int64_t>(gap) - lim.stall_catch_up_margin_us - static_cast<int64_t>(gap / 64);
   EXPECT_EQ(fb.catch_up_us, need);

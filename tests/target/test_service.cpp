@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <vector>
 
@@ -23,9 +24,11 @@ using S = msg::ControllerStatus;
 // An ideal drive and a camera that sees the commanded pose plus a model error.
 class Bench {
  public:
-  explicit Bench(const std::string& model = "theoretical") {
+  // The shell ticks every `servo_period_us` (the service's configured period).
+  explicit Bench(const std::string& model = "theoretical", uint32_t servo_period_us = core::kDefaultServoPeriodUs) {
     cfg_ = core::default_service_config(core::host::to_fixed(rrr::load_model(model)));
     cfg_.boot_id = 42;
+    cfg_.servo_period_us = servo_period_us;
     core::service_init(st_, cfg_);
     core::PreparedModel pm;
     core::prepare_model(cfg_.initial_model, pm);
@@ -42,7 +45,7 @@ class Bench {
   uint32_t undecodable = 0, overflowed = 0;
 
   core::ServiceOutputs tick() {
-    t_ += 1000;
+    t_ += cfg_.servo_period_us;
     std::vector<msg::EncoderFeedback> enc;
     if (drives_on) {
       msg::EncoderFeedback e;
@@ -248,9 +251,9 @@ TEST(Service, ARefusedRequestLeavesTheCycleInFlightAlone) {
   EXPECT_EQ(b.state().out.phase, core::Phase::converged);
 }
 
-// The profile's speed limit (20 deg/s) over one 1 ms servo period, in bam, plus rounding to counts.
+// The profile's speed limit (20 deg/s) over one servo period, in bam, plus rounding to counts.
 int64_t step_limit_bam(const core::ServiceConfig& cfg) {
-  return cfg.fuzzy_params.joint_speed_bam_per_s * cfg.fuzzy_params.servo_period_us / 1000000 + 256;
+  return cfg.fuzzy_params.joint_speed_bam_per_s * cfg.servo_period_us / 1000000 + 256;
 }
 
 // A move to (60, -60) mm under way for `ticks` ms.
@@ -332,6 +335,73 @@ TEST(Service, AStallOfTheControllerItselfIsRiddenOutWithoutASetpointStep) {
     EXPECT_EQ(b.state().out.phase, core::Phase::converged) << stall_us << " us";
     EXPECT_LE(b.max_step_bam, step_limit_bam(b.config())) << stall_us << " us (before the stall: " << step_before << ")";
   }
+}
+
+// The servo period is the service's (ServiceConfig::servo_period_us): ticks 5 ms apart are the
+// controller running, not stalls, and the move to (30, 60) mm takes the profile's own time, as
+// at 1 kHz, counted in the simulated time from the request to convergence. (Told nothing of
+// the period, the core took every 5 ms gap for a stall and moved the profile on by 1 ms a tick.)
+TEST(Service, AMoveAtAFiveMillisecondPeriodTakesTheProfilesOwnTime) {
+  struct Run {
+    int64_t first_move_us = 0, move_us = 0;  // request to the end of the first movement; to converged
+    uint32_t stalls = 0;
+    uint16_t adjustments = 0;
+  };
+  auto run = [](uint32_t period_us) {
+    Bench b("theoretical", period_us);
+    b.tick();
+    const int64_t t0 = b.now();
+    b.moves.push_back(move(1, 30, 60));
+    b.tick();
+    Run r;
+    while (b.state().out.phase == core::Phase::moving && b.now() - t0 < 10000000) b.tick();
+    r.first_move_us = b.now() - t0;
+    b.run_until_done();
+    EXPECT_EQ(b.state().out.phase, core::Phase::converged) << period_us << " us";
+    EXPECT_LE(b.max_step_bam, step_limit_bam(b.config())) << period_us << " us";
+    r.move_us = b.now() - t0;
+    r.stalls = b.state().core.stalls;
+    r.adjustments = b.state().out.adjustments;
+    return r;
+  };
+  const Run at1 = run(1000), at5 = run(5000);
+  std::printf("move to (30, 60) mm: at 1000 us %lld us (first movement %lld us), at 5000 us %lld us (%lld us); "
+              "stalls %u, %u; adjustments %u, %u\n",
+              static_cast<long long>(at1.move_us), static_cast<long long>(at1.first_move_us),
+              static_cast<long long>(at5.move_us), static_cast<long long>(at5.first_move_us), at1.stalls, at5.stalls,
+              unsigned{at1.adjustments}, unsigned{at5.adjustments});
+  EXPECT_EQ(at1.stalls, 0u);
+  EXPECT_EQ(at5.stalls, 0u);
+  EXPECT_EQ(at5.adjustments, at1.adjustments);
+  EXPECT_GT(at1.first_move_us, 500000);  // a move of its own, not a settle in place
+  EXPECT_NEAR(static_cast<double>(at5.first_move_us), static_cast<double>(at1.first_move_us), 0.05 * at1.first_move_us);
+  EXPECT_NEAR(static_cast<double>(at5.move_us), static_cast<double>(at1.move_us), 0.05 * at1.move_us);
+}
+
+// The period and the parameters are checked together: a period of 0, or one of which two
+// periods exceed the drives' hold (20 ms), is refused (validate_config), and a service run with
+// it fails a move with the reason instead of moving.
+TEST(Service, AServoPeriodTheParametersCannotRideOutIsRefused) {
+  core::ServiceConfig cfg = core::default_service_config(core::host::to_fixed(rrr::load_model("theoretical")));
+  EXPECT_EQ(core::validate_config(cfg), core::ParamStatus::ok);
+  cfg.servo_period_us = 10000;   // two periods: exactly the hold
+  EXPECT_EQ(core::validate_config(cfg), core::ParamStatus::ok);
+  cfg.servo_period_us = 10001;
+  EXPECT_EQ(core::validate_config(cfg), core::ParamStatus::bad_period);
+  cfg.servo_period_us = 0;
+  EXPECT_EQ(core::validate_config(cfg), core::ParamStatus::bad_period);
+  cfg.servo_period_us = 5000;
+  cfg.pi_params.drive_hold_us = 9999;   // the second set is checked too
+  EXPECT_EQ(core::validate_config(cfg), core::ParamStatus::bad_period);
+  EXPECT_EQ(core::validate_params(cfg.pi_params, 4999), core::ParamStatus::ok);
+
+  Bench b("theoretical", 15000);
+  b.tick();
+  b.moves.push_back(move(1, 30, 60));
+  b.tick();
+  EXPECT_EQ(b.state().out.phase, core::Phase::failed);
+  EXPECT_EQ(b.status.stop_reason, S::REASON_INVALID_PARAMS);
+  EXPECT_EQ(b.state().core.stalls, 0u);
 }
 
 TEST(Service, AStallOfTheControllerBeyondItsLimitFailsWithItsReason) {
@@ -484,7 +554,7 @@ TEST(Service, TimeNeverMovesBackwards) {
   // without a reading are lost feedback.
   int64_t t = 100700 + cfg.limits.feedback_timeout_us + 1;
   o = core::service_tick(st, cfg, t, core::TickMessages{});
-  EXPECT_EQ(st.feedback.waited_us, cfg.limits.feedback_wait_step_cap_us);
+  EXPECT_EQ(st.feedback.waited_us, 2 * int64_t{cfg.servo_period_us});
   EXPECT_EQ(o.servo.enabled, 0);
   e.seq = 2;
   e.utime = t - 1000;

@@ -1,11 +1,27 @@
 #include "rrr/controller/controller_node.hpp"
 
 #include <array>
+#include <stdexcept>
+#include <string>
 
 #include "rrr/wire/lcm_codec.hpp"
 
 namespace rrr::controller {
 namespace {
+
+const core::ServiceConfig& checked(const core::ServiceConfig& cfg) {
+  const core::ParamStatus ps = core::validate_config(cfg);
+  if (ps == core::ParamStatus::ok) return cfg;
+  std::string why = std::string("controller configuration refused (") + core::to_string(ps) + ")";
+  if (ps == core::ParamStatus::bad_period) {
+    // bad_period covers every period the parameters hold: say which the configuration gives.
+    why += ": servo period " + std::to_string(cfg.servo_period_us) + " us (not 0, and two periods within " +
+           "drive_hold_us: fuzzy-PI " + std::to_string(cfg.fuzzy_params.drive_hold_us) + " us, PI " +
+           std::to_string(cfg.pi_params.drive_hold_us) + " us; stall_limit_us not below drive_hold_us; " +
+           "pi_period_ms above 0)";
+  }
+  throw std::invalid_argument(why);
+}
 
 template <class W>
 void publish(lcm::LCM& lcm, const char* channel, const W& m) {
@@ -18,7 +34,7 @@ void publish(lcm::LCM& lcm, const char* channel, const W& m) {
 
 ControllerNode::ControllerNode(lcm::LCM& lcm, const core::ServiceConfig& cfg)
     : lcm_(lcm),
-      cfg_(cfg),
+      cfg_(checked(cfg)),
       enc_(lcm, core::msg::kChannelEncoder, 64),
       model_(lcm, core::msg::kChannelModel, 4),
       move_(lcm, core::msg::kChannelMove, 16),

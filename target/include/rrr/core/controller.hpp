@@ -112,18 +112,29 @@ struct ControllerParams {
   // Evaluations in a row whose error is not below 7/8 of the smallest yet seen in the cycle
   // (each axis relative to its threshold) end it with Reason::no_progress. Zero: never.
   uint16_t no_progress_limit = 3;
-  // Stalls of the controller itself: a gap between two steps longer than two servo periods.
-  // Up to drive_hold_us (the drives' own setpoint time-out: they went on following the last
-  // setpoint) the profile resumes where it stopped; beyond it the drives held where they were,
-  // and the movement is planned again from the encoders; beyond stall_limit_us the cycle fails
-  // (controller_stalled). Either way the setpoint never steps ahead by the time it missed.
-  uint32_t servo_period_us = 1000;
+  // Stalls of the controller itself: a gap between two steps longer than two servo periods
+  // (Inputs::servo_period_us, longest_running_gap_us()). Up to drive_hold_us (the drives' own
+  // setpoint time-out: they went on following the last setpoint) the profile resumes where it
+  // stopped; beyond it the drives held where they were, and the movement is planned again from
+  // the encoders; beyond stall_limit_us the cycle fails (controller_stalled). Either way the
+  // setpoint never steps ahead by the time it missed. drive_hold_us must span two servo periods.
   uint32_t drive_hold_us = 20000;
   uint32_t stall_limit_us = 1000000;
 };
 
+// The servo period: how often the caller runs step(). Configured in one place, the service's
+// configuration (ServiceConfig::servo_period_us), and given to every step (Inputs); this is
+// only the default of both, the normal 1 kHz.
+inline constexpr uint32_t kDefaultServoPeriodUs = 1000;
+
+// The longest gap between two steps that is still the controller running (one tick late):
+// two servo periods. A longer one is a stall of the controller itself (see ControllerParams).
+constexpr uint64_t longest_running_gap_us(uint32_t servo_period_us) noexcept { return 2 * uint64_t{servo_period_us}; }
+
 enum class ParamStatus : uint8_t { ok, bad_profile_limits, bad_threshold, bad_limit, bad_period };
-ParamStatus validate_params(const ControllerParams& p) noexcept;
+// `servo_period_us`: the period the parameters are to run at; bad_period when it is 0, when
+// drive_hold_us is shorter than two of it, or when stall_limit_us is shorter than drive_hold_us.
+ParamStatus validate_params(const ControllerParams& p, uint32_t servo_period_us) noexcept;
 const char* to_string(ParamStatus s) noexcept;
 
 // The defaults above, with the phi quantities (thresholds, ranges, limits) derived from the
@@ -179,6 +190,9 @@ struct Command {
 
 struct Inputs {
   uint64_t t_us = 0;                 // controller time, non-decreasing (earlier = same instant)
+  // The period the caller runs step() at (ServiceConfig::servo_period_us): a longer gap than
+  // two of it is a stall; the parameters are validated against it.
+  uint32_t servo_period_us = kDefaultServoPeriodUs;
   Joints encoder{};                  // joint feedback
   // False while the drives' feedback is lost: an active cycle holds (setpoints frozen), then
   // goes on from the encoders when it is fresh again, or fails after hold_give_up.

@@ -17,13 +17,12 @@ namespace rrr::core {
 
 struct IntakeLimits {
   // No new encoder reading while the controller ran for this long: the feedback is lost and
-  // the cycle holds (ControllerParams::hold_give_up_us later fails it). 50 servo periods: the
-  // drives' process on a general-purpose kernel can be descheduled for tens of ms.
+  // the cycle holds (ControllerParams::hold_give_up_us later fails it). 50 ms (50 periods of the
+  // 1 kHz drives): the drives' process on a general-purpose kernel can be descheduled for tens
+  // of ms. The controller's own time between two ticks counts towards that wait only up to two
+  // servo periods (longest_running_gap_us): a longer gap is a stall of the controller itself,
+  // not of the drives (whose readings queued meanwhile), and counts as two periods.
   int64_t feedback_timeout_us = 50000;
-  // The controller's own time between two ticks counts towards that wait only up to this: a
-  // longer gap is a stall of the controller itself, not of the drives (whose readings queued
-  // meanwhile), and counts as this much.
-  int64_t feedback_wait_step_cap_us = 2000;
   // After a stall of the controller longer than the drives' own hold, the first readings it
   // takes are the ones that piled up in its link meanwhile, the oldest first (a full socket
   // buffer or UART ring keeps the oldest and drops the rest): positions from the start of the
@@ -125,8 +124,9 @@ struct FeedbackState {
 // Takes the reading if it is newer (by seq, within one drive boot) than the last: true. The wait
 // starts again when its stamp is later than the last one's (or the drives restarted).
 bool take_feedback(FeedbackState& fb, const msg::EncoderFeedback& m, int64_t now_us) noexcept;
-// The controller ran `gap_us` since its last tick: the wait grows by at most the cap.
-void feedback_wait(const IntakeLimits& lim, FeedbackState& fb, uint64_t gap_us) noexcept;
+// The controller ran `gap_us` since its last tick, at a servo period of `servo_period_us`: the
+// wait grows by the gap, at most by longest_running_gap_us(servo_period_us).
+void feedback_wait(FeedbackState& fb, uint64_t gap_us, uint32_t servo_period_us) noexcept;
 // The controller did not run for `gap_us`, longer than the drives hold on their own: the
 // feedback is not fresh until a reading stamped at the end of the gap (less the margin) comes.
 // Called before this tick's readings are taken. A restart of the drives clears it.

@@ -19,6 +19,10 @@ namespace rrr::core {
 struct ServiceConfig {
   int64_t boot_id = 1;                 // this start of the controller (status)
   int64_t status_period_us = 20000;    // 50 Hz, and on every change
+  // How often the shell calls service_tick (its tick timer's period): the one place the servo
+  // period is set. Every step is given it (Inputs::servo_period_us): a gap of more than two
+  // periods is a stall of the controller, and both parameter sets must fit it (validate_config).
+  uint32_t servo_period_us = kDefaultServoPeriodUs;
   IntakeLimits limits{};
   ModelFx initial_model{};             // the model in the controller's flash
   ControllerParams fuzzy_params{};     // per controller; the move request picks one
@@ -28,6 +32,11 @@ struct ServiceConfig {
 // The core's defaults for a model: fuzzy-PI and conventional PI (Kp = Ki = 1), as tuned for the
 // paper's protocol (README, "Tuning").
 ServiceConfig default_service_config(const ModelFx& model) noexcept;
+// The configuration's parameter sets checked against its servo period (validate_params), the
+// fuzzy-PI set first: the first status that is not ok, else ok. A shell refuses to start on
+// anything else (bad_period: a period of 0, or one of which two exceed drive_hold_us); the
+// service itself would fail every move with Reason::invalid_params.
+ParamStatus validate_config(const ServiceConfig& cfg) noexcept;
 
 // What arrived since the last tick, oldest first within each kind. Counts of what the shell
 // could not decode or had to drop are added to the status counters.

@@ -17,6 +17,8 @@ namespace rrr::controller {
 
 class ControllerNode : public runtime::Node {
  public:
+  // Throws std::invalid_argument if the core refuses the configuration (core::validate_config:
+  // a servo period its parameters cannot run at, say).
   ControllerNode(lcm::LCM& lcm, const core::ServiceConfig& cfg);
   const char* name() const override { return "controller"; }
   int8_t id() const override { return core::msg::SimAck::NODE_CONTROLLER; }
