@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
       fo.elf = firmware;
       fo.qemu = qemu;
       fo.boot_id = boot_id;
+      fo.period_us = static_cast<uint32_t>(common.period_us);  // the firmware's servo tick as well
       fo.log_path = qemu_log;
       fo.bridge.lockstep = common.lockstep;
       // QEMU is the MCU, not a part of this process: it starts under SCHED_OTHER, not under this

@@ -31,6 +31,10 @@ const uint8_t* serial_peek(size_t& n) noexcept;
 void serial_consume(size_t n) noexcept;
 // Hands up to n bytes to the transmitter; how many it took (0: transmitter full, try again).
 size_t serial_write(const uint8_t* buf, size_t n) noexcept;
+// Frame delimiters (0x00) received since init, and bytes waiting: the loop hands bytes to the
+// shell a frame at a time, not byte by byte as they trickle in.
+uint32_t serial_rx_delimiters() noexcept;
+uint32_t serial_rx_waiting() noexcept;
 // Bytes lost on reception since init (hardware overrun, or the receive buffer was full).
 uint32_t serial_rx_overruns() noexcept;
 // What the receive interrupt spent since the last call (cost_counter units): its share of the
@@ -55,8 +59,11 @@ uint32_t cost_counter() noexcept;
 uint32_t cost_counter_ns(uint32_t counter_delta) noexcept;
 
 // ---- idle and diagnostics ------------------------------------------------------------------
-// Sleeps until something may have happened (a byte, a servo tick); may return at once.
-void idle() noexcept;
+// Sleeps until something may have happened (a byte, a servo tick); may return at once. Returns
+// at once if a delimiter beyond `delimiters_seen` has come or `waiting_limit` bytes wait (a
+// frame's bytes before its delimiter do not keep the loop awake: under QEMU a spinning core
+// starves the emulator's own input).
+void idle(uint32_t delimiters_seen, uint32_t waiting_limit) noexcept;
 // Writes a diagnostic text (whole lines, each starting with '#') to the debug console.
 void diag_write(const char* text) noexcept;
 // The deepest the stack has been since reset, bytes, and the reserve it has.

@@ -141,6 +141,7 @@ Ring<2048> g_tx;
 Ring<1024> g_diag;
 volatile uint32_t g_rx_overruns = 0;
 volatile uint32_t g_rx_cost = 0;
+volatile uint32_t g_rx_delimiters = 0;  // 0x00 bytes received: frames that may be complete
 
 // One received byte from USART1 (status sr) into the receive ring. In the interrupt, or with
 // interrupts masked. With the ring full the byte stays in DR and the receive interrupt is
@@ -153,8 +154,10 @@ inline bool rx_take(uint32_t sr) noexcept {
     return false;
   }
   if ((sr & kSrOre) != 0) g_rx_overruns = g_rx_overruns + 1;  // cleared by the DR read below
-  g_rx.buf[head & (sizeof g_rx.buf - 1)] = static_cast<uint8_t>(Line1::Dr::ref());
+  const uint8_t b = static_cast<uint8_t>(Line1::Dr::ref());
+  g_rx.buf[head & (sizeof g_rx.buf - 1)] = b;
   g_rx.head = head + 1;
+  if (b == 0) g_rx_delimiters = g_rx_delimiters + 1;
   return true;
 }
 
@@ -321,6 +324,10 @@ size_t serial_write(const uint8_t* buf, size_t n) noexcept { return tx_put<Line1
 
 uint32_t serial_rx_overruns() noexcept { return g_rx_overruns; }
 
+uint32_t serial_rx_delimiters() noexcept { return g_rx_delimiters; }
+
+uint32_t serial_rx_waiting() noexcept { return g_rx.head - g_rx.tail; }
+
 uint32_t serial_rx_cost_take() noexcept {
   const uint32_t primask = irq_save();
   const uint32_t c = g_rx_cost;
@@ -361,10 +368,10 @@ uint32_t cost_counter_ns(uint32_t counter_delta) noexcept {
 }
 
 // ---- idle and diagnostics ------------------------------------------------------------------
-void idle() noexcept {
+void idle(uint32_t delimiters_seen, uint32_t waiting_limit) noexcept {
   // Masked, so that a byte arriving between the check and the WFI still wakes it.
   const uint32_t primask = irq_save();
-  if (g_rx.head == g_rx.tail && (Line1::Sr::ref() & kSrRxne) == 0) asm volatile("wfi" ::: "memory");
+  if (g_rx_delimiters == delimiters_seen && g_rx.head - g_rx.tail < waiting_limit) asm volatile("wfi" ::: "memory");
   irq_restore(primask);
 }
 

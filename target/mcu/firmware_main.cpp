@@ -14,6 +14,10 @@ namespace {
 
 using namespace rrr;
 
+// Bytes waiting that are handed to the shell even before a delimiter (a frame longer than this
+// is decoded as it comes, and the ring never fills): half the board's receive ring.
+constexpr uint32_t kHandOverBytes = 512;
+
 const golden::NamedModel* builtin_model(const char* name) noexcept {
   for (const golden::NamedModel& m : golden::kBuiltinModels) {
     size_t k = 0;
@@ -62,7 +66,15 @@ int main() {
   if (!board::boot_config(boot, error)) fail(error);
   if (g_model == nullptr) fail("no built-in model 'theoretical'");
   g_cfg.boot_id = boot.boot_id;
+  // The period is the servo timer's on the real clock; in lockstep the ticks come at the
+  // simulator's 1 ms, and another period would misread every gap.
+  if (boot.lockstep && boot.servo_period_us != core::kDefaultServoPeriodUs) {
+    fail("--period-us applies to the real clock only (lockstep ticks every 1000 us)");
+  }
   g_cfg.servo_period_us = boot.servo_period_us;
+  if (core::validate_config(g_cfg) != core::ParamStatus::ok) {
+    fail("the servo period does not fit the controller's parameters (drive hold, stall limit)");
+  }
   shell::init(g_shell, g_cfg, boot.lockstep, hooks);
   g_shell.trace_cost = boot.trace_cost;
   shell::Line(hooks).s("# rrr-firmware: boot id ").i(boot.boot_id).s(boot.lockstep ? ", lockstep" : ", real clock")
@@ -74,24 +86,44 @@ int main() {
   write_all(nullptr, &kReady, 1);
   if (!boot.lockstep) board::servo_timer_start(boot.servo_period_us);
 
-  uint32_t worst_ns = 0;
+  // The loop: bytes go to the shell a frame at a time (when a delimiter has come, or the ring is
+  // filling), servo ticks as they fall due. Its own instructions between interrupts (one wake-up
+  // a received byte) are measured and counted in the next tick's cost like the rest.
+  uint32_t worst_ns = 0, delimiters_seen = 0;
   for (;;) {
-    size_t n = 0;
-    const uint8_t* bytes = board::serial_peek(n);
-    if (n > 0) {
-      // The board's clock only for a clock sync: the real clock (a 64-bit division per read).
-      shell::receive(g_shell, bytes, n, board::serial_rx_cost_take(), boot.lockstep ? 0 : board::now_us());
-      board::serial_consume(n);
+    const uint32_t w0 = board::cost_counter();
+    const uint32_t delimiters = board::serial_rx_delimiters();
+    if (delimiters != delimiters_seen || board::serial_rx_waiting() >= kHandOverBytes) {
+      delimiters_seen = delimiters;
+      // Everything waiting: a wrapped ring comes as two spans. The loop's own work (peek and
+      // consume) counted; receive() counts its own.
+      uint32_t w = w0;
+      for (;;) {
+        size_t n = 0;
+        const uint8_t* bytes = board::serial_peek(n);
+        shell::add_cost(g_shell, board::cost_counter() - w);
+        if (n == 0) break;
+        // The board's clock only for a clock sync: the real clock (a 64-bit division per read).
+        shell::receive(g_shell, bytes, n, board::serial_rx_cost_take(), boot.lockstep ? 0 : board::now_us());
+        w = board::cost_counter();
+        board::serial_consume(n);
+      }
+      continue;
     }
     if (!boot.lockstep) {
       const uint32_t due = board::servo_ticks_take();
-      if (due > 0) shell::servo_tick(g_shell, due, board::now_us());
+      if (due > 0) {
+        shell::add_cost(g_shell, board::cost_counter() - w0);
+        shell::servo_tick(g_shell, due, board::now_us());
+        continue;
+      }
     }
     if (g_shell.cost.worst_ns != worst_ns) {  // a new worst tick: how deep the stack went
       worst_ns = g_shell.cost.worst_ns;
       shell::Line(hooks).s("# stack high-water: ").i(board::stack_high_water_bytes()).s(" of ")
           .i(board::stack_reserve_bytes()).s(" bytes").emit();
     }
-    if (n == 0) board::idle();
+    shell::add_cost(g_shell, board::cost_counter() - w0);
+    board::idle(delimiters_seen, kHandOverBytes);
   }
 }

@@ -775,7 +775,8 @@ TEST(FirmwareQemu, RealClockStepsOnItsOwnTickAfterTheSync) {
 // A boot configuration the firmware cannot use is refused before it runs: a diagnostic line and
 // exit status 2 (QEMU returns the firmware's semihosting exit status).
 TEST(FirmwareQemu, RefusesAMalformedBootConfiguration) {
-  for (const std::string arg : {"--boot-id=12x", "--boot-id=0", "--speed=9", "--period-us=50", "--period-us=5ms"}) {
+  for (const std::string arg : {"--boot-id=12x", "--boot-id=0", "--speed=9", "--period-us=50", "--period-us=5ms",
+                                "--lockstep,arg=--period-us=2000"}) {
     const std::string log = log_path("bad_boot");
     const std::string cmd = std::string("timeout 30 ") + RRR_QEMU + " -M netduinoplus2 -kernel " +
                             RRR_MCU_FIRMWARE + " -display none -monitor none -serial null"

@@ -74,6 +74,8 @@ const uint8_t* serial_peek(size_t& n) noexcept {
   return g_line.data() + g_pos;
 }
 void serial_consume(size_t n) noexcept { g_pos += n; }
+uint32_t serial_rx_delimiters() noexcept { return static_cast<uint32_t>(g_pos); }  // always "new"
+uint32_t serial_rx_waiting() noexcept { return static_cast<uint32_t>(g_line.size() - g_pos); }
 size_t serial_write(const uint8_t* buf, size_t n) noexcept {
   for (size_t k = 0; k < n; ++k) {
     if (!g_out.push(buf[k])) continue;
@@ -106,7 +108,7 @@ uint32_t servo_ticks_take() noexcept {
 int64_t now_us() noexcept { return g_now_us; }
 uint32_t cost_counter() noexcept { return 0; }
 uint32_t cost_counter_ns(uint32_t) noexcept { return 0; }
-void idle() noexcept {
+void idle(uint32_t, uint32_t) noexcept {
   if (g_pos >= g_line.size()) std::longjmp(g_done, 1);
 }
 void diag_write(const char*) noexcept {}

@@ -337,6 +337,7 @@ FirmwareController::FirmwareController(lcm::LCM& lcm, const FirmwareOptions& o) 
   q.elf = o.elf;
   q.qemu = o.qemu;
   q.boot_id = o.boot_id;
+  q.period_us = o.period_us;
   q.lockstep = o.bridge.lockstep;
   q.icount = o.bridge.lockstep;  // instruction-counted time only where it must be deterministic
   q.log_path = o.log_path;

@@ -131,6 +131,10 @@ void init(Shell& sh, const core::ServiceConfig& cfg, bool lockstep, const BoardH
 // tick before the next byte. Returns the ticks run.
 uint32_t receive(Shell& sh, const uint8_t* bytes, size_t n, uint32_t rx_cost, int64_t board_us) noexcept;
 
+// Work the board did for the next tick outside receive() and servo_tick() (its loop's wake-ups
+// between bytes, counter units): counted in that tick's cost.
+inline void add_cost(Shell& sh, uint32_t units) noexcept { sh.pending_cost += units; }
+
 // Real clock: `elapsed` servo ticks of the board's timer are due (more than 1: the loop was
 // late, counted); board_us is the board's clock. Runs one tick once the clock is synced.
 // Returns whether a tick ran.

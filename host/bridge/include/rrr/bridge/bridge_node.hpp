@@ -140,6 +140,7 @@ struct FirmwareOptions {
   std::string elf;                      // rrr_mcu_firmware.elf
   std::string qemu = "qemu-system-arm";
   int64_t boot_id = 1;                  // the firmware's boot id (its status carries it)
+  uint32_t period_us = 1000;            // the firmware's servo period on the real clock
   std::string log_path;                 // QEMU's semihosting output ("# ..." lines); "" : none
   BridgeParams bridge{};                // bridge.lockstep picks the firmware's mode too
 };
