@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   // (--cpu, --rt-priority, --lock-memory as asked).
   rrr::apps::add_common_options(app, common, rrr::apps::kNoRealtime);
   std::string device, socket, elf, qemu = "qemu-system-arm", qemu_log;
-  int baud = 2000000;
+  int baud = 4000000;  // the STM32F405 firmware's (target/mcu/board_stm32f405.cpp)
   int64_t boot_id = 1;
   rrr::bridge::BridgeParams bp;
   auto* o_dev = app.add_option("--device", device, "Serial device to the board (raw 8N1), e.g. /dev/ttyACM0");

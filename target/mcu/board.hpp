@@ -64,6 +64,8 @@ uint32_t cost_counter_ns(uint32_t counter_delta) noexcept;
 // frame's bytes before its delimiter do not keep the loop awake: under QEMU a spinning core
 // starves the emulator's own input).
 void idle(uint32_t delimiters_seen, uint32_t waiting_limit) noexcept;
+// The idle loop's own instructions between wake-ups since the last call (cost_counter units).
+uint32_t idle_cost_take() noexcept;
 // Writes a diagnostic text (whole lines, each starting with '#') to the debug console.
 void diag_write(const char* text) noexcept;
 // The deepest the stack has been since reset, bytes, and the reserve it has.

@@ -8,7 +8,7 @@
 //           84), APB2 84 MHz; 5 flash wait states with prefetch and caches; every ready bit waited
 //           for with a time-out. No crystal: the PLL from the 16 MHz HSI (M 16), same rates. No
 //           PLL lock: 16 MHz from the HSI, prescalers 1, and every rate below follows.
-//   serial  USART1 on PB6 (TX) / PB7 (RX), alternate function 7, 8N1 at kBaud; received bytes by
+//   serial  USART1 on PB6 (TX) / PB7 (RX), alternate function 7, 8N1 at 4 Mbaud; received bytes by
 //           the RXNE interrupt into a ring, sent from a ring by the TXE interrupt.
 //   diag    USART2 on PA2 (TX), 115,200 baud, from a ring by its TXE interrupt ('#' lines; a
 //           semihosting call without a debugger attached would fault).
@@ -42,10 +42,10 @@ using namespace rrr::mcu::f405;
 using Line1 = Usart<kUsart1>;
 using Line2 = Usart<kUsart2>;
 
-// 3 Mbaud: the worst tick of the experiment move (238 B out) in 1 ms with 25 % to spare; an
-// exact divider of the 84 MHz APB2 clock (BRR 28), and the top rate of common 3.3 V USB-UART
-// adapters (FT232R, CP2102N).
-constexpr uint32_t kBaud = 3000000u;
+// 4 Mbaud: the worst tick of the experiment move (239 B out on the real clock) in 1 ms with 40 %
+// to spare (3 Mbaud would leave 20 %); an exact divider of the 84 MHz APB2 clock (BRR 21), and a
+// rate that FT232H-based 3.3 V adapters run (12 MHz / 3).
+constexpr uint32_t kBaud = 4000000u;
 constexpr uint32_t kDiagBaud = 115200u;
 
 // ---- interrupt masking ---------------------------------------------------------------------
@@ -142,6 +142,8 @@ Ring<1024> g_diag;
 volatile uint32_t g_rx_overruns = 0;
 volatile uint32_t g_rx_cost = 0;
 volatile uint32_t g_rx_delimiters = 0;  // 0x00 bytes received: frames that may be complete
+volatile bool g_servo_wake = false;      // SysTick: a servo tick may be due
+uint32_t g_idle_cost = 0;                // the idle loop's own work since idle_cost_take
 
 // One received byte from USART1 (status sr) into the receive ring. In the interrupt, or with
 // interrupts masked. With the ring full the byte stays in DR and the receive interrupt is
@@ -272,7 +274,8 @@ void init() noexcept {
   Tim2Arr::ref() = 0xFFFFFFFFu;
   Tim2Egr::ref() = kTimUg;        // load the prescaler, clear the counter
   Tim2Cr1::ref() = kTimCen;
-  systick_start(g_sysclk_hz / 1000u);  // until the servo tick starts: keeps the clock's wraps
+  // SysTick starts with the servo tick (real clock only): in lockstep nothing reads the 64-bit
+  // clock, and the cost counter's differences are 32-bit.
   asm volatile("cpsie i" ::: "memory");
 }
 
@@ -369,10 +372,30 @@ uint32_t cost_counter_ns(uint32_t counter_delta) noexcept {
 
 // ---- idle and diagnostics ------------------------------------------------------------------
 void idle(uint32_t delimiters_seen, uint32_t waiting_limit) noexcept {
-  // Masked, so that a byte arriving between the check and the WFI still wakes it.
+  // Masked, so that an interrupt between the check and the WFI still wakes it; the interrupt
+  // runs when the mask is lifted. One turn per received byte: its instructions (from the wake to
+  // the next sleep) are counted for the tick.
   const uint32_t primask = irq_save();
-  if (g_rx_delimiters == delimiters_seen && g_rx.head - g_rx.tail < waiting_limit) asm volatile("wfi" ::: "memory");
+  uint32_t t = Tim2Cnt::ref();
+  uint32_t cost = 0;
+  while (g_rx_delimiters == delimiters_seen && g_rx.head - g_rx.tail < waiting_limit && !g_servo_wake) {
+    cost += Tim2Cnt::ref() - t;  // up to the sleep (the sleep itself is not work)
+    asm volatile("wfi" ::: "memory");
+    irq_restore(primask);        // the interrupt that woke it runs here (and counts itself)
+    (void)irq_save();
+    t = Tim2Cnt::ref();
+  }
+  g_servo_wake = false;
+  g_idle_cost = g_idle_cost + cost + (Tim2Cnt::ref() - t);
   irq_restore(primask);
+}
+
+uint32_t idle_cost_take() noexcept {
+  const uint32_t primask = irq_save();
+  const uint32_t c = g_idle_cost;
+  g_idle_cost = 0;
+  irq_restore(primask);
+  return c;
 }
 
 void diag_write(const char* text) noexcept {
@@ -404,7 +427,8 @@ uint32_t stack_reserve_bytes() noexcept {
 
 // ---- interrupt handlers (vector table in startup_stm32f405.cpp) -------------------------------
 extern "C" void SysTick_Handler() {
-  (void)rrr::board::now_counts();  // keeps the clock's wrap count current; waking is the point
+  (void)rrr::board::now_counts();  // keeps the clock's wrap count current
+  rrr::board::g_servo_wake = true;
 }
 
 // One byte an interrupt (the F405's USART has no FIFO; at 3 Mbaud a byte takes 3.3 us, hundreds
@@ -414,7 +438,7 @@ extern "C" void USART1_IRQHandler() {
   const uint32_t c0 = Tim2Cnt::ref();
   const uint32_t sr = Line1::Sr::ref();
   if ((sr & (kSrRxne | kSrOre)) != 0) (void)rx_take(sr);
-  if ((sr & kSrTxe) != 0 && (Line1::Cr1::ref() & kCr1Txeie) != 0) tx_pump<Line1>(g_tx);
+  if (g_tx.head != g_tx.tail && (sr & kSrTxe) != 0) tx_pump<Line1>(g_tx);
   g_rx_cost = g_rx_cost + (Tim2Cnt::ref() - c0);
 }
 

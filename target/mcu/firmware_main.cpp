@@ -92,13 +92,15 @@ int main() {
   uint32_t worst_ns = 0, delimiters_seen = 0;
   for (;;) {
     const uint32_t w0 = board::cost_counter();
+    shell::add_cost(g_shell, board::idle_cost_take());
     const uint32_t delimiters = board::serial_rx_delimiters();
     if (delimiters != delimiters_seen || board::serial_rx_waiting() >= kHandOverBytes) {
       delimiters_seen = delimiters;
-      // Everything waiting: a wrapped ring comes as two spans. The loop's own work (peek and
-      // consume) counted; receive() counts its own.
+      // What is waiting now (bytes that come meanwhile wait for the next delimiter): a wrapped
+      // ring comes as two spans. The loop's own work (peek and consume) counted; receive()
+      // counts its own.
       uint32_t w = w0;
-      for (;;) {
+      for (int span = 0; span < 2; ++span) {
         size_t n = 0;
         const uint8_t* bytes = board::serial_peek(n);
         shell::add_cost(g_shell, board::cost_counter() - w);

@@ -308,7 +308,8 @@ void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out
   start_correction(s, ik.theta, t);
 }
 
-void begin_cycle(ControllerState& s, const PoseFx& target, uint32_t servo_period_us, uint64_t t) noexcept {
+void begin_cycle(ControllerState& s, const PoseFx& target, const IkFx* target_ik, uint32_t servo_period_us,
+                 uint64_t t) noexcept {
   s.target = target;
   s.commanded = target;
   s.last_error = PoseFx{};
@@ -326,7 +327,7 @@ void begin_cycle(ControllerState& s, const PoseFx& target, uint32_t servo_period
   if (validate_params(s.params, servo_period_us) != ParamStatus::ok) {
     return finish(s, Phase::failed, Reason::invalid_params);
   }
-  const IkFx ik = inverse_kinematics(s.model, target);
+  const IkFx ik = target_ik != nullptr ? *target_ik : inverse_kinematics(s.model, target);
   if (ik.status != IkStatus::ok) return finish(s, Phase::failed, Reason::target_unreachable);
   const Joints goal = motor_goal(s, ik.theta);
   // The side each drive ends on, for every movement of this cycle: the first movement's.
@@ -439,7 +440,7 @@ void take_command(ControllerState& s, const Command& c, uint32_t servo_period_us
   if (c.kind == CommandKind::stop) {
     if (cycle_active(s.phase)) finish(s, Phase::idle, Reason::stopped);
   } else if (c.kind == CommandKind::move_to) {
-    begin_cycle(s, c.target, servo_period_us, t);
+    begin_cycle(s, c.target, c.target_ik, servo_period_us, t);
   }
 }
 

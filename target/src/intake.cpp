@@ -28,7 +28,8 @@ PoseFx request_target(const msg::MoveRequest& m) noexcept {
   return PoseFx{m.x_nm, m.y_nm, units::bam_from_nrad_wrapping(m.phi_nrad).signed_raw()};
 }
 
-Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const msg::MoveRequest& m) noexcept {
+Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const msg::MoveRequest& m,
+                      IkFx* ik_out) noexcept {
   if (m.command != M::COMMAND_MOVE || (m.controller != M::CONTROLLER_FUZZY_PI && m.controller != M::CONTROLLER_PI)) {
     return refusal(S::REASON_BAD_REQUEST, S::LIMIT_COMMAND, 0, m.command);
   }
@@ -46,6 +47,7 @@ Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const
   const PoseFx target = request_target(m);
   const IkFx ik = inverse_kinematics(model, target);
   if (ik.status != IkStatus::ok) return refusal(S::REASON_UNREACHABLE, S::LIMIT_REACH, ik.chain, 0);
+  if (ik_out != nullptr) *ik_out = ik;
   // A chain nearly stretched or folded (serial singularity): elbow sine = elbow height / a.
   // Compared as |e| * 1000 < min * a, exact in int64 (|e| <= a <= 2^29).
   int8_t worst = 0;

@@ -51,7 +51,7 @@ void take_moves(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
     }
     // A repeat of the request being served (the sender retries over UDP) changes nothing.
     if (m.request_id != 0 && m.request_id == s.request_id && busy(s)) continue;
-    const Refusal r = check_request(cfg.limits, s.core.model, m);
+    const Refusal r = check_request(cfg.limits, s.core.model, m, &s.request_ik);
     if (r.refused()) {
       note_refusal(s, m, r);
       continue;
@@ -76,6 +76,8 @@ void take_moves(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
     step_in.new_params = &s.pending_params;
     step_in.command.kind = CommandKind::move_to;
     step_in.command.target = request_target(m);
+    // The check's IK is the cycle's unless a new model enters this step before the command.
+    step_in.command.target_ik = step_in.new_model == nullptr ? &s.request_ik : nullptr;
     s.request_id = m.request_id;
     s.have_first_error = false;
   }

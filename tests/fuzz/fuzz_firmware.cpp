@@ -108,6 +108,7 @@ uint32_t servo_ticks_take() noexcept {
 int64_t now_us() noexcept { return g_now_us; }
 uint32_t cost_counter() noexcept { return 0; }
 uint32_t cost_counter_ns(uint32_t) noexcept { return 0; }
+uint32_t idle_cost_take() noexcept { return 0; }
 void idle(uint32_t, uint32_t) noexcept {
   if (g_pos >= g_line.size()) std::longjmp(g_done, 1);
 }

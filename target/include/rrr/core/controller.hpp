@@ -186,6 +186,9 @@ enum class CommandKind : uint8_t { none, move_to, stop };
 struct Command {
   CommandKind kind = CommandKind::none;
   PoseFx target{};
+  // move_to: the target's IK in the model the step will use, if the caller has it (the
+  // service's request check computed it); null: the step computes it.
+  const IkFx* target_ik = nullptr;
 };
 
 struct Inputs {

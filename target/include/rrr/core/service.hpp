@@ -80,6 +80,7 @@ struct ServiceState {
   int32_t pending_model_id = 0;
   bool model_waiting = false;            // pending_model is to be offered at the next step
   ControllerParams pending_params{};
+  IkFx request_ik{};                     // the accepted request's IK, as its check computed it
   PoseFx first_error{};
   bool have_first_error = false;
   // The last refusal, for the status.
