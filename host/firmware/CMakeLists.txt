@@ -1,4 +1,4 @@
-# The firmware on the host's side: QEMU running rrr_mcu_firmware.elf with its UART0 on a socket
+# The firmware on the host's side: QEMU running rrr_mcu_firmware.elf with its USART1 on a socket
 # (QemuProcess), and the framed serial line to it (SerialLink). Host code: std and exceptions.
 add_library(rrr_firmware_host src/qemu.cpp src/serial_link.cpp)
 add_library(rrr::firmware_host ALIAS rrr_firmware_host)

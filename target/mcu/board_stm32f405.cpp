@@ -109,7 +109,8 @@ void clock_init() noexcept {
   g_sysclk_hz = 16000000u;
   g_apb1_hz = g_apb2_hz = 16000000u;
   g_timer_ticks_per_us = 16;
-  g_clock = "16 MHz from the HSI (the PLL did not lock)";
+  g_clock = "16 MHz from the HSI (the PLL did not lock: no host link, a USART reaches 1 Mbaud at most "
+            "from 16 MHz)";
 }
 
 // Pin `pin` of a port to alternate function `af` (push-pull, high speed, pull-up).

@@ -2,7 +2,7 @@
    when booting from flash), 128 KiB SRAM at 0x20000000 (SRAM1 and SRAM2, contiguous). The
    64 KiB CCM RAM at 0x10000000 is not used: QEMU 7.2 does not map it.
    Flash sector 11 (the last 128 KiB, 0x080E0000) is reserved for the boot record
-   (boot_record.hpp), written by scripts/flash-firmware.sh and never by the image itself, so the
+   (rrr/shell/boot_config.hpp), written by scripts/flash-firmware.sh and never by the image itself, so the
    image may use sectors 0-10 (896 KiB); the footprint targets are far tighter. */
 ENTRY(Reset_Handler)
 MEMORY

@@ -15,7 +15,7 @@ if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu)
                              RRR_QEMU="${RRR_QEMU_ARM}" RRR_FW_LOG_DIR="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(rrr_test_firmware_qemu rrr_mcu)
   rrr_strict(rrr_test_firmware_qemu)
-  # QEMU's CMSDK UART takes one received byte per turn of QEMU's main loop (~10 kB/s on this
+  # QEMU's STM32 USART takes one received byte per turn of QEMU's main loop (~10 kB/s on this
   # machine): a lockstep tick with ~120 bytes in costs ~10 ms of wall time, so these run minutes.
   gtest_discover_tests(rrr_test_firmware_qemu DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900)
 endif()
