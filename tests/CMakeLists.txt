@@ -4,6 +4,12 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 include(GoogleTest)
 
+# GoogleTest's main, but a run that selects no test fails (tests/support/gtest_main.cpp): every
+# test binary links this instead of GTest::gtest_main.
+add_library(rrr_gtest_main STATIC support/gtest_main.cpp)
+add_library(rrr::gtest_main ALIAS rrr_gtest_main)
+target_link_libraries(rrr_gtest_main PUBLIC GTest::gtest)
+
 foreach(sub common target firmware vision aravis sim calibration host controller system fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})

@@ -109,6 +109,8 @@ int main() {
         shell::receive(g_shell, bytes, n, board::serial_rx_cost_take(), boot.lockstep ? 0 : board::now_us());
         w = board::cost_counter();
         board::serial_consume(n);
+        shell::add_cost(g_shell, board::cost_counter() - w);
+        w = board::cost_counter();
       }
       continue;
     }

@@ -7,20 +7,20 @@ target_include_directories(rrr_aravis_test_plate PUBLIC ${CMAKE_CURRENT_SOURCE_D
 rrr_strict(rrr_aravis_test_plate)
 
 add_executable(rrr_test_aravis_fake test_aravis_fake.cpp)
-target_link_libraries(rrr_test_aravis_fake PRIVATE rrr::vision_aravis rrr_aravis_test_plate rrr::runtime GTest::gtest_main)
+target_link_libraries(rrr_test_aravis_fake PRIVATE rrr::vision_aravis rrr_aravis_test_plate rrr::runtime rrr::gtest_main)
 rrr_strict(rrr_test_aravis_fake)
 gtest_discover_tests(rrr_test_aravis_fake TEST_PREFIX aravis. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 # The no-allocation-per-frame promise, counted by tests/vision's alloc_counter: its own binary.
 add_executable(rrr_test_aravis_alloc test_aravis_alloc.cpp)
-target_link_libraries(rrr_test_aravis_alloc PRIVATE rrr::vision_aravis rrr_test_alloc_counter PkgConfig::ARAVIS GTest::gtest_main)
+target_link_libraries(rrr_test_aravis_alloc PRIVATE rrr::vision_aravis rrr_test_alloc_counter PkgConfig::ARAVIS rrr::gtest_main)
 rrr_strict(rrr_test_aravis_alloc)
 gtest_discover_tests(rrr_test_aravis_alloc TEST_PREFIX aravis. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 # ArvGvFakeCamera on lo, inside the private namespace scripts/in_netns.sh makes (the tests also
 # refuse to run anywhere else). One ctest entry per test, each its own namespace.
 add_executable(rrr_test_aravis_gv test_aravis_gv.cpp)
-target_link_libraries(rrr_test_aravis_gv PRIVATE rrr::vision_aravis rrr_aravis_test_plate rrr_test_alloc_counter GTest::gtest_main)
+target_link_libraries(rrr_test_aravis_gv PRIVATE rrr::vision_aravis rrr_aravis_test_plate rrr_test_alloc_counter rrr::gtest_main)
 rrr_strict(rrr_test_aravis_gv)
 foreach(t Mono8PoseWithinOneMicrometreOverGvsp Mono16PoseWithinOneMicrometreOverGvsp NoAllocationPerFrameOverGvsp
           OnePercentPacketLossNeverGivesAWrongPose TenPercentPacketLossNeverGivesAWrongPose

@@ -4,7 +4,7 @@ add_executable(rrr_test_common
   test_model_file_faults.cpp
   test_workspace.cpp
 )
-target_link_libraries(rrr_test_common PRIVATE rrr::common GTest::gtest_main)
+target_link_libraries(rrr_test_common PRIVATE rrr::common rrr::gtest_main)
 rrr_strict(rrr_test_common)
 gtest_discover_tests(rrr_test_common DISCOVERY_TIMEOUT 30)
 

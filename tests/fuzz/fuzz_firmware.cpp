@@ -74,7 +74,10 @@ const uint8_t* serial_peek(size_t& n) noexcept {
   return g_line.data() + g_pos;
 }
 void serial_consume(size_t n) noexcept { g_pos += n; }
-uint32_t serial_rx_delimiters() noexcept { return static_cast<uint32_t>(g_pos); }  // always "new"
+// Every byte counts as a delimiter: the loop takes whatever the line holds.
+uint32_t serial_rx_delimiters() noexcept {
+  return static_cast<uint32_t>(g_pos) + (g_pos < g_line.size() ? 1u : 0u);
+}
 uint32_t serial_rx_waiting() noexcept { return static_cast<uint32_t>(g_line.size() - g_pos); }
 size_t serial_write(const uint8_t* buf, size_t n) noexcept {
   for (size_t k = 0; k < n; ++k) {

@@ -1,6 +1,6 @@
 # The host's conversions from doubles to wire units and core formats (host/convert).
 add_executable(rrr_test_host_convert test_convert.cpp)
-target_link_libraries(rrr_test_host_convert PRIVATE rrr::host_convert GTest::gtest_main)
+target_link_libraries(rrr_test_host_convert PRIVATE rrr::host_convert rrr::gtest_main)
 rrr_strict(rrr_test_host_convert)
 gtest_discover_tests(rrr_test_host_convert DISCOVERY_TIMEOUT 30)
 
@@ -13,7 +13,7 @@ if(TARGET rrr::system)
   target_include_directories(rrr_test_cli PRIVATE ${PROJECT_SOURCE_DIR}/host/cli)  # exit_codes.hpp
   target_link_libraries(rrr_test_cli PRIVATE rrr::lcmtypes)
 endif()
-target_link_libraries(rrr_test_cli PRIVATE GTest::gtest_main)
+target_link_libraries(rrr_test_cli PRIVATE rrr::gtest_main)
 target_compile_definitions(rrr_test_cli PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
                                                 RRR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(rrr_test_cli rrr)
@@ -24,7 +24,7 @@ gtest_discover_tests(rrr_test_cli DISCOVERY_TIMEOUT 30)
 # the field named): rrr-controller, rrr-vision and the `rrr` commands that read these files.
 if(TARGET rrr-controller AND TARGET rrr-vision)
   add_executable(rrr_test_bad_files test_bad_files.cpp)
-  target_link_libraries(rrr_test_bad_files PRIVATE GTest::gtest_main)
+  target_link_libraries(rrr_test_bad_files PRIVATE rrr::gtest_main)
   target_compile_definitions(rrr_test_bad_files PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
                                                         RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>"
                                                         RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>")
@@ -36,7 +36,7 @@ endif()
 # The vision service's status message: a scripted source's counters, loss and return at once.
 if(TARGET rrr::vision_node)
   add_executable(rrr_test_vision_status test_vision_status.cpp)
-  target_link_libraries(rrr_test_vision_status PRIVATE rrr::vision_node GTest::gtest_main)
+  target_link_libraries(rrr_test_vision_status PRIVATE rrr::vision_node rrr::gtest_main)
   rrr_strict(rrr_test_vision_status)
   gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 endif()

@@ -8,7 +8,7 @@ find_program(RRR_QEMU_ARM qemu-system-arm)
 if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu AND TARGET rrr-vision)
   add_executable(rrr_test_firmware_loop test_firmware_loop.cpp)
   target_link_libraries(rrr_test_firmware_loop PRIVATE rrr::system rrr::bridge rrr::firmware_host rrr::wire
-                        rrr::host_convert GTest::gtest_main)
+                        rrr::host_convert rrr::gtest_main)
   target_compile_definitions(rrr_test_firmware_loop PRIVATE
     RRR_STAGE_BIN="$<TARGET_FILE:rrr-stage>" RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
     RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>" RRR_FIRMWARE_ELF="${_fw}" RRR_QEMU_BIN="${RRR_QEMU_ARM}")

@@ -3,7 +3,7 @@
 # spinning children to CPU 0 for a second.
 if(TARGET rrr-stall-probe)
   add_executable(rrr_test_stall_probe test_stall_probe.cpp)
-  target_link_libraries(rrr_test_stall_probe PRIVATE GTest::gtest_main)
+  target_link_libraries(rrr_test_stall_probe PRIVATE rrr::gtest_main)
   target_compile_definitions(rrr_test_stall_probe PRIVATE RRR_STALL_PROBE_BIN="$<TARGET_FILE:rrr-stall-probe>")
   add_dependencies(rrr_test_stall_probe rrr-stall-probe)
   rrr_strict(rrr_test_stall_probe)

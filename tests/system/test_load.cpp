@@ -975,5 +975,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "test_load: duration below 10 s is no load test\n");
     return 2;
   }
-  return RUN_ALL_TESTS();
+  const int rc = RUN_ALL_TESTS();
+  if (!GTEST_FLAG_GET(list_tests) && ::testing::UnitTest::GetInstance()->test_to_run_count() == 0) {
+    std::fprintf(stderr, "test_load: no test selected (--gtest_filter=%s)\n", GTEST_FLAG_GET(filter).c_str());
+    return 1;
+  }
+  return rc;
 }

@@ -4,7 +4,7 @@
 if(TARGET rrr-vision AND TARGET rrr_aravis_test_plate)
   add_executable(rrr_test_vision_service_gv test_vision_service_gv.cpp)
   target_link_libraries(rrr_test_vision_service_gv PRIVATE rrr_aravis_test_plate rrr::runtime rrr::lcmtypes
-                                                           GTest::gtest_main)
+                                                           rrr::gtest_main)
   target_compile_definitions(rrr_test_vision_service_gv PRIVATE RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
                                                                 RRR_BIN="$<TARGET_FILE:rrr>"
                                                                 RRR_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}")

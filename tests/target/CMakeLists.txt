@@ -16,14 +16,14 @@ add_executable(rrr_test_core
   test_approach.cpp
   test_shell.cpp
 )
-target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::shell rrr::golden rrr::common rrr::host_convert GTest::gtest_main)
+target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::shell rrr::golden rrr::common rrr::host_convert rrr::gtest_main)
 rrr_strict(rrr_test_core)
 gtest_discover_tests(rrr_test_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
 # The wire layer (target/wire/): the codec against lcm-gen's C++, the framing against a reference
 # COBS and CRC-32.
 add_executable(rrr_test_wire test_wire.cpp)
-target_link_libraries(rrr_test_wire PRIVATE rrr::wire rrr::lcmtypes GTest::gtest_main)
+target_link_libraries(rrr_test_wire PRIVATE rrr::wire rrr::lcmtypes rrr::gtest_main)
 rrr_strict(rrr_test_wire)
 gtest_discover_tests(rrr_test_wire DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
@@ -138,7 +138,7 @@ if(RRR_CORE_SANITIZER_TESTS)
   add_executable(rrr_test_core_sanitized ${_test_srcs})
   target_compile_options(rrr_test_core_sanitized PRIVATE ${_san})
   target_link_options(rrr_test_core_sanitized PRIVATE ${_san})
-  target_link_libraries(rrr_test_core_sanitized PRIVATE rrr_golden_sanitized rrr_shell_sanitized rrr::common GTest::gtest_main)
+  target_link_libraries(rrr_test_core_sanitized PRIVATE rrr_golden_sanitized rrr_shell_sanitized rrr::common rrr::gtest_main)
   # The host conversions' header only: linking rrr::host_convert would bring the unsanitized core.
   target_include_directories(rrr_test_core_sanitized PRIVATE ${PROJECT_SOURCE_DIR}/host/convert/include)
   rrr_strict(rrr_test_core_sanitized)
@@ -148,7 +148,7 @@ if(RRR_CORE_SANITIZER_TESTS)
   add_executable(rrr_test_wire_sanitized test_wire.cpp)
   target_compile_options(rrr_test_wire_sanitized PRIVATE ${_san})
   target_link_options(rrr_test_wire_sanitized PRIVATE ${_san})
-  target_link_libraries(rrr_test_wire_sanitized PRIVATE rrr_wire_sanitized rrr::lcmtypes GTest::gtest_main)
+  target_link_libraries(rrr_test_wire_sanitized PRIVATE rrr_wire_sanitized rrr::lcmtypes rrr::gtest_main)
   rrr_strict(rrr_test_wire_sanitized)
   add_test(NAME rrr_wire_tests_ubsan_asan COMMAND rrr_test_wire_sanitized)
   set_tests_properties(rrr_wire_tests_ubsan_asan PROPERTIES TIMEOUT 120
@@ -159,7 +159,7 @@ endif()
 if(TARGET rrr AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../host/cli_runner.cpp)
   add_executable(rrr_test_cli_core test_cli_core.cpp ../host/cli_runner.cpp)
   target_include_directories(rrr_test_cli_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../host)
-  target_link_libraries(rrr_test_cli_core PRIVATE GTest::gtest_main)
+  target_link_libraries(rrr_test_cli_core PRIVATE rrr::gtest_main)
   target_compile_definitions(rrr_test_cli_core PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
                                                        RRR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(rrr_test_cli_core rrr)
@@ -178,3 +178,8 @@ if(TARGET rrr-boot-record)
             $<TARGET_FILE:rrr-boot-record>)
   set_tests_properties(rrr_boot_record_round_trip rrr_flash_firmware_dry_run PROPERTIES TIMEOUT 60)
 endif()
+
+# A test binary run with a filter that selects nothing fails (tests/support/gtest_main.cpp), so a
+# hand-listed ctest row cannot stay green after its test was renamed.
+add_test(NAME rrr_gtest_run_selecting_no_test_fails COMMAND rrr_test_wire --gtest_filter=No.SuchTest)
+set_tests_properties(rrr_gtest_run_selecting_no_test_fails PROPERTIES WILL_FAIL TRUE)

@@ -9,7 +9,7 @@ add_executable(rrr_test_vision
   test_calibration_files.cpp
   test_photon_transfer.cpp
 )
-target_link_libraries(rrr_test_vision PRIVATE rrr::vision rrr::common GTest::gtest_main)
+target_link_libraries(rrr_test_vision PRIVATE rrr::vision rrr::common rrr::gtest_main)
 # The calibration-file tests also replay the fuzz target's seeds (regressions included).
 target_compile_definitions(rrr_test_vision PRIVATE
   RRR_FUZZ_CALIBRATION_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_vision_calibration")
@@ -23,7 +23,7 @@ add_library(rrr_test_alloc_counter STATIC alloc_counter.cpp)
 target_include_directories(rrr_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 rrr_strict(rrr_test_alloc_counter)
 add_executable(rrr_test_vision_alloc test_detector_alloc.cpp)
-target_link_libraries(rrr_test_vision_alloc PRIVATE rrr::vision rrr_test_alloc_counter GTest::gtest_main)
+target_link_libraries(rrr_test_vision_alloc PRIVATE rrr::vision rrr_test_alloc_counter rrr::gtest_main)
 rrr_strict(rrr_test_vision_alloc)
 gtest_discover_tests(rrr_test_vision_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
