@@ -15,3 +15,13 @@ foreach(sub common target firmware vision aravis sim calibration host controller
     add_subdirectory(${sub})
   endif()
 endforeach()
+
+# Every relative link in README.md and docs/ resolves (tests/docs_links.py); its twin runs the
+# check on a scratch tree with one broken link and must see it fail.
+# Debian's python3, the one `rrr` runs its plotting scripts with (host/cli/cli_common.cpp).
+find_program(RRR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+add_test(NAME docs_relative_links_resolve
+         COMMAND ${RRR_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs_links.py ${PROJECT_SOURCE_DIR})
+add_test(NAME docs_links_check_detects_a_broken_link
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/docs_links_twin.sh ${RRR_PYTHON3}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/docs_links.py)
