@@ -11,7 +11,7 @@ seconds=${1:-600}
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${2:-$root/build}
 bin=$build/tests/fuzz/build
-targets=${FUZZ_TARGETS:-fuzz_lcm_decode fuzz_controller_node fuzz_model_yaml fuzz_vision_calibration fuzz_measure_frame}
+targets=${FUZZ_TARGETS:-fuzz_lcm_decode fuzz_controller_node fuzz_model_yaml fuzz_vision_calibration fuzz_measure_frame fuzz_firmware}
 if [ ! -d "$bin" ]; then
   echo "fuzz: no fuzz build in $bin (is clang with libFuzzer installed? configure and build first)" >&2
   exit 2
