@@ -1,4 +1,4 @@
-# The fixed-point control core (issue 3): pure, allocation-free, no host dependencies.
+# The fixed-point control core: pure, allocation-free, no host dependencies.
 # Buildable on its own (cmake -S target -B build-t), as part of the project, and cross-compiled
 # for the Cortex-M4 with cmake/arm-none-eabi-cortex-m4.cmake (which also builds the MCU image).
 cmake_minimum_required(VERSION 3.25)

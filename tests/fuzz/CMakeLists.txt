@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 6, input hardening): every decode path of the controller and the
+# libFuzzer targets (input hardening): every decode path of the controller and the
 # vision service, the model / camera / stage file loaders, and the marker detector on arbitrary
 # frames. libFuzzer needs clang, and the project builds with g++, so this directory is two things:
 #  - inside the project (add_subdirectory from tests/): probes clang++ for -fsanitize=fuzzer and,

@@ -68,7 +68,7 @@ struct Refusal {
 
 // Whether a move request (COMMAND_MOVE) may run, with the model the controller actually uses.
 // Checks in order: command and controller, tolerances, adjustments, reach (the core's IK),
-// elbow sine, condition number. `target` is the request's pose in core units (request_target).
+// elbow sine, condition number, all at the request's pose in core units (request_target).
 // With ik_out, the target's IK (when reach was checked and held) is left there: the cycle that
 // starts on the same model need not compute it again.
 Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const msg::MoveRequest& m,

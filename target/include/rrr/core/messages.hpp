@@ -1,8 +1,9 @@
 // The messages the controller speaks, as plain fixed-size structs: one struct per LCM type of
 // lcmtypes/ that the controller decodes or sends, with the same field names, order and integer
 // units, the same constants, and the channel it travels on. The x86 shell and the firmware both
-// decode into these (rrr/wire/lcm_codec.hpp: LCM's own encoding, fingerprint first) and the
-// core's intake (rrr/core/service.hpp) takes them. No allocation, no float: the firmware links
+// decode into these (rrr/wire/lcm_codec.hpp: LCM's own encoding, fingerprint first), the
+// core's service (rrr/core/service.hpp) takes them, and its intake (rrr/core/intake.hpp) checks
+// them. No allocation, no float: the firmware links
 // this. A test checks every field, constant and size against lcm-gen's C++ of the same types.
 #pragma once
 
