@@ -46,6 +46,21 @@ std::string sibling(const std::string& out, const std::string& suffix) {
   return (p.parent_path() / (p.stem().string() + suffix)).string();
 }
 
+// An output path that can be written, checked before any work: its folder exists and, for an
+// image, OpenCV has a writer for its extension. Each failure says which.
+void check_output(const std::string& option, const std::string& path, bool image) {
+  const std::filesystem::path p(path);
+  const std::filesystem::path dir = p.parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+    throw UsageError(option + " " + path + ": the folder '" + dir.string() + "' does not exist");
+  }
+  if (std::filesystem::is_directory(p)) throw UsageError(option + " " + path + ": is a folder");
+  if (image && !cv::haveImageWriter(path)) {
+    throw UsageError(option + " " + path + ": no image format for '" + p.extension().string() +
+                     "' (use .png, .tif or .bmp)");
+  }
+}
+
 void write_image(const std::string& path, const cv::Mat& img) {
   bool ok = false;
   try {
@@ -53,7 +68,7 @@ void write_image(const std::string& path, const cv::Mat& img) {
   } catch (const cv::Exception&) {
     ok = false;
   }
-  if (!ok) throw UsageError("cannot write image " + path + " (use .png, .tif or .bmp)");
+  if (!ok) throw std::runtime_error("cannot write image " + path);
 }
 
 // --source: empty (none given) or the ID of `aravis:ID`; anything else is a usage error.
@@ -110,6 +125,9 @@ void run_render(const RenderArgs& a) {
   const Pose pose{p[0], p[1], p[2]};
   const std::string cam_path = a.camera_out.empty() ? sibling(a.out, "-camera.yaml") : a.camera_out;
   const std::string stage_path = a.stage_out.empty() ? sibling(a.out, "-stage.yaml") : a.stage_out;
+  check_output("--out", a.out, true);
+  check_output("--camera-out", cam_path, false);
+  check_output("--stage-out", stage_path, false);
   std::vector<std::string> written;
   auto numbered = [&](int k, int n) {
     if (n == 1) return a.out;
