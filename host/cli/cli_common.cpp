@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -112,6 +113,15 @@ void run_plot_script(const std::string& script, const std::vector<std::string>& 
     throw std::runtime_error("plot script " + path + " failed (status " + std::to_string(status) +
                              ")");
   }
+}
+
+void check_output_file(const std::string& option, const std::string& path) {
+  const std::filesystem::path p(path);
+  const std::filesystem::path dir = p.parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+    throw UsageError(option + " " + path + ": the folder '" + dir.string() + "' does not exist");
+  }
+  if (std::filesystem::is_directory(p)) throw UsageError(option + " " + path + ": is a folder");
 }
 
 }  // namespace rrr::cli

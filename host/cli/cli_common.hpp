@@ -37,6 +37,10 @@ std::vector<double> parse_triplet(const std::string& text, const std::string& wh
 // A header line is one whose first field is not a number.
 bool looks_like_header(const std::string& line);
 
+// An output file that can be created, checked before the work that makes it: its folder exists
+// and it is not itself a folder (UsageError naming the option, the path and what is wrong).
+void check_output_file(const std::string& option, const std::string& path);
+
 // stdin when path is empty or "-", otherwise the file (UsageError if it cannot be opened).
 class Input {
  public:

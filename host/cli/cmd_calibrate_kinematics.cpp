@@ -296,6 +296,7 @@ std::string residuals_csv(const StageModel& start, const calibration::Identifica
 }
 
 void run_calibrate_kinematics(const CalKinematicsArgs& a) {
+  check_output_file("--out", a.out);  // before minutes of stage motion, not after
   if (a.sim && a.send) throw UsageError("--send: only to running processes (without --sim)");
   if (!a.sim && !sim::stage_truth_args(a.truth).empty()) {
     throw UsageError("the simulated stage's truth options (" + sim::stage_truth_args(a.truth).substr(1) +

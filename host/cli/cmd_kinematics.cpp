@@ -148,6 +148,7 @@ struct WorkspaceOpts {
 };
 
 void run_workspace(const WorkspaceOpts& o) {
+  if (!o.out.empty()) check_output_file("--out", o.out);
   const StageModel model = load_model(o.model);
   if (!(o.step_mm > 0) || !(o.extent_mm > 0) || o.extent_mm / o.step_mm > 2000) {
     throw UsageError("--extent and --step must be positive, at most 2000 steps per half side");

@@ -49,12 +49,8 @@ std::string sibling(const std::string& out, const std::string& suffix) {
 // An output path that can be written, checked before any work: its folder exists and, for an
 // image, OpenCV has a writer for its extension. Each failure says which.
 void check_output(const std::string& option, const std::string& path, bool image) {
+  check_output_file(option, path);
   const std::filesystem::path p(path);
-  const std::filesystem::path dir = p.parent_path();
-  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-    throw UsageError(option + " " + path + ": the folder '" + dir.string() + "' does not exist");
-  }
-  if (std::filesystem::is_directory(p)) throw UsageError(option + " " + path + ": is a folder");
   if (image && !cv::haveImageWriter(path)) {
     throw UsageError(option + " " + path + ": no image format for '" + p.extension().string() +
                      "' (use .png, .tif or .bmp)");

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include "cli_runner.hpp"
 
 namespace rrr::test {
@@ -121,6 +123,24 @@ TEST(CliErrors, BadArgumentsGetOneLineAndNonZeroExit) {
     EXPECT_NE(r.status, 0) << args[0];
     EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
     EXPECT_EQ(r.err.rfind("rrr: error: ", 0), 0u) << r.err;
+  }
+}
+
+// An output that cannot be written is refused before the work, with what is wrong: the folder
+// does not exist (workspace: a second of mapping; calibrate kinematics: minutes of stage motion
+// when live, so it must say so at once).
+TEST(CliErrors, AnOutputInAMissingFolderIsRefusedBeforeTheWork) {
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"workspace", "--out", "/nonexistent-folder/ws.png"},
+           {"calibrate", "kinematics", "--sim", "--start-model", "theoretical", "--out",
+            "/nonexistent-folder/model.yaml"},
+       }) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const RunResult r = run_rrr(args);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.status, 2) << args[0] << ": " << r.err;
+    EXPECT_NE(r.err.find("the folder '/nonexistent-folder' does not exist"), std::string::npos) << r.err;
+    EXPECT_LT(s, 5.0) << args[0] << " did its work before refusing the output";
   }
 }
 
