@@ -56,6 +56,16 @@ inline uint32_t irq_save() noexcept {
 }
 inline void irq_restore(uint32_t primask) noexcept { asm volatile("msr primask, %0" ::"r"(primask) : "memory"); }
 
+// A counter an interrupt adds to, read and cleared with interrupts masked.
+template <class T>
+uint32_t take_masked(T& counter) noexcept {
+  const uint32_t primask = irq_save();
+  const uint32_t c = counter;
+  counter = 0;
+  irq_restore(primask);
+  return c;
+}
+
 // ---- what init found ------------------------------------------------------------------------
 bool g_emulated = false;
 uint32_t g_sysclk_hz = 168000000u;     // SysTick counts this (CLKSOURCE = processor clock)
@@ -332,13 +342,7 @@ uint32_t serial_rx_delimiters() noexcept { return g_rx_delimiters; }
 
 uint32_t serial_rx_waiting() noexcept { return g_rx.head - g_rx.tail; }
 
-uint32_t serial_rx_cost_take() noexcept {
-  const uint32_t primask = irq_save();
-  const uint32_t c = g_rx_cost;
-  g_rx_cost = 0;
-  irq_restore(primask);
-  return c;
-}
+uint32_t serial_rx_cost_take() noexcept { return take_masked(g_rx_cost); }
 
 uint32_t serial_baud() noexcept { return kBaud; }
 
@@ -391,13 +395,7 @@ void idle(uint32_t delimiters_seen, uint32_t waiting_limit) noexcept {
   irq_restore(primask);
 }
 
-uint32_t idle_cost_take() noexcept {
-  const uint32_t primask = irq_save();
-  const uint32_t c = g_idle_cost;
-  g_idle_cost = 0;
-  irq_restore(primask);
-  return c;
-}
+uint32_t idle_cost_take() noexcept { return take_masked(g_idle_cost); }
 
 void diag_write(const char* text) noexcept {
   if (g_emulated) {
