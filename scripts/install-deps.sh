@@ -9,6 +9,8 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   # host and shared libraries
   libeigen3-dev libopencv-dev libyaml-cpp-dev libcli11-dev
+  # the stall probe reads the kernel's configuration from /proc/config.gz
+  zlib1g-dev
   # kinematic self-calibration: nonlinear least squares with automatic derivatives
   libceres-dev
   # industrial cameras (GigE Vision, USB3 Vision) through Aravis; its pkg-config file needs

@@ -5,27 +5,8 @@ target_compile_definitions(rrr_cli_common PRIVATE RRR_SCRIPTS_DIR="${PROJECT_SOU
 target_link_libraries(rrr_cli_common PUBLIC rrr::records)
 rrr_strict(rrr_cli_common)
 
-add_executable(rrr main.cpp cmd_kinematics.cpp)
-target_link_libraries(rrr PRIVATE rrr_cli_common rrr::common CLI11::CLI11)
+# Each cmd_*.cpp registers the subcommands of one layer (commands.hpp).
+add_executable(rrr main.cpp cmd_kinematics.cpp cmd_core.cpp cmd_vision.cpp cmd_system.cpp cmd_calibrate_kinematics.cpp)
+target_link_libraries(rrr PRIVATE rrr_cli_common rrr::common rrr::core rrr::host_convert rrr::vision rrr::camera_cli
+                      rrr::system rrr::sim_options rrr::calibration CLI11::CLI11)
 rrr_strict(rrr)
-
-# Layers that add subcommands; each file is owned by its layer.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_core.cpp AND TARGET rrr::core)
-  target_sources(rrr PRIVATE cmd_core.cpp)
-  target_link_libraries(rrr PRIVATE rrr::core rrr::host_convert)
-  target_compile_definitions(rrr PRIVATE RRR_HAVE_CORE_CLI)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_vision.cpp AND TARGET rrr::vision)
-  target_sources(rrr PRIVATE cmd_vision.cpp)
-  target_link_libraries(rrr PRIVATE rrr::vision rrr::camera_cli)
-  target_compile_definitions(rrr PRIVATE RRR_HAVE_VISION_CLI)
-endif()
-if(TARGET rrr::system)
-  target_sources(rrr PRIVATE cmd_system.cpp)
-  target_link_libraries(rrr PRIVATE rrr::system rrr::sim_options)
-  target_compile_definitions(rrr PRIVATE RRR_HAVE_SYSTEM_CLI)
-endif()
-if(TARGET rrr::system AND TARGET rrr::calibration)
-  target_sources(rrr PRIVATE cmd_calibrate_kinematics.cpp)
-  target_link_libraries(rrr PRIVATE rrr::calibration rrr::sim_options)
-endif()

@@ -83,11 +83,7 @@ void run_ik(const IkOpts& o) {
       input.stream(),
       [&](const double* v) {
         const Pose pose{v[0], v[1], v[2]};
-#ifdef RRR_HAVE_CORE_CLI
         const IkResult r = o.fixed ? fixed_point_ik(model, pose) : inverse_kinematics(model, pose);
-#else
-        const IkResult r = inverse_kinematics(model, pose);
-#endif
         std::cout << fmt(v[0]) << ',' << fmt(v[1]) << ',' << fmt(v[2]) << ',';
         if (r.status == IkStatus::unreachable) {
           std::cout << ",,,";
@@ -225,9 +221,7 @@ void register_kinematics_commands(CLI::App& app) {
   c_ik->add_option("--model", ik->model, "Control model: a shipped name or a YAML file")
       ->capture_default_str();
   c_ik->add_option("--in", ik->in, "Input CSV (default: stdin)");
-#ifdef RRR_HAVE_CORE_CLI
   c_ik->add_flag("--fixed", ik->fixed, "Use the controller core's fixed-point IK");
-#endif
   c_ik->callback([ik] { run_ik(*ik); });
 
   auto fk = std::make_shared<FkOpts>();

@@ -4,9 +4,7 @@
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "rrr/stage_model.hpp"
-#ifdef RRR_HAVE_SYSTEM_CLI
 #include "exit_codes.hpp"
-#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"rrr: host tools of the vision-guided 3-RRR positioning stage"};
@@ -15,26 +13,18 @@ int main(int argc, char** argv) {
     return std::string("rrr: error: ") + e.what() + " (see --help)\n";
   });
   rrr::cli::register_kinematics_commands(app);
-#ifdef RRR_HAVE_CORE_CLI
   rrr::cli::register_core_commands(app);
-#endif
-#ifdef RRR_HAVE_SYSTEM_CLI
   rrr::cli::register_system_commands(app);
-#endif
-#ifdef RRR_HAVE_VISION_CLI
   rrr::cli::register_vision_commands(app);
-#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help is a ParseError that exits 0; every bad argument is a usage error, status 2
     // (CLI11's own codes, 104-114, would tell a script nothing more).
     return app.exit(e) == 0 ? 0 : 2;
-#ifdef RRR_HAVE_SYSTEM_CLI
   } catch (const rrr::cli::ExitError& e) {
     std::cerr << "rrr: error: " << e.what() << "\n";
     return rrr::cli::code_of(e.code());
-#endif
   } catch (const rrr::cli::UsageError& e) {
     std::cerr << "rrr: error: " << e.what() << "\n";
     return 2;

@@ -7,11 +7,8 @@ target_include_directories(rrr_stall_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 find_package(Threads REQUIRED)
 target_link_libraries(rrr_stall_monitor PUBLIC Threads::Threads)
 # The kernel's build configuration is often only in /proc/config.gz.
-find_package(ZLIB QUIET)
-if(ZLIB_FOUND)
-  target_link_libraries(rrr_stall_monitor PRIVATE ZLIB::ZLIB)
-  target_compile_definitions(rrr_stall_monitor PRIVATE RRR_HAVE_ZLIB=1)
-endif()
+find_package(ZLIB REQUIRED)
+target_link_libraries(rrr_stall_monitor PRIVATE ZLIB::ZLIB)
 rrr_strict(rrr_stall_monitor)
 
 add_executable(rrr-stall-probe rrr_stall_probe_main.cpp)

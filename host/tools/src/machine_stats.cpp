@@ -9,9 +9,7 @@
 #include <fstream>
 #include <sstream>
 
-#if RRR_HAVE_ZLIB
 #include <zlib.h>
-#endif
 
 namespace rrr::tools {
 namespace {
@@ -39,7 +37,6 @@ std::string field(const std::string& text, const char* key) {
 }
 
 std::string read_gz(const char* path) {
-#if RRR_HAVE_ZLIB
   gzFile f = gzopen(path, "rb");
   if (f == nullptr) return {};
   std::string out;
@@ -48,10 +45,6 @@ std::string read_gz(const char* path) {
   while ((n = gzread(f, buf, sizeof buf)) > 0) out.append(buf, static_cast<size_t>(n));
   gzclose(f);
   return out;
-#else
-  (void)path;
-  return {};
-#endif
 }
 
 }  // namespace
