@@ -17,9 +17,7 @@ for arg in "$@"; do
     *) echo "usage: bash scripts/demo.sh [--firmware]" >&2; exit 2 ;;
   esac
 done
-bash scripts/install-deps.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
-cmake --build build -j"$(nproc)"
+bash scripts/build.sh
 if [ -n "${RRR_DEMO_FIRMWARE:-}" ] && [ ! -f "$RRR_DEMO_FIRMWARE" ]; then
   echo "demo: --firmware: $RRR_DEMO_FIRMWARE was not built (arm-none-eabi-gcc missing?)" >&2
   exit 1
