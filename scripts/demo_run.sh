@@ -71,8 +71,8 @@ sleep 1
 for target in "30 60 0" "60 -60 0" "-30 0 0.05"; do
   echo "== rrr move $target (control model modified-1, fuzzy-adaptive PI)"
   echo "# rrr move $target --model modified-1" >> "$logs/moves.txt.partial"
-  # A move that does not converge exits with the status of its reason (README: "Exit status"):
-  # the demo records it and goes on.
+  # A move that does not converge exits with the status of its reason (docs/command-line.md,
+  # "Exit status"): the demo records it and goes on.
   rc=0
   # shellcheck disable=SC2086
   "$rrr" move $target --model modified-1 --lcm-url "$url" --timeout 20 | tee -a "$logs/moves.txt.partial" | tr '\n' ' ' || rc=$?

@@ -4,8 +4,8 @@
 # N moves with `rrr move` over the paper's points (fuzzy-PI, control model modified-1), each
 # with its exit status, adjustments and error, and a summary line; the bridge's status (its
 # worst encoder gap) at the end. Under QEMU the emulated CPU misses servo ticks and its UART
-# stalls, so this measures how the firmware rides that out (README, "The firmware as the
-# controller"). Exit 0 if every move converged, 1 otherwise.
+# stalls, so this measures how the firmware rides that out (docs/core-and-firmware.md, "The
+# firmware as the controller"). Exit 0 if every move converged, 1 otherwise.
 #   usage: scripts/firmware-live-moves.sh [N]   (default 12; build dir $RRR_BUILD, default build)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

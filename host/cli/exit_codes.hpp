@@ -1,8 +1,8 @@
 // The exit status of `rrr move` (and of `rrr experiment`): one code per reason a move did not
 // end converged, so that a script positioning the stage can act on the cause. This table is the
-// only home of the numbers: `rrr move --help` prints it and the README's table is checked
-// against it (tests/host/test_exit_codes.cpp). Which controller reason maps to which code is
-// exit_for_reason(), beside it. No dependency but the message constants.
+// only home of the numbers: `rrr move --help` prints it and the table in docs/command-line.md is
+// checked against it (tests/host/test_exit_codes.cpp). Which controller reason maps to which code
+// is exit_for_reason(), beside it. No dependency but the message constants.
 #pragma once
 
 #include <cstdint>
@@ -34,7 +34,7 @@ enum class ExitCode : int {
 
 struct ExitCodeRow {
   ExitCode code;
-  const char* name;     // a short name, as the README's table and `--help` give it
+  const char* name;     // a short name, as docs/command-line.md and `--help` give it
   const char* meaning;  // what happened, and the controller's REASON_* codes behind it
 };
 

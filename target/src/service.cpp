@@ -133,7 +133,7 @@ ServiceConfig default_service_config(const ModelFx& model) noexcept {
   // is one Newton step on the pose error, Ki0 = 0 leaves the integral to the rules
   // (Ki = max(0, dKi)), and output factors of 1/16 keep the adaptation to +-0.0625. Chosen by a
   // sweep of the experiment over (Kp0, Ki0, factor): (1, 1, 1/4) needs up to 4 adjustments,
-  // (1, 0, 1/4) 3, (1, 0, 1/8) 2.25 on average, (1, 0, 1/16) 2.05 (README, "Tuning").
+  // (1, 0, 1/4) 3, (1, 0, 1/8) 2.25 on average, (1, 0, 1/16) 2.05 (docs/experiment.md, "Tuning").
   for (AxisGains& a : c.fuzzy_params.axis) {
     a.kp0 = Q16::from_int(1);
     a.ki0 = Q16::from_int(0);

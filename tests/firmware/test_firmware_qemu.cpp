@@ -646,7 +646,8 @@ TEST(FirmwareQemu, TickCostAndBytesPerTickOfAnExperimentMove) {
   // What is required of every tick: it fits in the servo period at 1.5 cycles an instruction
   // (flash wait states behind the accelerator, taken branches). The tenth-of-a-period budget
   // above is printed, not required: the receive interrupt and the loop's wake-up for every byte
-  // (about 60 instructions a byte under QEMU) alone exceed it (README, "Cost on the target").
+  // (about 60 instructions a byte under QEMU) alone exceed it (docs/core-and-firmware.md, "Cost on
+  // the target").
   EXPECT_LT(1.5 * static_cast<double>(worst), 168000.0) << "a tick would not fit in the servo period";
   EXPECT_LT(stack_used, 4096);
 

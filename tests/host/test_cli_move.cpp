@@ -47,8 +47,8 @@ TEST(CliMove, AMoveThatConvergesExitsZero) {
   EXPECT_NE(r.out.find("result,converged\n"), std::string::npos) << r.out;
 }
 
-// The PI controller with the modified model needs a dozen corrections or more (README: "The
-// experiment"); one is not enough.
+// The PI controller with the modified model needs a dozen corrections or more (docs/experiment.md);
+// one is not enough.
 TEST(CliMove, NotConvergedAfterTheMaximumAdjustmentsExitsFour) {
   const RunResult r = run_rrr({"move", "30", "60", "0", "--sim", "--model", "modified-1", "--controller", "pi",
                                "--max-adjustments", "1"});

@@ -1,6 +1,6 @@
 // The exit status table of `rrr move` (host/cli/exit_codes.hpp): one code per reason, none the
-// shell or CLI11 means otherwise, every controller reason mapped, and the README's table the same
-// as the one in the code.
+// shell or CLI11 means otherwise, every controller reason mapped, and the table in
+// docs/command-line.md the same as the one in the code.
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -61,10 +61,12 @@ TEST(ExitCodes, EveryControllerReasonButConvergedIsNonZeroAndAnUnknownOneHasItsO
   EXPECT_EQ(exit_for_reason(99), ExitCode::unknown_reason);
 }
 
-// The README's "Exit status" table lists every row as "| N | `name` | ...", in this order.
-TEST(ExitCodes, TheReadmeTableIsTheCodesTable) {
-  std::ifstream in(std::string(RRR_SOURCE_DIR) + "/README.md");
-  ASSERT_TRUE(in) << "cannot read README.md";
+// The "Exit status" table of docs/command-line.md lists every row as "| N | `name` | ...", in
+// this order.
+TEST(ExitCodes, TheDocumentedTableIsTheCodesTable) {
+  const std::string page = std::string(RRR_SOURCE_DIR) + "/docs/command-line.md";
+  std::ifstream in(page);
+  ASSERT_TRUE(in) << "cannot read " << page;
   std::vector<std::string> rows;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("| ", 0) == 0 && line.find(" | `") != std::string::npos) {
@@ -73,11 +75,12 @@ TEST(ExitCodes, TheReadmeTableIsTheCodesTable) {
       if (!first.empty() && first.find_first_not_of("0123456789") == std::string::npos) rows.push_back(line);
     }
   }
-  ASSERT_EQ(rows.size(), std::size(kExitCodes)) << "rows like '| 3 | `refused` | ...' in README.md";
+  ASSERT_EQ(rows.size(), std::size(kExitCodes)) << "rows like '| 3 | `refused` | ...' in " << page;
   for (size_t k = 0; k < rows.size(); ++k) {
     const std::string prefix =
         "| " + std::to_string(code_of(kExitCodes[k].code)) + " | `" + kExitCodes[k].name + "` |";
-    EXPECT_EQ(rows[k].rfind(prefix, 0), 0u) << "README row " << k << ": " << rows[k] << "\nexpected " << prefix;
+    EXPECT_EQ(rows[k].rfind(prefix, 0), 0u)
+        << page << " row " << k << ": " << rows[k] << "\nexpected " << prefix;
   }
 }
 

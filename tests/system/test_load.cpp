@@ -20,8 +20,8 @@
 //     periods;
 //   - the moves: at least 4, at least one converged, every converged one within 10 um (truth) of
 //     its target, and none ended otherwise, except a move failed by a stall beyond the
-//     controller's limits (README "Stalls of a process during a move"): the encoder or pose
-//     stream silent for its time-out plus the 2 s hold limit, or the setpoints for the 1 s
+//     controller's limits (docs/running.md, "Stalls of a process during a move"): the encoder or
+//     pose stream silent for its time-out plus the 2 s hold limit, or the setpoints for the 1 s
 //     stall limit (each less two controller periods). A move that timed out (20 s), was refused
 //     or failed for any other reason fails the test;
 //   - every process ran to the end, exits with status 0 and prints its realtime report;
@@ -403,8 +403,8 @@ MoveRecord record(const MoveJob& job, const MoveResult& r, const Probe& probe, i
 
 // --- What the stall monitor saw, beside the streams' late ticks and the moves' watchdog stops.
 
-// The real-time defaults the processes take on the real clock (README "Stalls and real-time
-// settings", host/apps/app_common.hpp), by kids' order: controller, vision, stage.
+// The real-time defaults the processes take on the real clock (docs/running.md, "Stalls and
+// real-time settings", host/apps/app_common.hpp), by kids' order: controller, vision, stage.
 struct RtExpected {
   const char* cpus;
   const char* sched;

@@ -3,7 +3,8 @@
 // longer than its limit (the move fails with the reason of that process). Either way the next
 // move converges, and no drive is given a setpoint step beyond the profile's speed limit.
 //
-// The limits (ControllerParams, IntakeLimits; README "Stalls"): the controller itself rides out
+// The limits (ControllerParams, IntakeLimits; docs/running.md, "Stalls of a process during a
+// move"): the controller itself rides out
 // a stall of up to stall_limit_us = 1 s; lost drive feedback (50 ms of its own running time
 // without a new reading) and lost measurements (90 ms) hold the cycle, which fails after
 // hold_give_up_us = 2 s of holding.

@@ -77,11 +77,11 @@ TEST(World, SameScenarioGivesTheSameResultEveryRun) {
   EXPECT_EQ(ra.sim_time_s, rb.sim_time_s);
 }
 
-// The paper's experiment, all 240 runs, against what the README's table ("The experiment")
+// The paper's experiment, all 240 runs, against what the table of docs/experiment.md
 // states: every run converges by the simulator's truth (|e_x|, |e_y| < 10 um), each controller
 // and model needs at most the table's maximum of adjustments, its worst final error is at most
 // the table's (printed to 0.01 um, so + 0.005), and the fuzzy-PI needs 2 or fewer in at least
-// 108 of its 120 runs. A change of these figures is a change of the README too.
+// 108 of its 120 runs. A change of these figures is a change of that page too.
 TEST(Experiment, PapersProtocolWithEveryModelAndController) {
   struct Claim {
     int max_adjustments;

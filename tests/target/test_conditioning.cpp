@@ -20,9 +20,9 @@ namespace {
 namespace core = rrr::core;
 namespace host = rrr::core::host;
 
-// Bounds over every pose with cond <= 200, from the measurement (README, "Conditioning") with
-// margin. The relative error |condition_milli / 1000 - cond| / cond includes the rounding to
-// 1/1000 (up to 5e-4 at cond = 1); measured 4.53e-4.
+// Bounds over every pose with cond <= 200, from the measurement (docs/core-and-firmware.md,
+// "Conditioning") with margin. The relative error |condition_milli / 1000 - cond| / cond includes
+// the rounding to 1/1000 (up to 5e-4 at cond = 1); measured 4.53e-4.
 constexpr double kMaxRelError = 1e-3;
 // Beyond that rounding, against common's IK and condition_number (the core's joint angles differ
 // by up to a few hundredths of a count, which the conditioning amplifies): measured 2.03e-4.

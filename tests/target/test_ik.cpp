@@ -1,6 +1,6 @@
 // The core's fixed-point IK against the double reference of common/: at most 0.1 encoder count
-// (2 pi / 2^24 rad each; the README documents < 0.1 and 0.028 measured) on every joint over the
-// test square, phi in [-10, 10] deg, all five models.
+// (2 pi / 2^24 rad each; docs/core-and-firmware.md documents < 0.1 and 0.028 measured) on every
+// joint over the test square, phi in [-10, 10] deg, all five models.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -127,7 +127,7 @@ TEST(Intake, ConditionBoundRefusesWithTheConditionNumber) {
   const core::IkFx ik = core::inverse_kinematics(pm, core::request_target(m));
   const int32_t cond = core::condition_milli(pm, core::request_target(m), ik);
   ASSERT_GT(cond, 1000);     // a condition number is >= 1
-  ASSERT_LT(cond, 2700);     // the test square's conditioning (README: below 2.7)
+  ASSERT_LT(cond, 2700);     // the test square's conditioning (docs/kinematics.md: below 2.7)
   lim.max_condition_milli = cond;
   EXPECT_FALSE(core::check_request(lim, pm, m).refused());
   lim.max_condition_milli = cond - 1;

@@ -54,7 +54,8 @@ struct IntakeLimits {
 // model's mean h) at a pose whose IK is `ik`, x 1000, in integer arithmetic; INT32_MAX for a
 // serial singularity (D_ii = 0) or a parallel one (det E = 0), and for anything at or beyond
 // 2^31 / 1000. Agreement with common/'s condition_number() (JacobiSVD in double) is measured
-// over the workspace by tests/target/test_conditioning.cpp and documented in the README.
+// over the workspace by tests/target/test_conditioning.cpp and documented in
+// docs/core-and-firmware.md ("Conditioning").
 int32_t condition_milli(const PreparedModel& model, const PoseFx& pose, const IkFx& ik) noexcept;
 
 // ---- requests ------------------------------------------------------------------------------

@@ -30,7 +30,7 @@ struct ServiceConfig {
 };
 
 // The core's defaults for a model: fuzzy-PI and conventional PI (Kp = Ki = 1), as tuned for the
-// paper's protocol (README, "Tuning").
+// paper's protocol (docs/experiment.md, "Tuning").
 ServiceConfig default_service_config(const ModelFx& model) noexcept;
 // The configuration's parameter sets checked against its servo period (validate_params), the
 // fuzzy-PI set first: the first status that is not ok, else ok. A shell refuses to start on

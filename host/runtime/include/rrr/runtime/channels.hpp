@@ -1,5 +1,5 @@
-// LCM channel names of the running system, one place for all of them (the README's table lists
-// their types, rates and publishers).
+// LCM channel names of the running system, one place for all of them (the table in docs/running.md
+// lists their types, rates and publishers).
 // The controller's channels are named by the core (rrr/core/messages.hpp), which the firmware
 // shares; these are the same names.
 #pragma once

@@ -51,7 +51,7 @@ std::vector<ExperimentRecord> run_experiment(
 
 int8_t controller_code(const std::string& name);  // throws std::invalid_argument
 
-// results.csv: one line per run, with the header the README documents.
+// results.csv: one line per run, with the header docs/experiment.md documents.
 std::string results_csv_header();
 std::string results_csv_row(const ExperimentRecord& r);
 
