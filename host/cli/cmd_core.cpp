@@ -6,6 +6,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -17,12 +18,30 @@
 namespace rrr::cli {
 namespace {
 
-// The core clamps e and ec to the domain [-4, 4] itself; the conversion saturates at the
-// format's +-32768 and refuses NaN.
+// The fuzzy domain of Tables 1 and 2 (Step 2, Fig. 9): the inputs here are in domain units.
+constexpr double kDomainMin = -4.0, kDomainMax = 4.0;
+
 double infer(const core::RuleTable& t, double e, double ec) {
   const auto qe = core::host::q16_from(e), qec = core::host::q16_from(ec);
   if (!qe || !qec) throw UsageError("e and ec must be numbers");
   return core::fuzzy_infer_q16(t, qe->raw(), qec->raw()) / 65536.0;
+}
+
+// Why a row e,ec cannot be answered, or empty. An input outside the domain is refused rather
+// than clamped: the controller's scaling (eqs. (14), (15)) clamps a measured error, but a row
+// given in domain units past [-4, 4] names no point of the tables.
+std::string row_problem(const std::vector<std::string>& f, double& e, double& ec) {
+  if (f.size() != 2) return "expected two numbers e,ec, got " + std::to_string(f.size()) + " fields";
+  const char* names[2] = {"e", "ec"};
+  double* v[2] = {&e, &ec};
+  for (int i = 0; i < 2; ++i) {
+    if (!parse_double(f[i], *v[i])) return std::string(names[i]) + " is not a finite number: '" + f[i] + "'";
+    if (*v[i] < kDomainMin || *v[i] > kDomainMax) {
+      return std::string(names[i]) + " = " + f[i] + " is outside the fuzzy domain [" + fmt(kDomainMin) + ", " +
+             fmt(kDomainMax) + "]";
+    }
+  }
+  return {};
 }
 
 struct FuzzyOpts {
@@ -48,7 +67,7 @@ void run_fuzzy(const FuzzyOpts& o) {
   } else {
     Input input(o.in);
     std::string line;
-    int n = 0;
+    int n = 0, refused = 0;
     bool first = true;
     while (std::getline(input.stream(), line)) {
       ++n;
@@ -58,12 +77,19 @@ void run_fuzzy(const FuzzyOpts& o) {
         continue;
       }
       first = false;
-      const auto f = split_csv(line);
       double e = 0, ec = 0;
-      if (f.size() != 2 || !parse_double(f[0], e) || !parse_double(f[1], ec)) {
-        throw UsageError("line " + std::to_string(n) + ": expected two numbers e,ec");
+      const std::string why = row_problem(split_csv(line), e, ec);
+      if (!why.empty()) {
+        std::cerr << "fuzzy: error: line " << n << ": " << why << "\n";
+        ++refused;
+        continue;
       }
       csv << fmt(e) << ',' << fmt(ec) << ',' << fmt(infer(t, e, ec)) << '\n';
+    }
+    if (refused > 0) {
+      // The rows answered still go out on stdout; a surface from part of the rows is not drawn.
+      if (o.out.empty()) std::cout << csv.str();
+      throw UsageError(std::to_string(refused) + " input row" + (refused == 1 ? "" : "s") + " refused");
     }
   }
   if (o.out.empty()) {
@@ -117,7 +143,8 @@ void register_core_commands(CLI::App& app) {
   auto* c = app.add_subcommand(
       "fuzzy",
       "The controller core's fuzzy gain tables (Tables 1, 2): e,ec rows (domain units, [-4, 4]) in, "
-      "e,ec,value out; --out draws the control surface (Figs. 10, 11)");
+      "e,ec,value out; a bad or out-of-domain row is refused (a line on stderr, exit 2); --out draws the "
+      "control surface (Figs. 10, 11)");
   c->add_option("--table", fz->table, "kp (dKp, Table 1) or ki (dKi, Table 2)")
       ->capture_default_str();
   c->add_option("--in", fz->in, "Input CSV (default: stdin; with --out and no --in, a grid)");

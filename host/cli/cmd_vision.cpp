@@ -1,4 +1,5 @@
 // rrr render | measure | calibrate camera | calibrate stage: thin shells over host/vision.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,7 @@
 
 #include <unistd.h>
 
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "camera_options.hpp"
@@ -351,9 +353,12 @@ void run_calibrate_camera(const CalCameraArgs& a) {
   const auto imgs = camera_id ? board_views_from_camera(a, *camera_id, names) : read_images(a.images, "image", &unreadable);
   CameraCalibrationResult r;
   try {
-    r = calibrate_camera(imgs, spec, [](int done, int total) {
-      std::cerr << "calibrate camera: finding the board " << done << "/" << total << (done == total ? "\n" : "\r");
-    });
+    r = calibrate_camera(
+        imgs, spec,
+        [](int done, int total) {
+          std::cerr << "calibrate camera: finding the board " << done << "/" << total << (done == total ? "\n" : "\r");
+        },
+        names);
   } catch (const std::runtime_error& e) {
     throw UsageError(e.what());
   }
@@ -367,7 +372,12 @@ void run_calibrate_camera(const CalCameraArgs& a) {
             << fmt(r.camera.dist[4], "%.6f") << "\n";
   for (size_t i = 0; i < r.used.size() && i < r.per_view_rms_px.size(); ++i)
     std::cout << "view," << csv_field(names[size_t(r.used[i])]) << "," << fmt(r.per_view_rms_px[i], "%.4f") << "\n";
-  for (int k : r.not_found) std::cout << "board_not_found," << csv_field(names[size_t(k)]) << "\n";
+  // OpenCV's own log is off: a file it could not read is named here instead.
+  for (int k : r.not_found) {
+    const std::string& name = names[size_t(k)];
+    const bool unread = std::find(unreadable.begin(), unreadable.end(), name) != unreadable.end();
+    std::cout << (unread ? "unreadable," : "board_not_found,") << csv_field(name) << "\n";
+  }
   std::cout << "written," << csv_field(a.out) << "\n";
 }
 
@@ -488,6 +498,9 @@ void run_calibrate_stage(const CalStageArgs& a) {
 }  // namespace
 
 void register_vision_commands(CLI::App& app) {
+  // OpenCV's log lines ("[ WARN:0@0.1] global loadsave.cpp ...") would interleave with rrr's own
+  // one-line errors; every failure they report is reported by rrr itself, naming the file.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   auto ra = std::make_shared<RenderArgs>();
   auto* c_r = app.add_subcommand("render",
                                  "Render a synthetic camera frame (LEDs at a pose, the dot plate, or board views) "

@@ -24,16 +24,16 @@ std::vector<std::string> fields(const std::string& line) {
 }
 
 TEST(CliFuzzy, TablesAsCsv) {
-  const RunResult r = run_rrr({"fuzzy", "--table", "kp"}, "e,ec\n-4,-4\n1,0\n4,4\n0,0\n-9,9\n");
+  const RunResult r = run_rrr({"fuzzy", "--table", "kp"}, "e,ec\n-4,-4\n1,0\n4,4\n0,0\n");
   ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
   const auto L = lines(r.out);
-  ASSERT_EQ(L.size(), 6u) << r.out;
+  ASSERT_EQ(L.size(), 5u) << r.out;
   EXPECT_EQ(L[0], "e,ec,value");
   EXPECT_EQ(L[1], "-4,-4,4");   // Table 1: (NB, NB) = PB
   EXPECT_EQ(L[2], "1,0,-1");    // tie of Z and NS: mean of 0 and -2
   EXPECT_EQ(L[3], "4,4,-4");    // (PB, PB) = NB
   EXPECT_EQ(L[4], "0,0,0");
-  EXPECT_EQ(L[5], "-9,9,0");    // clamped to (NB, PB) = Z
   const RunResult k = run_rrr({"fuzzy", "--table", "ki"}, "-4,4\n4,4\n");
   ASSERT_EQ(k.status, 0) << k.err;
   EXPECT_EQ(lines(k.out)[1], "-4,4,0");  // the corrected "M" cell (docs/errata.md)
@@ -45,6 +45,30 @@ TEST(CliFuzzy, BadInputIsAUsageError) {
   const RunResult r = run_rrr({"fuzzy"}, "0,0\n1,x\n");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("line 2"), std::string::npos) << r.err;
+}
+
+// Every bad row is named on stderr with what is wrong; the good rows are still answered; the run
+// ends non-zero. Inputs past the domain [-4, 4] are refused, not clamped in silence.
+TEST(CliFuzzy, EachBadRowIsNamedAndTheGoodOnesAnswered) {
+  const RunResult r = run_rrr({"fuzzy", "--table", "kp"}, "e,ec\n-4,-4\n1,x\n-9,9\n0,4.5\n1,2,3\n4,4\n");
+  EXPECT_EQ(r.status, 2) << r.err;
+  const auto L = lines(r.out);
+  ASSERT_EQ(L.size(), 3u) << r.out;
+  EXPECT_EQ(L[1], "-4,-4,4");
+  EXPECT_EQ(L[2], "4,4,-4");
+  const auto E = lines(r.err);
+  ASSERT_EQ(E.size(), 5u) << r.err;
+  EXPECT_EQ(E[0], "fuzzy: error: line 3: ec is not a finite number: 'x'");
+  EXPECT_EQ(E[1], "fuzzy: error: line 4: e = -9 is outside the fuzzy domain [-4, 4]");
+  EXPECT_EQ(E[2], "fuzzy: error: line 5: ec = 4.5 is outside the fuzzy domain [-4, 4]");
+  EXPECT_EQ(E[3], "fuzzy: error: line 6: expected two numbers e,ec, got 3 fields");
+  EXPECT_EQ(E[4], "rrr: error: 4 input rows refused");
+  // One bad row alone: its line, and no output but the header.
+  const RunResult one = run_rrr({"fuzzy"}, "5,0\n");
+  EXPECT_EQ(one.status, 2);
+  EXPECT_EQ(lines(one.out).size(), 1u) << one.out;
+  EXPECT_NE(one.err.find("fuzzy: error: line 1: e = 5 is outside the fuzzy domain [-4, 4]"), std::string::npos)
+      << one.err;
 }
 
 TEST(CliFuzzy, DrawsTheSurface) {

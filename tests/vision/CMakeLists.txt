@@ -43,4 +43,9 @@ if(TARGET rrr)
            COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_stage_12bit
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_stage_12bit.cmake)
   set_tests_properties(vision_cli_calibrate_stage_12bit PROPERTIES TIMEOUT 180)
+  # rrr calibrate camera: no OpenCV log lines, a missing view named, a view of another size named.
+  add_test(NAME vision_cli_calibrate_camera
+           COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_camera
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_camera.cmake)
+  set_tests_properties(vision_cli_calibrate_camera PROPERTIES TIMEOUT 120)
 endif()

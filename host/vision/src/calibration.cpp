@@ -11,9 +11,18 @@
 #include "rrr/vision/pose.hpp"
 
 namespace rrr::vision {
+namespace {
+
+std::string size_text(const cv::Size& s) { return std::to_string(s.width) + "x" + std::to_string(s.height) + " px"; }
+
+std::string image_name(const std::vector<std::string>& names, size_t k) {
+  return k < names.size() ? names[k] : "image " + std::to_string(k + 1);
+}
+
+}  // namespace
 
 CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const BoardSpec& board,
-                                         const Progress& progress) {
+                                         const Progress& progress, const std::vector<std::string>& names) {
   CameraCalibrationResult res;
   std::vector<std::vector<cv::Point3f>> object;
   std::vector<std::vector<cv::Point2f>> image;
@@ -22,6 +31,7 @@ CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, con
     for (int i = 0; i < board.cols; ++i)
       grid.emplace_back(float(i * board.square_mm), float(j * board.square_mm), 0.f);
   cv::Size size;
+  size_t first = 0;  // the image that set the size
   const cv::Size pattern(board.cols, board.rows);
   for (size_t k = 0; k < images.size(); ++k) {
     if (progress) progress(int(k), int(images.size()));
@@ -30,8 +40,14 @@ CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, con
       res.not_found.push_back(int(k));
       continue;
     }
-    if (size.area() == 0) size = g.size();
-    if (g.size() != size) throw std::runtime_error("calibration images differ in size");
+    if (size.area() == 0) {
+      size = g.size();
+      first = k;
+    }
+    if (g.size() != size) {
+      throw std::runtime_error("calibration images differ in size: " + image_name(names, k) + " is " +
+                               size_text(g.size()) + ", " + image_name(names, first) + " is " + size_text(size));
+    }
     if (g.channels() == 3) cv::cvtColor(g, g, cv::COLOR_BGR2GRAY);
     if (g.depth() == CV_16U) {
       // Scaled by the frame's own maximum: a 12-bit sensor's 0..4095 would otherwise be 0..16.

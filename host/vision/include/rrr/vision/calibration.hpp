@@ -36,9 +36,10 @@ using Progress = std::function<void(int, int)>;
 
 // Zhang's method through cv::calibrateCamera (k1, k2, p1, p2, k3). Board corners found with
 // findChessboardCorners + cornerSubPix (or findCirclesGrid). Throws std::runtime_error with fewer than 3
-// usable views or images of differing size.
+// usable views or images of differing size; `names` (one per image, or none) name the images in
+// that error, which gives both sizes.
 CameraCalibrationResult calibrate_camera(const std::vector<cv::Mat>& images, const BoardSpec& board,
-                                         const Progress& progress = {});
+                                         const Progress& progress = {}, const std::vector<std::string>& names = {});
 
 struct PlateSpec {
   int cols = 19, rows = 19;
