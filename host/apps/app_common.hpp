@@ -1,12 +1,14 @@
-// What the three processes share: the LCM URL, the clock (real or lockstep, and the real clock's
+// What the processes share: the LCM URL, the clock (real or lockstep, and the real clock's
 // period), the real-time settings (pinning, SCHED_FIFO, mlockall: defaults on the real clock),
-// and one-line errors. A real-time setting the system refuses is a warning, never a failure.
+// one-line errors, and the one line on stdout that says a process is ready. A real-time setting
+// the system refuses is a warning, never a failure.
 #pragma once
 
 #include <functional>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
@@ -99,8 +101,62 @@ inline void add_common_options(CLI::App& app, CommonOptions& o, const RealtimeDe
   });
 }
 
+// What a process tells a person who started it, once its node is up: the channels it takes and
+// publishes and what it runs (a model, a source, a serial line). The main fills it in while it
+// makes its node; run_app() adds the lockstep clock's channels and prints it.
+struct ReadyInfo {
+  std::vector<std::string> in, out;
+  std::string what;  // e.g. "model theoretical"; empty: nothing to say
+};
+
+// One real-time setting as the ready line gives it: "<setting> taken", "<setting> refused (why)",
+// or `off` when it was not asked for. `why` is the warning apply_realtime_settings() gave, of
+// which the line keeps the cause in its first parenthesis ("Operation not permitted").
+inline std::string realtime_outcome(bool asked, const std::string& setting, const std::string& off,
+                                    const std::vector<std::string>& refused) {
+  if (!asked) return off;
+  if (refused.empty()) return setting + " taken";
+  const std::string& why = refused.front();
+  const size_t open = why.find('(');
+  const size_t close = why.find_first_of(";)", open == std::string::npos ? 0 : open + 1);
+  const std::string cause = open == std::string::npos || close == std::string::npos
+                                ? why
+                                : why.substr(open + 1, close - open - 1);
+  return setting + " refused (" + cause + ")";
+}
+
+// "rrr-controller ready: lcm URL, in A B, out C D, model M, clock real 1000 us, real-time:
+// SCHED_FIFO 30 taken, cpu 0 refused (Invalid argument), mlockall taken": one line, the whole
+// of what the process writes on stdout.
+inline std::string ready_line(const std::string& name, const CommonOptions& o, const ReadyInfo& r,
+                              const runtime::RealtimeSettings& rs,
+                              const std::vector<std::string> (&refused)[3]) {
+  auto join = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const std::string& c : v) s += (s.empty() ? "" : " ") + c;
+    return s.empty() ? std::string("none") : s;
+  };
+  std::vector<std::string> in = r.in, out = r.out;
+  if (o.lockstep) {
+    in.push_back(channels::kSimTick);
+    out.push_back(channels::kSimAck);
+  }
+  const size_t slash = name.rfind('/');  // CLI11 names the app by argv[0]
+  std::string line = name.substr(slash == std::string::npos ? 0 : slash + 1) + " ready: lcm " + o.lcm_url + ", in " + join(in) + ", out " + join(out);
+  if (!r.what.empty()) line += ", " + r.what;
+  line += o.lockstep ? std::string(", clock lockstep") : ", clock real " + std::to_string(o.period_us) + " us";
+  line += ", real-time: " +
+          realtime_outcome(rs.fifo_priority > 0, "SCHED_FIFO " + std::to_string(rs.fifo_priority), "SCHED_OTHER",
+                           refused[1]) +
+          ", " + realtime_outcome(rs.cpu >= 0, "cpu " + std::to_string(rs.cpu), "cpu not pinned", refused[0]) +
+          ", " + realtime_outcome(rs.lock_memory, "mlockall", "no mlockall", refused[2]);
+  return line;
+}
+
+// Parses the options, takes the real-time settings, opens LCM, makes the node (make(lcm), which
+// may fill `ready`), prints the ready line and runs the node on its clock.
 template <class Make>
-int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, Make&& make) {
+int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, ReadyInfo& ready, Make&& make) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -118,14 +174,16 @@ int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, Make&&
     }
     // Each setting on its own, so that a refused one names the option that stops asking for it.
     const runtime::RealtimeSettings rs = realtime_settings(o);
-    auto apply = [&](runtime::RealtimeSettings one, const char* not_asked) {
-      for (const std::string& why : runtime::apply_realtime_settings(one)) {
+    std::vector<std::string> refused[3];  // cpu, SCHED_FIFO, mlockall
+    auto apply = [&](runtime::RealtimeSettings one, const char* not_asked, std::vector<std::string>& why_not) {
+      why_not = runtime::apply_realtime_settings(one);
+      for (const std::string& why : why_not) {
         std::cerr << app.get_name() << ": warning: " << why << " (" << not_asked << " not to ask)\n";
       }
     };
-    apply({.cpu = rs.cpu}, "--cpu -1");
-    apply({.fifo_priority = rs.fifo_priority}, "--rt-priority 0");
-    apply({.lock_memory = rs.lock_memory}, "--no-lock-memory");
+    apply({.cpu = rs.cpu}, "--cpu -1", refused[0]);
+    apply({.fifo_priority = rs.fifo_priority}, "--rt-priority 0", refused[1]);
+    apply({.lock_memory = rs.lock_memory}, "--no-lock-memory", refused[2]);
     lcm::LCM lcm(o.lcm_url);
     if (!lcm.good()) {
       std::cerr << app.get_name() << ": error: cannot open LCM at " << o.lcm_url << "\n";
@@ -133,6 +191,7 @@ int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, Make&&
     }
     auto node = make(lcm);
     runtime::install_stop_handlers();
+    std::cout << ready_line(app.get_name(), o, ready, rs, refused) << std::endl;  // flushed: a pipe reads it now
     if (o.lockstep) return runtime::follow_lockstep(lcm, *node, o.idle_timeout_ms);
     runtime::RealtimeOptions ro;
     ro.period_us = o.period_us;

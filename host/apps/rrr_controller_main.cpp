@@ -28,7 +28,9 @@ int main(int argc, char** argv) {
   app.add_option("--firmware", firmware, "Run the controller firmware (rrr_mcu_firmware.elf) under QEMU instead");
   app.add_option("--qemu", qemu, "QEMU binary for --firmware")->capture_default_str();
   app.add_option("--qemu-log", qemu_log, "With --firmware: QEMU's and the firmware's own output to this file");
-  return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
+  namespace ch = rrr::channels;
+  rrr::apps::ReadyInfo ready{{ch::kEncoder, ch::kPose, ch::kMove, ch::kModel}, {ch::kServo, ch::kStatus}, {}};
+  return rrr::apps::run_app(app, argc, argv, common, ready, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
     if (!firmware.empty()) {
       if (model != "theoretical") {
         throw std::runtime_error("--model " + model + " with --firmware: the firmware's flash holds the theoretical "
@@ -44,11 +46,16 @@ int main(int argc, char** argv) {
       // QEMU is the MCU, not a part of this process: it starts under SCHED_OTHER, not under this
       // process's SCHED_FIFO, where an emulator that keeps a core busy would starve the stage.
       rrr::runtime::OrdinarySchedulingScope ordinary;
-      return std::make_unique<rrr::bridge::FirmwareController>(lcm, fo);
+      auto node = std::make_unique<rrr::bridge::FirmwareController>(lcm, fo);
+      ready.out.push_back(rrr::bridge::kChannelBridgeStatus);
+      ready.what = "firmware " + firmware + " under " + qemu + " (its flash's theoretical model)";
+      return node;
     }
-    auto p = rrr::core::default_service_config(rrr::core::host::to_fixed(rrr::load_model(model)));
+    const rrr::StageModel m = rrr::load_model(model);
+    auto p = rrr::core::default_service_config(rrr::core::host::to_fixed(m));
     p.boot_id = boot_id;
     p.servo_period_us = static_cast<uint32_t>(common.period_us);  // the core's period is the clock's
+    ready.what = "model " + m.name + (m.name == model ? "" : " (" + model + ")");
     return std::make_unique<rrr::controller::ControllerNode>(lcm, p);
   });
 }

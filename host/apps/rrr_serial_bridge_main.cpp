@@ -62,7 +62,11 @@ int main(int argc, char** argv) {
     }
   });
   std::unique_ptr<rrr::bridge::Fd> line;
-  return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
+  namespace ch = rrr::channels;
+  rrr::apps::ReadyInfo ready{{ch::kEncoder, ch::kPose, ch::kMove, ch::kModel},
+                             {ch::kServo, ch::kStatus, rrr::bridge::kChannelBridgeStatus},
+                             {}};
+  return rrr::apps::run_app(app, argc, argv, common, ready, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
     bp.lockstep = common.lockstep;
     if (!elf.empty()) {
       rrr::bridge::FirmwareOptions fo;
@@ -73,11 +77,13 @@ int main(int argc, char** argv) {
       fo.bridge = bp;
       rrr::runtime::OrdinarySchedulingScope ordinary;  // QEMU must not inherit --rt-priority
       auto fw = std::make_unique<rrr::bridge::FirmwareController>(lcm, fo);
+      ready.what = "firmware " + elf + " under " + qemu;
       rrr::bridge::BridgeNode& b = fw->bridge();
       return std::make_unique<Reporting>(std::move(fw), b);
     }
     line = std::make_unique<rrr::bridge::Fd>(device.empty() ? rrr::bridge::connect_unix_socket(socket)
                                                             : rrr::bridge::open_tty(device, baud));
+    ready.what = device.empty() ? "socket " + socket : "device " + device + " at " + std::to_string(baud) + " baud";
     auto node = std::make_unique<rrr::bridge::BridgeNode>(lcm, line->get(), bp);
     rrr::bridge::BridgeNode& b = *node;
     return std::make_unique<Reporting>(std::move(node), b);

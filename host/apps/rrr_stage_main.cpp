@@ -16,11 +16,14 @@ int main(int argc, char** argv) {
   rrr::sim::add_stage_truth_options(app, truth);
   app.add_option("--camera-period-us", p.camera_period_us, "Camera frame period")->capture_default_str();
   app.add_option("--boot-id", p.boot_id, "Identifies this start in the feedback")->capture_default_str();
-  return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) {
+  namespace ch = rrr::channels;
+  rrr::apps::ReadyInfo ready{{ch::kServo}, {ch::kEncoder, ch::kSimTruth, ch::kSimScene}, {}};
+  return rrr::apps::run_app(app, argc, argv, common, ready, [&](lcm::LCM& lcm) {
     // The plant advances one tick period per tick: at --period-us 500 it integrates 0.5 ms steps,
     // so simulated time keeps pace with the wall clock at any servo rate.
     p.plant = rrr::sim::plant_params(truth);
     p.plant.servo_period_s = static_cast<double>(common.period_us) * 1e-6;
+    ready.what = "camera every " + std::to_string(p.camera_period_us) + " us, boot id " + std::to_string(p.boot_id);
     return std::make_unique<rrr::sim::StageNode>(lcm, p);
   });
 }

@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-track", no_track, "Measure every frame over the whole frame");
   app.add_option("--scene-channel", scene_channel, "Channel of the synthetic camera's scenes")->capture_default_str();
   app.add_option("--pose-channel", pose_channel, "Channel the poses are published on")->capture_default_str();
-  return rrr::apps::run_app(app, argc, argv, common, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
+  rrr::apps::ReadyInfo ready;
+  return rrr::apps::run_app(app, argc, argv, common, ready, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
     auto p = rrr::vision_service::default_sim_params();
     if (!camera_file.empty()) {
       p.model.camera = rrr::vision::load_camera_calibration(camera_file);
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
       rrr::sim::SceneCameraParams cam = p.camera;
       cam.scene_channel = scene_channel;
       src = std::make_unique<rrr::sim::SceneCamera>(lcm, cam);
+      ready.in.push_back(scene_channel);
     } else if (const auto id = rrr::camera_cli::aravis_id(source)) {
       auto cam = rrr::camera_cli::open_camera(*id, rrr::camera_cli::acquisition_settings(camera_file, camera_options),
                                               p.model.camera, std::cerr);
@@ -61,6 +63,8 @@ int main(int argc, char** argv) {
     } else {
       throw std::runtime_error("unknown --source '" + source + "'");
     }
+    ready.out = {p.pose_channel, p.status_channel};
+    ready.what = "source " + source + (source == "files" ? " (" + std::to_string(images.size()) + " images)" : "");
     return std::make_unique<rrr::vision_service::VisionNode>(lcm, p, std::move(src));
   });
 }

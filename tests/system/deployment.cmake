@@ -10,6 +10,16 @@ if(TARGET rrr AND TARGET rrr-controller AND TARGET rrr-stage AND TARGET rrr-visi
   set_tests_properties(system.move_exit_status PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 endif()
 
+# Each process's one ready line on stdout (channels, model or source, clock, real-time settings),
+# started as a person starts it, with the default udpm URL inside the test's namespace.
+if(TARGET rrr-controller AND TARGET rrr-stage AND TARGET rrr-vision AND TARGET rrr-serial-bridge)
+  add_test(NAME system.ready_lines
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_ready_lines.sh
+                   $<TARGET_FILE_DIR:rrr-stage>)
+  # About 5 s: four processes for 1 s each; RUN_SERIAL, as the controller takes CPU 0 at SCHED_FIFO.
+  set_tests_properties(system.ready_lines PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE)
+endif()
+
 # Two hosts: the recorder listens on the drives' side of the link.
 if(TARGET rrr AND TARGET rrr-controller AND TARGET rrr-stage AND TARGET rrr-vision)
   add_executable(rrr_link_latency_recorder link_latency_recorder.cpp)
