@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """Pictures of `rrr experiment` (the paper's Figs. 17-20) from DIR/results.csv and the
-trajectory files beside it:
+trajectory files beside it, each only when the run has its rows:
   fig17_theoretical.png        adjustments per test point, theoretical control model
-  fig18_modified.png           adjustments per point, modified models, both controllers
+  fig18_modified.png           adjustments per point, the paper's modified models, both controllers
   fig19_fuzzy_pi_trajectory.png / fig20_pi_trajectory.png
                                the trajectory to (30, 60) with control model 1: whole, local,
                                terminal (simulator's truth).
+  fig_adjustments_NAME.png     adjustments per point for a model the paper does not have (a
+                               model file: NAME is its file name without the extension), titled
+                               with the model as the run names it; no paper figure beside it.
 
 Atomic: every figure is drawn to NAME.partial.png beside its final name, and only when all of
 them are drawn are they renamed into place, so a failure or a kill part-way leaves the previous
@@ -101,6 +104,22 @@ def read_marker(d):
             k, v = line.rstrip("\n").split(",", 1)
             out[k] = v
     return out
+
+
+# The paper's control models: theoretical (Fig. 17) and the four modified ones (Fig. 18, Table 5).
+PAPER_MODIFIED = ("modified-1", "modified-2", "modified-3", "modified-4")
+
+
+def file_stem(model):
+    """A model as the run names it (an id or a file path) as a file name part."""
+    stem = os.path.splitext(os.path.basename(model))[0] or "model"
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in stem)
+
+
+def legend(ax, **kw):
+    """A legend only where something is labelled (matplotlib warns about an empty one)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
 
 
 def bars(ax, rows, controllers, model, title):
@@ -207,15 +226,22 @@ def main():
         rows = load_results(results)
     controllers = [c for c in ("fuzzy-pi", "pi") if any(r["controller"] == c for r in rows)]
 
-    fig, ax = plt.subplots(figsize=(10, 3.8), dpi=110)
-    bars(ax, rows, controllers, "theoretical", stamp + "Adjustments per test point, theoretical control model")
-    ax.set_xlabel("test point")
-    ax.legend()
-    fig.tight_layout()
-    save(fig, os.path.join(a.dir, prefix + "fig17_theoretical.png"))
+    models = {r["model"] for r in rows}
 
-    mods = [m for m in ("modified-1", "modified-2", "modified-3", "modified-4")
-            if any(r["model"] == m for r in rows)]
+    def one_model(m, title, name):
+        fig, ax = plt.subplots(figsize=(10, 3.8), dpi=110)
+        bars(ax, rows, controllers, m, stamp + title)
+        ax.set_xlabel("test point")
+        legend(ax)
+        fig.tight_layout()
+        save(fig, os.path.join(a.dir, prefix + name))
+
+    if "theoretical" in models:
+        one_model("theoretical", "Adjustments per test point, theoretical control model", "fig17_theoretical.png")
+    for m in sorted(models - set(PAPER_MODIFIED) - {"theoretical"}):
+        one_model(m, f"Adjustments per test point, control model {m}", f"fig_adjustments_{file_stem(m)}.png")
+
+    mods = [m for m in PAPER_MODIFIED if m in models]
     if mods:
         fig, axs = plt.subplots(len(mods), 1, figsize=(10, 2.4 * len(mods) + 0.6), dpi=110, sharex=True)
         axs = np.atleast_1d(axs)
@@ -223,7 +249,7 @@ def main():
             note = " (identical to model 3 in Table 5)" if m == "modified-2" else (
                 " (identical to model 2 in Table 5)" if m == "modified-3" else "")
             bars(ax, rows, controllers, m, f"{stamp}group {m[-1]}: control model {m}{note}")
-        axs[0].legend(fontsize=8, loc="upper left", ncol=2)
+        legend(axs[0], fontsize=8, loc="upper left", ncol=2)
         axs[-1].set_xlabel("test point")
         fig.tight_layout()
         save(fig, os.path.join(a.dir, prefix + "fig18_modified.png"))

@@ -10,6 +10,7 @@ if(TARGET rrr::system)
   target_sources(rrr_test_cli PRIVATE test_cli_move.cpp test_exit_codes.cpp)  # `rrr move` needs the system layer
   target_sources(rrr_test_cli PRIVATE test_cli_truth.cpp)  # rrr experiment's stage truth options
   target_sources(rrr_test_cli PRIVATE test_cli_correction_form.cpp)  # its simulation study switches
+  target_sources(rrr_test_cli PRIVATE test_cli_experiment_plots.cpp)  # its pictures, per model run
   target_include_directories(rrr_test_cli PRIVATE ${PROJECT_SOURCE_DIR}/host/cli)  # exit_codes.hpp
   target_link_libraries(rrr_test_cli PRIVATE rrr::lcmtypes)
 endif()

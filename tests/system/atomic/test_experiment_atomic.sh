@@ -59,7 +59,7 @@ check_unfinished
 echo "== 2. complete run"
 "$rrr" "${run[@]}" --out "$dir" >"$work/run2.out" 2>"$work/run2.err" || { cat "$work/run2.err"; fail "run 2 failed"; }
 for f in PARTIAL results.csv.partial staged.partial; do [ ! -e "$dir/$f" ] || fail "$f left after a complete run"; done
-expected="fig17_theoretical.png fig18_modified.png fig19_fuzzy_pi_trajectory.png results.csv summary.txt trajectory_fuzzy-pi_modified-1_point4.csv trajectory_fuzzy-pi_modified-1_point4_evaluations.csv"
+expected="fig18_modified.png fig19_fuzzy_pi_trajectory.png results.csv summary.txt trajectory_fuzzy-pi_modified-1_point4.csv trajectory_fuzzy-pi_modified-1_point4_evaluations.csv"
 [ "$(finals | tr '\n' ' ')" = "$expected " ] || fail "files after run 2: $(finals | tr '\n' ' '), expected $expected"
 [ "$(grep -c '' "$dir/results.csv")" = 25 ] || fail "results.csv has $(grep -c '' "$dir/results.csv") lines, expected 25"
 grep -q 'modified-1 ' "$dir/summary.txt" || fail "summary.txt has no modified-1 line"
