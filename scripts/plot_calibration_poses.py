@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Picture of how many poses self-calibration takes, from docs/data/calibration_poses.csv
 (scripts/calibration-poses-sweep.sh): left, the first move to the 24 paper points with the
 identified model (worst and median) against the number of poses measured (the design's, and

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Picture of self-calibration's loop residuals over the workspace, from the CSV that
 `rrr calibrate kinematics --residuals FILE` writes: each identification pose where the camera
 measured it, coloured by the largest of its three loop-closure residuals, at the start model

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Pictures of `rrr experiment` (the paper's Figs. 17-20) from DIR/results.csv and the
 trajectory files beside it, each only when the run has its rows:
   fig17_theoretical.png        adjustments per test point, theoretical control model

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Draws the fuzzy control surface of dKp or dKi over (e, ec) in the domain [-4, 4] (the paper's
 Figs. 10 and 11) from the CSV `rrr fuzzy --out` writes (e,ec,value): a 3-D surface beside a
 top view with the rule table's cells marked."""

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Why the paper's conventional PI needed 12-41 adjustments (docs/pi_adjustments.md).
 
 --collect RUNS_DIR: reads RUNS_DIR/NAME/results.csv of every run listed in

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """The robustness map (rrr robustness): one panel per stage variant and controller, the model's
 play across and the stage's play up; each cell coloured by its mean adjustments, labelled with
 the mean, the maximum and the converged runs, and crossed out where a run did not converge or

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """The tolerance curve (scripts/tolerance-curve.sh): reads OUT_DIR/MODEL/TOL/results.csv, writes
 OUT_DIR/tolerance_curve.csv (tolerance, model, controller, runs, converged, mean and max
 adjustments, worst final error by the truth, runs ended early) and draws

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Repeatability of the vision measurement (like Fig. 15 of the paper): the measured x and y of a
 static platform, frame by frame, as deviations from their mean (or from a given true pose), in
 micrometres, with the 1-sigma in the titles. Input: the CSV `rrr measure` writes; rows without a

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Draws the stage's workspace at one orientation (like Fig. 12 of the paper): the reachable
 region coloured by the condition number of the homogeneous Jacobian, singular cells, the
 inscribed circle about home and the 150 mm test square. Input: the grid CSV `rrr workspace`

@@ -52,8 +52,9 @@ class Input {
   std::istream* in_;
 };
 
-// Runs scripts/NAME with Debian's python3 (RRR_PYTHON overrides), arguments passed as an argv
-// array (no shell). Throws std::runtime_error if it cannot start or exits non-zero.
+// Runs scripts/NAME with Debian's python3, /usr/bin/python3 (RRR_PYTHON overrides), arguments
+// passed as an argv array (no shell). The scripts' shebang names the same Python, so that one run
+// by hand finds the same matplotlib (ctest cli_plot_scripts_use_rrrs_python). Throws std::runtime_error if it cannot start or exits non-zero.
 void run_plot_script(const std::string& script, const std::vector<std::string>& args);
 
 // Files written whole or not at all, and rename(2) with the error in the exception: the

@@ -21,6 +21,21 @@ add_dependencies(rrr_test_cli rrr)
 rrr_strict(rrr_test_cli)
 gtest_discover_tests(rrr_test_cli DISCOVERY_TIMEOUT 30)
 
+# The plotting scripts' shebang is the Python rrr runs them with; its twin, a scratch copy of a
+# script with another shebang, must fail.
+add_test(NAME cli_plot_scripts_use_rrrs_python
+         COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/plot_scripts_python.cmake)
+set(twin ${CMAKE_CURRENT_BINARY_DIR}/plot_scripts_python_twin)
+file(MAKE_DIRECTORY ${twin}/scripts ${twin}/host/cli)
+file(COPY ${PROJECT_SOURCE_DIR}/host/cli/cli_common.cpp DESTINATION ${twin}/host/cli)
+file(GLOB _plot_scripts ${PROJECT_SOURCE_DIR}/scripts/*.py)
+file(COPY ${_plot_scripts} DESTINATION ${twin}/scripts)
+file(WRITE ${twin}/scripts/plot_other.py "#!/usr/bin/env python3\n")
+add_test(NAME cli_plot_scripts_use_rrrs_python_twin
+         COMMAND ${CMAKE_COMMAND} -DSRC=${twin} -P ${CMAKE_CURRENT_SOURCE_DIR}/plot_scripts_python.cmake)
+set_tests_properties(cli_plot_scripts_use_rrrs_python_twin PROPERTIES
+                     PASS_REGULAR_EXPRESSION "-- plot_other\\.py: shebang '#!/usr/bin/env python3', expected")
+
 # The processes refuse bad model and calibration files at start-up (exit non-zero, the file and
 # the field named): rrr-controller, rrr-vision and the `rrr` commands that read these files.
 if(TARGET rrr-controller AND TARGET rrr-vision)
