@@ -64,10 +64,7 @@ void print_cpu(const CpuTimes& c, int64_t interval_ms) {
               ll(c.guest_ms), ll(total), total > 0 ? 100.0 * static_cast<double>(c.steal_ms) / static_cast<double>(total) : 0.0);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"rrr-stall-probe: wake-up latency of this machine beside steal time, page faults and run delay"};
+struct ProbeOptions {
   double duration_s = 10;
   int64_t period_us = 1000, sample_ms = 100, report_over_us = 2000;
   int rt_priority = 0, max_reports = 20;
@@ -75,46 +72,56 @@ int main(int argc, char** argv) {
   std::string cpus_arg;
   std::vector<int> pids;
   std::vector<std::string> comms;
-  app.add_option("--duration", duration_s, "Seconds to run (0: until SIGINT or SIGTERM)")->capture_default_str();
-  app.add_option("--period-us", period_us, "Wake-up period")->capture_default_str()->check(CLI::Range(100, 1000000));
-  app.add_option("--cpus", cpus_arg, "One wake thread pinned to each of these CPUs (\"all\", or a list: 0,1 or 0-1); "
-                                     "default: one thread, not pinned");
-  app.add_option("--rt-priority", rt_priority, "Wake threads under SCHED_FIFO at this priority (0: SCHED_OTHER)")
+};
+
+void add_options(CLI::App& app, ProbeOptions& o) {
+  app.add_option("--duration", o.duration_s, "Seconds to run (0: until SIGINT or SIGTERM)")->capture_default_str();
+  app.add_option("--period-us", o.period_us, "Wake-up period")->capture_default_str()->check(CLI::Range(100, 1000000));
+  app.add_option("--cpus", o.cpus_arg, "One wake thread pinned to each of these CPUs (\"all\", or a list: 0,1 or 0-1); "
+                                       "default: one thread, not pinned");
+  app.add_option("--rt-priority", o.rt_priority, "Wake threads under SCHED_FIFO at this priority (0: SCHED_OTHER)")
       ->capture_default_str()
       ->check(CLI::Range(0, 99));
-  app.add_flag("--lock-memory", lock_memory, "mlockall before starting");
-  app.add_option("--pid", pids, "Also watch this process (faults, switches, run delay)");
-  app.add_option("--comm", comms, "Also watch every process of this name, as it appears (e.g. rrr-controller)");
-  app.add_option("--sample-ms", sample_ms, "Sampling period of the machine's figures")
+  app.add_flag("--lock-memory", o.lock_memory, "mlockall before starting");
+  app.add_option("--pid", o.pids, "Also watch this process (faults, switches, run delay)");
+  app.add_option("--comm", o.comms, "Also watch every process of this name, as it appears (e.g. rrr-controller)");
+  app.add_option("--sample-ms", o.sample_ms, "Sampling period of the machine's figures")
       ->capture_default_str()
       ->check(CLI::Range(10, 10000));
-  app.add_option("--report-over-us", report_over_us, "Report wake-ups later than this, with the figures around each")
+  app.add_option("--report-over-us", o.report_over_us, "Report wake-ups later than this, with the figures around each")
       ->capture_default_str();
-  app.add_option("--max-reports", max_reports, "At most this many such reports (the worst)")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--max-reports", o.max_reports, "At most this many such reports (the worst)")->capture_default_str();
+}
 
-  rrr::tools::MonitorOptions mo;
-  mo.period_us = period_us;
-  mo.fifo_priority = rt_priority;
-  mo.sample_period_us = sample_ms * 1000;
-  mo.expected_duration_us = duration_s > 0 ? static_cast<int64_t>(duration_s * 1e6) : 600000000;
-  mo.event_threshold_us = std::min<int64_t>(report_over_us, 200);
+// The CPUs of --cpus: "all" is this process's affinity; empty: one unpinned thread. False if a
+// list names no CPU.
+bool wake_cpus(const std::string& cpus_arg, std::vector<int>& cpus) {
   if (cpus_arg == "all") {
     cpu_set_t set;
     CPU_ZERO(&set);
     if (sched_getaffinity(0, sizeof set, &set) == 0) {
       for (int c = 0; c < CPU_SETSIZE; ++c) {
-        if (CPU_ISSET(c, &set)) mo.cpus.push_back(c);
+        if (CPU_ISSET(c, &set)) cpus.push_back(c);
       }
     }
   } else if (!cpus_arg.empty()) {
-    mo.cpus = rrr::tools::parse_cpu_list(cpus_arg);
-    if (mo.cpus.empty()) {
-      std::fprintf(stderr, "rrr-stall-probe: error: --cpus '%s' names no CPU\n", cpus_arg.c_str());
-      return 1;
-    }
+    cpus = rrr::tools::parse_cpu_list(cpus_arg);
+    if (cpus.empty()) return false;
   }
+  return true;
+}
 
+rrr::tools::MonitorOptions monitor_options(const ProbeOptions& o) {
+  rrr::tools::MonitorOptions mo;
+  mo.period_us = o.period_us;
+  mo.fifo_priority = o.rt_priority;
+  mo.sample_period_us = o.sample_ms * 1000;
+  mo.expected_duration_us = o.duration_s > 0 ? static_cast<int64_t>(o.duration_s * 1e6) : 600000000;
+  mo.event_threshold_us = std::min<int64_t>(o.report_over_us, 200);
+  return mo;
+}
+
+void print_kernel_and_settings(const ProbeOptions& o, const rrr::tools::MonitorOptions& mo) {
   const rrr::tools::KernelInfo k = rrr::tools::read_kernel_info();
   std::printf("stall-probe: kernel release=%s machine=%s cpus_online=%d preempt=%s preempt_dynamic=%s realtime=%s "
               "hz=%d config=%s version=\"%s\" preempt_source=\"%s\"\n",
@@ -123,33 +130,35 @@ int main(int argc, char** argv) {
               k.preempt_source.c_str());
   std::printf("stall-probe: settings period_us=%lld duration_s=%g wake_threads=%zu rt_priority=%d lock_memory=%s "
               "sample_ms=%lld\n",
-              ll(period_us), duration_s, mo.cpus.empty() ? size_t{1} : mo.cpus.size(), rt_priority, yes(lock_memory),
-              ll(sample_ms));
-  if (lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-    std::printf("stall-probe: warning: cannot lock memory (mlockall: %s); running unlocked\n", std::strerror(errno));
-  }
+              ll(o.period_us), o.duration_s, mo.cpus.empty() ? size_t{1} : mo.cpus.size(), o.rt_priority,
+              yes(o.lock_memory), ll(o.sample_ms));
+}
 
-  rrr::tools::StallMonitor mon(mo);
-  const int self = mon.watch("self", static_cast<int>(getpid()));
-  for (const int pid : pids) mon.watch("pid", pid);
-  for (const std::string& c : comms) mon.watch_named(c);
+// Starts the monitor, waits out --duration (or a signal), stops it. `self` is the probe's own
+// task index; ru0, ru1 its getrusage around the run.
+void run_monitor(rrr::tools::StallMonitor& mon, const ProbeOptions& o, int& self, rusage& ru0, rusage& ru1) {
+  self = mon.watch("self", static_cast<int>(getpid()));
+  for (const int pid : o.pids) mon.watch("pid", pid);
+  for (const std::string& c : o.comms) mon.watch_named(c);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  rusage ru0{}, ru1{};
   getrusage(RUSAGE_SELF, &ru0);
   for (const std::string& why : mon.start()) std::printf("stall-probe: warning: %s\n", why.c_str());
   std::printf("stall-probe: started t_us=%lld\n", ll(mon.started_us()));
   std::fflush(stdout);
-  const auto t_end = std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(duration_s * 1e6));
-  while (!g_stop && (duration_s <= 0 || std::chrono::steady_clock::now() < t_end)) {
+  const auto t_end =
+      std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<int64_t>(o.duration_s * 1e6));
+  while (!g_stop && (o.duration_s <= 0 || std::chrono::steady_clock::now() < t_end)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   mon.stop();
   getrusage(RUSAGE_SELF, &ru1);
+}
 
-  // --- Wake-ups.
+// The wakeup and hist lines of each wake thread; every lateness goes into `all`. Returns the
+// wake-ups later than one period, over all threads.
+int64_t print_wakeups(const rrr::tools::StallMonitor& mon, int64_t period_us, std::vector<uint32_t>& all) {
   const auto& wt = mon.wake_threads();
-  std::vector<uint32_t> all;
   int64_t over_period_all = 0;
   for (size_t i = 0; i < wt.size(); ++i) {
     const auto& w = wt[i];
@@ -176,9 +185,11 @@ int main(int argc, char** argv) {
       }
     }
   }
+  return over_period_all;
+}
 
-  // --- The machine over the whole run.
-  const rrr::tools::Window whole = mon.window(mon.started_us(), mon.stopped_us());
+// The cpu, vmstat and self lines: the machine and the probe over the whole run.
+void print_machine(const rrr::tools::Window& whole, int self, const rusage& ru0, const rusage& ru1) {
   const int64_t interval_ms = (whole.sampled_to_us - whole.sampled_from_us) / 1000;
   for (const CpuTimes& c : whole.cpu) print_cpu(c, interval_ms);
   std::printf("stall-probe: vmstat interval_ms=%lld pgfault=%lld pgmajfault=%lld\n", ll(interval_ms),
@@ -188,8 +199,10 @@ int main(int argc, char** argv) {
               ru1.ru_minflt - ru0.ru_minflt, ru1.ru_majflt - ru0.ru_majflt, ru1.ru_nvcsw - ru0.ru_nvcsw,
               ru1.ru_nivcsw - ru0.ru_nivcsw, ll(us_or_unknown(me.valid ? me.run_delay_ns : -1)),
               ll(us_or_unknown(me.valid ? me.exec_ns : -1)), me.threads);
+}
 
-  // Each watched process over the samples in which it was the same process.
+// The task lines: each watched process over the samples in which it was the same process.
+void print_tasks(const rrr::tools::StallMonitor& mon, int self) {
   const auto& samples = mon.samples();
   const std::vector<std::string> names = mon.task_names();
   for (size_t t = 0; t < names.size(); ++t) {
@@ -219,20 +232,24 @@ int main(int argc, char** argv) {
                 ll(us_or_unknown(d.exec_ns)), last->threads, rrr::tools::policy_name(last->policy, last->rt_priority).c_str(),
                 last->cpus_allowed.empty() ? "-" : last->cpus_allowed.c_str(), ll(last->vmlck_kib));
   }
+}
 
-  // --- The worst wake-ups, each beside the figures of the samples around it.
+// The late lines: the worst wake-ups over --report-over-us, each beside the figures of the
+// samples around it, at most --max-reports. Returns how many were over --report-over-us.
+size_t print_worst_wakeups(const rrr::tools::StallMonitor& mon, const ProbeOptions& o) {
   struct Late {
     size_t thread;
     rrr::tools::WakeEvent e;
   };
+  const auto& wt = mon.wake_threads();
   std::vector<Late> late;
   for (size_t i = 0; i < wt.size(); ++i) {
     for (const auto& e : wt[i].events) {
-      if (e.late_us > report_over_us) late.push_back({i, e});
+      if (e.late_us > o.report_over_us) late.push_back({i, e});
     }
   }
   std::sort(late.begin(), late.end(), [](const Late& a, const Late& b) { return a.e.late_us > b.e.late_us; });
-  const size_t reported = std::min(late.size(), static_cast<size_t>(std::max(max_reports, 0)));
+  const size_t reported = std::min(late.size(), static_cast<size_t>(std::max(o.max_reports, 0)));
   for (size_t r = 0; r < reported; ++r) {
     const Late& l = late[r];
     const int cpu = wt[l.thread].cpu;
@@ -242,7 +259,11 @@ int main(int argc, char** argv) {
                 l.thread, cpu, ll(l.e.t_us), ll(l.e.late_us), ll(l.e.run_delay_us), rrr::tools::cause_name(ex.cause),
                 ex.text.c_str());
   }
+  return late.size();
+}
 
+void print_summary(const std::vector<uint32_t>& all, int64_t over_period_all, const rrr::tools::Window& whole,
+                   size_t over_report) {
   const rrr::tools::LatencySummary sa = rrr::tools::summarize(all);
   const CpuTimes total = whole.cpu.empty() ? CpuTimes{} : whole.cpu.front();
   std::printf("stall-probe: summary wakeups=%lld p99_us=%.1f p999_us=%.1f max_us=%.1f over_period=%lld steal_ms=%lld "
@@ -250,6 +271,38 @@ int main(int argc, char** argv) {
               ll(sa.n), static_cast<double>(sa.p99_ns) * 1e-3, static_cast<double>(sa.p999_ns) * 1e-3,
               static_cast<double>(sa.max_ns) * 1e-3, ll(over_period_all), ll(total.steal_ms),
               total.total_ms() > 0 ? 100.0 * static_cast<double>(total.steal_ms) / static_cast<double>(total.total_ms()) : 0.0,
-              ll(whole.vm.pgmajfault), late.size());
+              ll(whole.vm.pgmajfault), over_report);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rrr-stall-probe: wake-up latency of this machine beside steal time, page faults and run delay"};
+  ProbeOptions o;
+  add_options(app, o);
+  CLI11_PARSE(app, argc, argv);
+
+  rrr::tools::MonitorOptions mo = monitor_options(o);
+  if (!wake_cpus(o.cpus_arg, mo.cpus)) {
+    std::fprintf(stderr, "rrr-stall-probe: error: --cpus '%s' names no CPU\n", o.cpus_arg.c_str());
+    return 1;
+  }
+  print_kernel_and_settings(o, mo);
+  if (o.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    std::printf("stall-probe: warning: cannot lock memory (mlockall: %s); running unlocked\n", std::strerror(errno));
+  }
+
+  rrr::tools::StallMonitor mon(mo);
+  int self = -1;
+  rusage ru0{}, ru1{};
+  run_monitor(mon, o, self, ru0, ru1);
+
+  std::vector<uint32_t> all;
+  const int64_t over_period_all = print_wakeups(mon, o.period_us, all);
+  const rrr::tools::Window whole = mon.window(mon.started_us(), mon.stopped_us());
+  print_machine(whole, self, ru0, ru1);
+  print_tasks(mon, self);
+  const size_t over_report = print_worst_wakeups(mon, o);
+  print_summary(all, over_period_all, whole, over_report);
   return 0;
 }
