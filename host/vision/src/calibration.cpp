@@ -179,37 +179,40 @@ std::vector<Eigen::Vector2d> index_plate(const CameraCalibration& camera, const 
   return out;
 }
 
-StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
-                                       const std::vector<cv::Mat>& plate_images,
-                                       const std::vector<cv::Mat>& home_frames,
-                                       const std::vector<cv::Mat>& check_frames,
-                                       DetectorConfig detector, bool refine_distortion,
-                                       double phi_min_deg, double phi_max_deg) {
-  StageCalibrationResult res;
-  res.camera = camera;
-  if (detector.sensor_bits == 0) detector.sensor_bits = camera.sensor_bits;
-  std::string why;
-  if (phi_range_fault(phi_min_deg, phi_max_deg, why) >= 0) throw std::runtime_error("rotation range: " + why);
-  const int n_dots = plate.cols * plate.rows;
+namespace {
+
+// 1. Plate: the dot centroids averaged over the plate frames, in grid order (distorted pixels).
+std::vector<Eigen::Vector2d> mean_plate_dots(const CameraCalibration& camera, const PlateSpec& plate,
+                                             const std::vector<cv::Mat>& plate_images, const DetectorConfig& detector) {
   if (plate_images.empty()) throw std::runtime_error("no plate image");
-  // 1. Plate: dot centroids averaged over the plate frames, in grid order.
-  std::vector<Eigen::Vector2d> raw(size_t(n_dots), Eigen::Vector2d::Zero());
+  std::vector<Eigen::Vector2d> raw(size_t(plate.cols * plate.rows), Eigen::Vector2d::Zero());
   for (size_t f = 0; f < plate_images.size(); ++f) {
     const auto one = index_plate(camera, plate, plate_images[f], detector, "plate image " + std::to_string(f));
     for (size_t i = 0; i < raw.size(); ++i) raw[i] += one[i] / double(plate_images.size());
   }
-  const int hc = (plate.cols - 1) / 2, hr = (plate.rows - 1) / 2;
-  Eigen::MatrixXd X(n_dots, 3);
-  Eigen::MatrixXd Y(n_dots, 2);
-  for (int slot = 0; slot < n_dots; ++slot)
-    Y.row(slot) << double(slot % plate.cols - hc) * plate.pitch_mm, double(slot / plate.cols - hr) * plate.pitch_mm;
-  // The plane map from the undistorted dots to the nominal grid: a homography (the affine
-  // map of eq. 11 when the camera is not tilted), and its best affine approximation for the
-  // 2x3 pixel_to_stage key. Returns the homography's residuals, all x then all y, mm.
-  std::vector<Eigen::Vector2d> grid(static_cast<size_t>(n_dots)), und(static_cast<size_t>(n_dots));
-  for (int i = 0; i < n_dots; ++i) grid[size_t(i)] = Y.row(i).transpose();
-  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
-  auto plane_fit = [&](const CameraCalibration& cam, Eigen::Matrix3d& Hout) {
+  return raw;
+}
+
+// The plate's dots against its nominal grid (mm, origin the centre dot), with the undistorted
+// dots of the last plane_fit().
+struct PlateFit {
+  const std::vector<Eigen::Vector2d>& raw;  // mean distorted dots, grid order
+  int n_dots;
+  Eigen::MatrixXd Y;                        // nominal grid, one row per dot
+  std::vector<Eigen::Vector2d> grid, und;
+
+  PlateFit(const PlateSpec& plate, const std::vector<Eigen::Vector2d>& raw_dots)
+      : raw(raw_dots), n_dots(plate.cols * plate.rows), Y(n_dots, 2), grid(size_t(n_dots)), und(size_t(n_dots)) {
+    const int hc = (plate.cols - 1) / 2, hr = (plate.rows - 1) / 2;
+    for (int slot = 0; slot < n_dots; ++slot)
+      Y.row(slot) << double(slot % plate.cols - hc) * plate.pitch_mm, double(slot / plate.cols - hr) * plate.pitch_mm;
+    for (int i = 0; i < n_dots; ++i) grid[size_t(i)] = Y.row(i).transpose();
+  }
+
+  // The plane map from the undistorted dots to the nominal grid: a homography (the affine map
+  // of eq. 11 when the camera is not tilted), and its best affine approximation for the 2x3
+  // pixel_to_stage key. Returns the homography's residuals, all x then all y, mm.
+  Eigen::VectorXd plane_fit(const CameraCalibration& cam, Eigen::Matrix3d& Hout) {
     for (size_t i = 0; i < raw.size(); ++i) und[i] = undistort_pixel(cam, raw[i]);
     Hout = fit_homography(und, grid);
     Eigen::VectorXd r(2 * n_dots);
@@ -219,9 +222,10 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
       r(i + n_dots) = q.y() / q.z() - grid[size_t(i)].y();
     }
     return r;
-  };
+  }
+
   // Residuals of the best affine map (eq. 11), for the distortion refinement.
-  auto affine_residual = [&](const CameraCalibration& cam) {
+  Eigen::VectorXd affine_residual(const CameraCalibration& cam) const {
     Eigen::MatrixXd Xc(n_dots, 3);
     for (int i = 0; i < n_dots; ++i) {
       const Eigen::Vector2d q = undistort_pixel(cam, raw[size_t(i)]);
@@ -229,14 +233,13 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
     }
     const Eigen::MatrixXd Mt = Xc.colPivHouseholderQr().solve(Y);
     return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>((Xc * Mt - Y).eval().data(), 2 * n_dots));
-  };
-  Eigen::VectorXd r = plane_fit(camera, H);
-  res.plate_residual_rms_before_mm = std::sqrt(r.squaredNorm() / double(n_dots));
-  if (refine_distortion) {
-    // Gauss-Newton on k1, k2, p1, p2 with the affine map solved linearly inside (variable
-    // projection), numeric Jacobian; the homography is fitted after, on the refined camera.
-    // (Refining against the homography instead lets its two tilt terms trade off against the
-    // distortion: 1.7 um instead of 0.4 um worst pose error on the synthetic scene.)
+  }
+
+  // Gauss-Newton on k1, k2, p1, p2 with the affine map solved linearly inside (variable
+  // projection), numeric Jacobian. (Refining against the homography instead lets its two tilt
+  // terms trade off against the distortion: 1.7 um instead of 0.4 um worst pose error on the
+  // synthetic scene.)
+  CameraCalibration refine_distortion(const CameraCalibration& camera) const {
     CameraCalibration cam = camera;
     const double h[4] = {1e-6, 1e-6, 1e-7, 1e-7};
     Eigen::VectorXd ra = affine_residual(cam);
@@ -253,12 +256,28 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
       ra = affine_residual(cam);
       if (std::abs(before - ra.squaredNorm()) < 1e-12 * before) break;
     }
-    res.camera = cam;
-    r = plane_fit(cam, H);
+    return cam;
   }
-  for (int i = 0; i < n_dots; ++i) X.row(i) << und[size_t(i)].x(), und[size_t(i)].y(), 1;
+};
+
+// The plate's maps into res.stage (pixel_to_stage, homography, residuals) and, with the
+// refinement, the refined camera into res.camera; the homography is fitted after the
+// refinement, on the refined camera.
+void fit_plate_maps(StageCalibrationResult& res, const PlateSpec& plate, const std::vector<Eigen::Vector2d>& raw,
+                    bool refine_distortion) {
+  PlateFit fit(plate, raw);
+  const int n_dots = fit.n_dots;
+  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
+  Eigen::VectorXd r = fit.plane_fit(res.camera, H);
+  res.plate_residual_rms_before_mm = std::sqrt(r.squaredNorm() / double(n_dots));
+  if (refine_distortion) {
+    res.camera = fit.refine_distortion(res.camera);
+    r = fit.plane_fit(res.camera, H);
+  }
+  Eigen::MatrixXd X(n_dots, 3);
+  for (int i = 0; i < n_dots; ++i) X.row(i) << fit.und[size_t(i)].x(), fit.und[size_t(i)].y(), 1;
   StageCalibration& st = res.stage;
-  st.pixel_to_stage = X.colPivHouseholderQr().solve(Y).transpose();
+  st.pixel_to_stage = X.colPivHouseholderQr().solve(fit.Y).transpose();
   st.homography = H;
   st.has_homography = true;
   double ss = 0;
@@ -272,9 +291,47 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
   st.plate_dots = n_dots;
   st.reference = "dot plate " + std::to_string(plate.cols) + "x" + std::to_string(plate.rows) + " pitch " +
                  std::to_string(plate.pitch_mm) + " mm: origin its centre dot, +x its rows";
+}
 
-  // 2. Layout from the home frames. They are frames of one static scene, so when the gain is
-  // not given they measure it too (photon transfer): the centroid's weights need it.
+// The three markers of home frame f in the stage frame, in the order of home frame 0 (`first`,
+// set by frame 0 from the canonical order).
+std::vector<Eigen::Vector2d> home_markers(const cv::Mat& frame, size_t f, const StageCalibrationResult& res,
+                                          const DetectorConfig& detector, std::vector<Eigen::Vector2d>& first) {
+  std::vector<Blob> b;
+  try {
+    b = detect_all(frame, detector, 8);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("home frame " + std::to_string(f) + ": " + e.what());
+  }
+  if (b.size() != 3)
+    throw std::runtime_error("home frame " + std::to_string(f) + ": found " + std::to_string(b.size()) +
+                             " marker-like blobs, need exactly 3");
+  std::vector<Eigen::Vector2d> p;
+  for (const auto& x : b) p.push_back(pixel_to_stage(res.stage, undistort_pixel(res.camera, x.p_image_px)));
+  std::vector<int> order{0, 1, 2};
+  if (f == 0) {
+    order = canonical_marker_order(p);
+    for (size_t k = 0; k < 3; ++k) first[k] = p[size_t(order[k])];
+  } else {
+    // Every home frame sees the LEDs where the first did (to the noise, ~1 um): each marker is
+    // the blob nearest its place there. On a plate with equal sides the canonical order is
+    // decided by noise and may differ between frames; averaging across orders would mix LEDs.
+    for (size_t k = 0; k < 3; ++k) {
+      size_t best = 0;
+      for (size_t i = 1; i < 3; ++i)
+        if ((p[i] - first[k]).norm() < (p[best] - first[k]).norm()) best = i;
+      order[k] = int(best);
+    }
+    if (order[0] == order[1] || order[0] == order[2] || order[1] == order[2])
+      throw std::runtime_error("home frame " + std::to_string(f) + ": the LEDs are not where home frame 0 saw them");
+  }
+  return {p[size_t(order[0])], p[size_t(order[1])], p[size_t(order[2])]};
+}
+
+// 2. Layout from the home frames. They are frames of one static scene, so when the gain is not
+// given they measure it too (photon transfer): the centroid's weights need it.
+void fit_marker_layout(StageCalibrationResult& res, const std::vector<cv::Mat>& home_frames,
+                       DetectorConfig& detector, double phi_min_deg, double phi_max_deg) {
   if (home_frames.empty()) throw std::runtime_error("no home frames: the layout needs at least one");
   if (detector.gain_e_per_dn <= 0 && home_frames.size() >= 2) {
     res.gain = estimate_gain_photon_transfer(home_frames, detector.sensor_bits);
@@ -285,50 +342,27 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
   }
   std::vector<Eigen::Vector2d> acc(3, Eigen::Vector2d::Zero()), first(3, Eigen::Vector2d::Zero());
   for (size_t f = 0; f < home_frames.size(); ++f) {
-    std::vector<Blob> b;
-    try {
-      b = detect_all(home_frames[f], detector, 8);
-    } catch (const std::exception& e) {
-      throw std::runtime_error("home frame " + std::to_string(f) + ": " + e.what());
-    }
-    if (b.size() != 3)
-      throw std::runtime_error("home frame " + std::to_string(f) + ": found " + std::to_string(b.size()) +
-                               " marker-like blobs, need exactly 3");
-    std::vector<Eigen::Vector2d> p;
-    for (const auto& x : b) p.push_back(pixel_to_stage(st, undistort_pixel(res.camera, x.p_image_px)));
-    std::vector<int> order{0, 1, 2};
-    if (f == 0) {
-      order = canonical_marker_order(p);
-      for (size_t k = 0; k < 3; ++k) first[k] = p[size_t(order[k])];
-    } else {
-      // Every home frame sees the LEDs where the first did (to the noise, ~1 um): each marker is
-      // the blob nearest its place there. On a plate with equal sides the canonical order is
-      // decided by noise and may differ between frames; averaging across orders would mix LEDs.
-      for (size_t k = 0; k < 3; ++k) {
-        size_t best = 0;
-        for (size_t i = 1; i < 3; ++i)
-          if ((p[i] - first[k]).norm() < (p[best] - first[k]).norm()) best = i;
-        order[k] = int(best);
-      }
-      if (order[0] == order[1] || order[0] == order[2] || order[1] == order[2])
-        throw std::runtime_error("home frame " + std::to_string(f) + ": the LEDs are not where home frame 0 saw them");
-    }
-    for (size_t k = 0; k < 3; ++k) acc[k] += p[size_t(order[k])];
+    const std::vector<Eigen::Vector2d> p = home_markers(home_frames[f], f, res, detector, first);
+    for (size_t k = 0; k < 3; ++k) acc[k] += p[k];
   }
   Eigen::Vector2d centre(0, 0);
   for (auto& a : acc) {
     a /= double(home_frames.size());
     centre += a / 3.0;
   }
+  StageCalibration& st = res.stage;
   st.marker_layout_mm.clear();
   for (const auto& a : acc) st.marker_layout_mm.push_back(a - centre);
   st.layout_frames = int(home_frames.size());
   st.phi_min_deg = phi_min_deg;
   st.phi_max_deg = phi_max_deg;
   res.home_mm = centre;
+}
 
-  // 3. Check frames: the layout must fit rigidly everywhere.
-  VisionModel model{res.camera, st, MeasureConfig{}};
+// 3. Check frames: the layout must fit rigidly everywhere.
+void check_rigid_fit(StageCalibrationResult& res, const std::vector<cv::Mat>& check_frames,
+                     const DetectorConfig& detector) {
+  VisionModel model{res.camera, res.stage, MeasureConfig{}};
   model.config.detector = detector;
   MeasureState state;
   double ss2 = 0;
@@ -339,7 +373,26 @@ StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const Pl
     res.check_residual_rms_mm.push_back(m.residual_rms_mm);
     ss2 += m.residual_rms_mm * m.residual_rms_mm;
   }
-  st.layout_residual_rms_mm = check_frames.empty() ? 0 : std::sqrt(ss2 / double(check_frames.size()));
+  res.stage.layout_residual_rms_mm = check_frames.empty() ? 0 : std::sqrt(ss2 / double(check_frames.size()));
+}
+
+}  // namespace
+
+StageCalibrationResult calibrate_stage(const CameraCalibration& camera, const PlateSpec& plate,
+                                       const std::vector<cv::Mat>& plate_images,
+                                       const std::vector<cv::Mat>& home_frames,
+                                       const std::vector<cv::Mat>& check_frames,
+                                       DetectorConfig detector, bool refine_distortion,
+                                       double phi_min_deg, double phi_max_deg) {
+  StageCalibrationResult res;
+  res.camera = camera;
+  if (detector.sensor_bits == 0) detector.sensor_bits = camera.sensor_bits;
+  std::string why;
+  if (phi_range_fault(phi_min_deg, phi_max_deg, why) >= 0) throw std::runtime_error("rotation range: " + why);
+  const std::vector<Eigen::Vector2d> raw = mean_plate_dots(camera, plate, plate_images, detector);
+  fit_plate_maps(res, plate, raw, refine_distortion);
+  fit_marker_layout(res, home_frames, detector, phi_min_deg, phi_max_deg);
+  check_rigid_fit(res, check_frames, detector);
   return res;
 }
 

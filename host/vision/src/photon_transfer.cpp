@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
 
 #include "rrr/vision/detector.hpp"
 
@@ -38,37 +39,27 @@ void pixel_stats(const std::vector<cv::Mat>& frames, double fs, std::vector<Pixe
   }
 }
 
-}  // namespace
-
-GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, int sensor_bits) {
-  GainEstimate g;
-  g.frames = int(frames.size());
-  if (frames.size() < 2) {
-    g.reason = "photon transfer needs at least 2 frames of the static scene";
-    return g;
-  }
+// Why the frames cannot be used, or empty.
+std::string frames_problem(const std::vector<cv::Mat>& frames) {
+  if (frames.size() < 2) return "photon transfer needs at least 2 frames of the static scene";
   for (const auto& f : frames)
     if (f.empty() || f.channels() != 1 || (f.depth() != CV_8U && f.depth() != CV_16U) ||
         f.size() != frames[0].size() || f.depth() != frames[0].depth()) {
-      g.reason = "photon transfer needs mono 8- or 16-bit frames of one size and depth";
-      return g;
+      return "photon transfer needs mono 8- or 16-bit frames of one size and depth";
     }
-  const double fs = full_scale_dn(frames[0].depth(), sensor_bits);
-  std::vector<PixelStats> px;
-  if (frames[0].depth() == CV_8U)
-    pixel_stats<std::uint8_t>(frames, fs, px);
-  else
-    pixel_stats<std::uint16_t>(frames, fs, px);
-  if (px.size() < 100) {
-    g.reason = "photon transfer: fewer than 100 unclipped pixels";
-    return g;
-  }
-  const double dof = double(frames.size() - 1);
+  return {};
+}
 
-  // The background: most pixels of a frame of LEDs. Its mode is the median of the means; its
-  // pixels (means within 6 sigma of the mean's noise) form one point of the line. Binning
-  // them by their noisy means instead would spread the one level over neighbouring bins at
-  // the background's variance and flatten the line there.
+// The background: most pixels of a frame of LEDs. Its mode is the median of the means; its
+// pixels (means within 6 sigma of the mean's noise) form one point of the line. Binning them by
+// their noisy means instead would spread the one level over neighbouring bins at the
+// background's variance and flatten the line there.
+struct Background {
+  double mean_dn, var_dn2;
+  double cut_dn;  // above it, a pixel is signal
+};
+
+Background find_background(const std::vector<PixelStats>& px, size_t n_frames) {
   std::vector<double> tmp;
   tmp.reserve(px.size());
   for (const auto& p : px) tmp.push_back(p.mean_dn);
@@ -80,46 +71,51 @@ GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, i
   if (tmp.empty()) tmp.push_back(0.25);
   std::nth_element(tmp.begin(), tmp.begin() + long(tmp.size() / 2), tmp.end());
   const double bg_var = std::max(tmp[tmp.size() / 2], 1.0 / 12);
-  const double cut = bg_mean + 6 * std::sqrt(bg_var / double(frames.size())) + 0.5;
+  return {bg_mean, bg_var, bg_mean + 6 * std::sqrt(bg_var / double(n_frames)) + 0.5};
+}
 
-  struct Bin {
-    double n = 0, sm = 0, sv = 0;
-  };
+struct Bin {
+  double n = 0, sm = 0, sv = 0;  // pixels, sum of their means, sum of their variances
+};
+
+// The points of the line: 64 bins of the signal's levels above the cut, then the background's
+// one point last. `signal_px` counts the signal pixels, `hi_dn` is the highest level.
+std::vector<Bin> level_points(const std::vector<PixelStats>& px, const Background& bgd, int& signal_px, double& hi_dn) {
   Bin bg;
-  double hi = cut;
+  hi_dn = bgd.cut_dn;
   for (const auto& p : px)
-    if (p.mean_dn <= cut) {
-      if (p.mean_dn >= 2 * bg_mean - cut) {
+    if (p.mean_dn <= bgd.cut_dn) {
+      if (p.mean_dn >= 2 * bgd.mean_dn - bgd.cut_dn) {
         bg.n += 1;
         bg.sm += p.mean_dn;
         bg.sv += p.var_dn2;
       }
     } else {
-      hi = std::max(hi, p.mean_dn);
+      hi_dn = std::max(hi_dn, p.mean_dn);
     }
   constexpr int kBins = 64;
   std::vector<Bin> bins(kBins);
-  const double width = (hi - cut) / kBins;
-  int signal_px = 0;
+  const double width = (hi_dn - bgd.cut_dn) / kBins;
+  signal_px = 0;
   if (width > 0)
     for (const auto& p : px)
-      if (p.mean_dn > cut) {
-        const int k = std::min(kBins - 1, int((p.mean_dn - cut) / width));
+      if (p.mean_dn > bgd.cut_dn) {
+        const int k = std::min(kBins - 1, int((p.mean_dn - bgd.cut_dn) / width));
         bins[size_t(k)].n += 1;
         bins[size_t(k)].sm += p.mean_dn;
         bins[size_t(k)].sv += p.var_dn2;
         ++signal_px;
       }
-  if (signal_px < 50 || hi - bg_mean < 10 * std::sqrt(bg_var)) {
-    g.reason = "photon transfer: no spread of levels (" + std::to_string(signal_px) +
-               " pixels above the background): the scene needs its LEDs on";
-    return g;
-  }
   bins.push_back(bg);
+  return bins;
+}
 
-  // Weighted least squares of var = a + b mean over the points, weights the inverse variance of
-  // each point's mean variance, 2 var^2 / (n dof), from the line of the previous pass.
-  double a = bg.n > 0 ? bg.sv / bg.n : bg_var, b = 0;
+// Weighted least squares of var = a + b mean over the points, weights the inverse variance of
+// each point's mean variance, 2 var^2 / (n dof), from the line of the previous pass. Fills the
+// estimate, or its reason.
+void fit_variance_line(const std::vector<Bin>& bins, const Background& bgd, double fs, double dof, GainEstimate& g) {
+  const Bin& bg = bins.back();
+  double a = bg.n > 0 ? bg.sv / bg.n : bgd.var_dn2, b = 0;
   double info_b = 0;
   int used_px = 0;
   double mmin = 0, mmax = 0;
@@ -154,7 +150,7 @@ GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, i
     const double det = sw * sxx - sx * sx;
     if (!(det > 0)) {
       g.reason = "photon transfer: too few levels for a line";
-      return g;
+      return;
     }
     b = (sw * sxy - sx * sy) / det;
     a = (sy - b * sx) / sw;
@@ -162,7 +158,7 @@ GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, i
   }
   if (!(b > 0)) {
     g.reason = "photon transfer: the variance does not grow with the level";
-    return g;
+    return;
   }
   g.ok = true;
   g.gain_e_per_dn = 1 / b;
@@ -171,6 +167,35 @@ GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, i
   g.mean_min_dn = mmin;
   g.mean_max_dn = mmax;
   g.pixels = used_px;
+}
+
+}  // namespace
+
+GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, int sensor_bits) {
+  GainEstimate g;
+  g.frames = int(frames.size());
+  g.reason = frames_problem(frames);
+  if (!g.reason.empty()) return g;
+  const double fs = full_scale_dn(frames[0].depth(), sensor_bits);
+  std::vector<PixelStats> px;
+  if (frames[0].depth() == CV_8U)
+    pixel_stats<std::uint8_t>(frames, fs, px);
+  else
+    pixel_stats<std::uint16_t>(frames, fs, px);
+  if (px.size() < 100) {
+    g.reason = "photon transfer: fewer than 100 unclipped pixels";
+    return g;
+  }
+  const Background bgd = find_background(px, frames.size());
+  int signal_px = 0;
+  double hi_dn = 0;
+  const std::vector<Bin> bins = level_points(px, bgd, signal_px, hi_dn);
+  if (signal_px < 50 || hi_dn - bgd.mean_dn < 10 * std::sqrt(bgd.var_dn2)) {
+    g.reason = "photon transfer: no spread of levels (" + std::to_string(signal_px) +
+               " pixels above the background): the scene needs its LEDs on";
+    return g;
+  }
+  fit_variance_line(bins, bgd, fs, double(frames.size() - 1), g);
   return g;
 }
 

@@ -161,84 +161,89 @@ struct AravisSource::Impl {
     if (e) refuse(feature, offers, take_message(e));
   }
 
-  void apply_settings(ArvCamera* cam, CameraReadback& rb) const {
+  void apply_pixel_format(ArvCamera* cam) const {
+    const std::optional<std::string>& want = settings.pixel_format;
+    if (!want) return;
     GError* e = nullptr;
-    const AcquisitionSettings& s = settings;
-    if (s.pixel_format) {
-      guint n = 0;
-      const char** fs = arv_camera_dup_available_pixel_formats_as_strings(cam, &n, &e);
-      const std::string offers = fs ? joined(fs, n) : "none listed";
-      g_free(fs);
-      g_clear_error(&e);
-      const bool has = arv_camera_is_enumeration_entry_available(cam, "PixelFormat", s.pixel_format->c_str(), &e);
-      g_clear_error(&e);
-      if (!has) refuse("PixelFormat", offers, "no " + *s.pixel_format);
-      arv_camera_set_pixel_format_from_string(cam, s.pixel_format->c_str(), &e);
-      check(e, "PixelFormat", offers);
-    }
-    gint sw = 0, sh = 0;
-    arv_camera_get_sensor_size(cam, &sw, &sh, &e);
+    guint n = 0;
+    const char** fs = arv_camera_dup_available_pixel_formats_as_strings(cam, &n, &e);
+    const std::string offers = fs ? joined(fs, n) : "none listed";
+    g_free(fs);
     g_clear_error(&e);
-    rb.sensor_width_px = sw, rb.sensor_height_px = sh;
-    if (s.roi) {
-      const SensorRoi& r = *s.roi;
-      gint wmin = 0, wmax = 0, hmin = 0, hmax = 0;
-      arv_camera_get_width_bounds(cam, &wmin, &wmax, &e);
-      g_clear_error(&e);
-      arv_camera_get_height_bounds(cam, &hmin, &hmax, &e);
-      g_clear_error(&e);
-      const gint winc = std::max(1, arv_camera_get_width_increment(cam, nullptr));
-      const gint hinc = std::max(1, arv_camera_get_height_increment(cam, nullptr));
-      const gint xinc = std::max(1, arv_camera_get_x_offset_increment(cam, nullptr));
-      const gint yinc = std::max(1, arv_camera_get_y_offset_increment(cam, nullptr));
-      const std::string offers = "sensor " + std::to_string(sw) + "x" + std::to_string(sh) + ", width [" +
-                                 std::to_string(wmin) + ", " + std::to_string(wmax) + "] step " + std::to_string(winc) +
-                                 ", height [" + std::to_string(hmin) + ", " + std::to_string(hmax) + "] step " +
-                                 std::to_string(hinc) + ", offsets step " + std::to_string(xinc) + "/" +
-                                 std::to_string(yinc);
-      const std::string asked = std::to_string(r.width_px) + "x" + std::to_string(r.height_px) + " at (" +
-                                std::to_string(r.x_px) + ", " + std::to_string(r.y_px) + ")";
-      // The camera's own limits do not always tie offset and size together (the fake's do
-      // not): the sensor is the bound.
-      if (sw > 0 && sh > 0 && (r.x_px + r.width_px > sw || r.y_px + r.height_px > sh))
-        refuse("Region", offers, asked + " reaches outside the sensor");
-      if (r.width_px < wmin || r.width_px > wmax || r.height_px < hmin || r.height_px > hmax)
-        refuse("Region", offers, asked + ": size out of the camera's bounds");
-      if (r.width_px % winc || r.height_px % hinc || r.x_px % xinc || r.y_px % yinc)
-        refuse("Region", offers, asked + ": not on the camera's increments");
-      arv_camera_set_region(cam, r.x_px, r.y_px, r.width_px, r.height_px, &e);
-      check(e, "Region", offers);
+    const bool has = arv_camera_is_enumeration_entry_available(cam, "PixelFormat", want->c_str(), &e);
+    g_clear_error(&e);
+    if (!has) refuse("PixelFormat", offers, "no " + *want);
+    arv_camera_set_pixel_format_from_string(cam, want->c_str(), &e);
+    check(e, "PixelFormat", offers);
+  }
+
+  // The region asked for, checked against the sensor (rb's size) and the camera's bounds and
+  // increments before it is set.
+  void apply_region(ArvCamera* cam, const CameraReadback& rb) const {
+    if (!settings.roi) return;
+    GError* e = nullptr;
+    const SensorRoi& r = *settings.roi;
+    const gint sw = rb.sensor_width_px, sh = rb.sensor_height_px;
+    gint wmin = 0, wmax = 0, hmin = 0, hmax = 0;
+    arv_camera_get_width_bounds(cam, &wmin, &wmax, &e);
+    g_clear_error(&e);
+    arv_camera_get_height_bounds(cam, &hmin, &hmax, &e);
+    g_clear_error(&e);
+    const gint winc = std::max(1, arv_camera_get_width_increment(cam, nullptr));
+    const gint hinc = std::max(1, arv_camera_get_height_increment(cam, nullptr));
+    const gint xinc = std::max(1, arv_camera_get_x_offset_increment(cam, nullptr));
+    const gint yinc = std::max(1, arv_camera_get_y_offset_increment(cam, nullptr));
+    const std::string offers = "sensor " + std::to_string(sw) + "x" + std::to_string(sh) + ", width [" +
+                               std::to_string(wmin) + ", " + std::to_string(wmax) + "] step " + std::to_string(winc) +
+                               ", height [" + std::to_string(hmin) + ", " + std::to_string(hmax) + "] step " +
+                               std::to_string(hinc) + ", offsets step " + std::to_string(xinc) + "/" +
+                               std::to_string(yinc);
+    const std::string asked = std::to_string(r.width_px) + "x" + std::to_string(r.height_px) + " at (" +
+                              std::to_string(r.x_px) + ", " + std::to_string(r.y_px) + ")";
+    // The camera's own limits do not always tie offset and size together (the fake's do
+    // not): the sensor is the bound.
+    if (sw > 0 && sh > 0 && (r.x_px + r.width_px > sw || r.y_px + r.height_px > sh))
+      refuse("Region", offers, asked + " reaches outside the sensor");
+    if (r.width_px < wmin || r.width_px > wmax || r.height_px < hmin || r.height_px > hmax)
+      refuse("Region", offers, asked + ": size out of the camera's bounds");
+    if (r.width_px % winc || r.height_px % hinc || r.x_px % xinc || r.y_px % yinc)
+      refuse("Region", offers, asked + ": not on the camera's increments");
+    arv_camera_set_region(cam, r.x_px, r.y_px, r.width_px, r.height_px, &e);
+    check(e, "Region", offers);
+  }
+
+  // One floating-point feature: refused if asked for and absent or out of its bounds, else set;
+  // then read back. `names`: the feature's SFNC name and the older one Aravis' helper also looks
+  // for.
+  template <class Available, class Bounds, class Set, class Get>
+  void apply_float_feature(ArvCamera* cam, const std::optional<double>& want, const char* name, const char* names,
+                           Available available, Bounds bounds, Set set, Get get, std::optional<double>& back) const {
+    GError* e = nullptr;
+    const bool has = available(cam, &e);
+    g_clear_error(&e);
+    if (!has) {
+      if (want) refuse(name, std::string("no ") + names, "the camera has no such feature");
+      return;
     }
-    // `names`: the feature's SFNC name and the older one Aravis' helper also looks for.
-    auto float_feature = [&](const std::optional<double>& want, const char* name, const char* names, auto available,
-                             auto bounds, auto set, auto get, std::optional<double>& back) {
-      const bool has = available(cam, &e);
-      g_clear_error(&e);
-      if (!has) {
-        if (want) refuse(name, std::string("no ") + names, "the camera has no such feature");
-        return;
-      }
-      double lo = 0, hi = 0;
-      bounds(cam, &lo, &hi, &e);
-      g_clear_error(&e);
-      const std::string offers = "[" + fmt(lo) + ", " + fmt(hi) + "]";
-      if (want) {
-        if (*want < lo || *want > hi) refuse(name, offers, fmt(*want) + " is out of range");
-        set(cam, *want, &e);
-        check(e, name, offers);
-      }
-      back = get(cam, &e);
-      if (e) back.reset();
-      g_clear_error(&e);
-    };
-    float_feature(s.exposure_us, "ExposureTime", "ExposureTime or ExposureTimeAbs",
-                  arv_camera_is_exposure_time_available, arv_camera_get_exposure_time_bounds,
-                  arv_camera_set_exposure_time, arv_camera_get_exposure_time, rb.exposure_us);
-    float_feature(s.gain, "Gain", "Gain or GainRaw", arv_camera_is_gain_available, arv_camera_get_gain_bounds,
-                  arv_camera_set_gain, arv_camera_get_gain, rb.gain);
-    float_feature(s.frame_rate_hz, "AcquisitionFrameRate", "AcquisitionFrameRate", arv_camera_is_frame_rate_available,
-                  arv_camera_get_frame_rate_bounds, arv_camera_set_frame_rate, arv_camera_get_frame_rate,
-                  rb.frame_rate_hz);
+    double lo = 0, hi = 0;
+    bounds(cam, &lo, &hi, &e);
+    g_clear_error(&e);
+    const std::string offers = "[" + fmt(lo) + ", " + fmt(hi) + "]";
+    if (want) {
+      if (*want < lo || *want > hi) refuse(name, offers, fmt(*want) + " is out of range");
+      set(cam, *want, &e);
+      check(e, name, offers);
+    }
+    back = get(cam, &e);
+    if (e) back.reset();
+    g_clear_error(&e);
+  }
+
+  // The GigE Vision stream's packet size (set, then kept as asked); the GigE-only settings are
+  // refused on another camera.
+  void apply_gige_stream(ArvCamera* cam, CameraReadback& rb) const {
+    const AcquisitionSettings& s = settings;
+    GError* e = nullptr;
     if (arv_camera_is_gv_device(cam)) {
       if (s.packet_size_bytes) {
         arv_camera_gv_set_packet_size(cam, *s.packet_size_bytes, &e);
@@ -254,7 +259,12 @@ struct AravisSource::Impl {
       refuse("GigE stream settings", "not a GigE Vision camera",
              "packet_size_bytes, socket_buffer_bytes and frame_retention_us are for GigE cameras only");
     }
-    // Read back what the camera now does.
+  }
+
+  // Reads back what the camera now does: its pixel format (one this source measures) and region
+  // (the one asked for, if any).
+  void read_back(ArvCamera* cam, CameraReadback& rb) const {
+    GError* e = nullptr;
     const char* pf = arv_camera_get_pixel_format_as_string(cam, &e);
     g_clear_error(&e);
     rb.pixel_format = pf ? pf : "";
@@ -266,7 +276,29 @@ struct AravisSource::Impl {
              "the camera delivers " + rb.pixel_format + ", which this source does not measure");
     arv_camera_get_region(cam, &rb.roi.x_px, &rb.roi.y_px, &rb.roi.width_px, &rb.roi.height_px, &e);
     g_clear_error(&e);
-    if (s.roi && !(rb.roi == *s.roi)) refuse("Region", "see readback", "the camera did not keep the region asked for");
+    if (settings.roi && !(rb.roi == *settings.roi))
+      refuse("Region", "see readback", "the camera did not keep the region asked for");
+  }
+
+  void apply_settings(ArvCamera* cam, CameraReadback& rb) const {
+    apply_pixel_format(cam);
+    GError* e = nullptr;
+    gint sw = 0, sh = 0;
+    arv_camera_get_sensor_size(cam, &sw, &sh, &e);
+    g_clear_error(&e);
+    rb.sensor_width_px = sw, rb.sensor_height_px = sh;
+    apply_region(cam, rb);
+    const AcquisitionSettings& s = settings;
+    apply_float_feature(cam, s.exposure_us, "ExposureTime", "ExposureTime or ExposureTimeAbs",
+                        arv_camera_is_exposure_time_available, arv_camera_get_exposure_time_bounds,
+                        arv_camera_set_exposure_time, arv_camera_get_exposure_time, rb.exposure_us);
+    apply_float_feature(cam, s.gain, "Gain", "Gain or GainRaw", arv_camera_is_gain_available,
+                        arv_camera_get_gain_bounds, arv_camera_set_gain, arv_camera_get_gain, rb.gain);
+    apply_float_feature(cam, s.frame_rate_hz, "AcquisitionFrameRate", "AcquisitionFrameRate",
+                        arv_camera_is_frame_rate_available, arv_camera_get_frame_rate_bounds,
+                        arv_camera_set_frame_rate, arv_camera_get_frame_rate, rb.frame_rate_hz);
+    apply_gige_stream(cam, rb);
+    read_back(cam, rb);
   }
 
   // Opens a session: camera, settings, hook, stream, pool, acquisition. Throws on failure.
