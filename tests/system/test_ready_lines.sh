@@ -7,13 +7,9 @@
 set -euo pipefail
 bin=$1
 work=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
+running=  # the process under test (one at a time)
+holder=   # the process holding the pseudo-terminal the bridge opens
+trap 'kill $running $holder 2>/dev/null || true; rm -rf "$work"' EXIT
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
@@ -23,8 +19,7 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 ready() {
   local name=$1 want=$2 pattern=$3
   shift 4
-  "$@" > "$work/$name.out" 2> "$work/$name.err" & local pid=$!
-  pids+=("$pid")
+  "$@" > "$work/$name.out" 2> "$work/$name.err" & running=$!
   local waited=0
   until [ -s "$work/$name.out" ] || [ "$waited" -ge 50 ]; do sleep 0.1; waited=$((waited + 1)); done
   local line
@@ -33,7 +28,8 @@ ready() {
   [ -n "$line" ] || fail "$name: no ready line within 5 s (stderr: $(cat "$work/$name.err"))"
   grep -Eq "$pattern" <<< "$line" || fail "$name: ready line does not match /$pattern/"
   local rc=0
-  wait "$pid" || rc=$?
+  wait "$running" || rc=$?
+  running=
   [ "$rc" -eq "$want" ] || fail "$name: exit status $rc, expected $want: $(cat "$work/$name.err")"
   [ "$(wc -l < "$work/$name.out")" -eq 1 ] || fail "$name: more than the ready line on stdout: $(cat "$work/$name.out")"
 }
@@ -55,7 +51,7 @@ ready rrr-vision 1 "^rrr-vision ready: lcm $url, in RRR_SIM_SCENE RRR_SIM_TICK, 
   -- "$bin/rrr-vision" --lockstep --idle-timeout-ms 1000
 # A CPU that does not exist: refused, and said so on the line as in the warning.
 python3 -c 'import os, pty, time; m, s = pty.openpty(); print(os.ttyname(s), flush=True); time.sleep(20)' > "$work/pty" &
-pids+=($!)
+holder=$!
 for _ in $(seq 50); do [ -s "$work/pty" ] && break; sleep 0.1; done
 ready rrr-serial-bridge 0 "^rrr-serial-bridge ready: lcm $url, in RRR_ENCODER RRR_POSE RRR_MOVE RRR_MODEL, out RRR_SERVO RRR_STATUS RRR_BRIDGE_STATUS, device $(cat "$work/pty") at 4000000 baud, clock real 1000 us, real-time: SCHED_OTHER, cpu 4096 refused \([^)]+\), no mlockall$" \
   -- "$bin/rrr-serial-bridge" --device "$(cat "$work/pty")" --duration 1 --cpu 4096
