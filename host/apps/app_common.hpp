@@ -142,7 +142,8 @@ inline std::string ready_line(const std::string& name, const CommonOptions& o, c
     out.push_back(channels::kSimAck);
   }
   const size_t slash = name.rfind('/');  // CLI11 names the app by argv[0]
-  std::string line = name.substr(slash == std::string::npos ? 0 : slash + 1) + " ready: lcm " + o.lcm_url + ", in " + join(in) + ", out " + join(out);
+  const std::string process = name.substr(slash == std::string::npos ? 0 : slash + 1);
+  std::string line = process + " ready: lcm " + o.lcm_url + ", in " + join(in) + ", out " + join(out);
   if (!r.what.empty()) line += ", " + r.what;
   line += o.lockstep ? std::string(", clock lockstep") : ", clock real " + std::to_string(o.period_us) + " us";
   line += ", real-time: " +

@@ -30,7 +30,8 @@ TEST(CliExperimentPlots, AModelFileGetsItsOwnFigureAndNoEmptyOnes) {
   char tmpl[] = "/tmp/rrr_cli_plots_XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   const std::string model = std::string(RRR_SOURCE_DIR) + "/common/models/modified-2.yaml";
-  const RunResult r = run_rrr({"experiment", "--model", model, "--point-ids", "4", "17", "--threads", "2", "--out", dir});
+  const RunResult r =
+      run_rrr({"experiment", "--model", model, "--point-ids", "4", "17", "--threads", "2", "--out", dir});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(pictures(dir), (std::set<std::string>{"fig_adjustments_modified-2.png"})) << r.err;
   EXPECT_GT(std::filesystem::file_size(dir + "/fig_adjustments_modified-2.png"), 10000u);
