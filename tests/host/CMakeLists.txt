@@ -10,6 +10,7 @@ if(TARGET rrr::system)
   target_sources(rrr_test_cli PRIVATE test_cli_move.cpp test_exit_codes.cpp)  # `rrr move` needs the system layer
   target_sources(rrr_test_cli PRIVATE test_cli_truth.cpp)  # rrr experiment's stage truth options
   target_sources(rrr_test_cli PRIVATE test_cli_correction_form.cpp)  # its simulation study switches
+  target_sources(rrr_test_cli PRIVATE test_cli_experiment_plots.cpp)  # its pictures, per model run
   target_include_directories(rrr_test_cli PRIVATE ${PROJECT_SOURCE_DIR}/host/cli)  # exit_codes.hpp
   target_link_libraries(rrr_test_cli PRIVATE rrr::lcmtypes)
 endif()
@@ -19,6 +20,21 @@ target_compile_definitions(rrr_test_cli PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
 add_dependencies(rrr_test_cli rrr)
 rrr_strict(rrr_test_cli)
 gtest_discover_tests(rrr_test_cli DISCOVERY_TIMEOUT 30)
+
+# The plotting scripts' shebang is the Python rrr runs them with; its twin, a scratch copy of a
+# script with another shebang, must fail.
+add_test(NAME cli_plot_scripts_use_rrrs_python
+         COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/plot_scripts_python.cmake)
+set(twin ${CMAKE_CURRENT_BINARY_DIR}/plot_scripts_python_twin)
+file(MAKE_DIRECTORY ${twin}/scripts ${twin}/host/cli)
+file(COPY ${PROJECT_SOURCE_DIR}/host/cli/cli_common.cpp DESTINATION ${twin}/host/cli)
+file(GLOB _plot_scripts ${PROJECT_SOURCE_DIR}/scripts/*.py)
+file(COPY ${_plot_scripts} DESTINATION ${twin}/scripts)
+file(WRITE ${twin}/scripts/plot_other.py "#!/usr/bin/env python3\n")
+add_test(NAME cli_plot_scripts_use_rrrs_python_twin
+         COMMAND ${CMAKE_COMMAND} -DSRC=${twin} -P ${CMAKE_CURRENT_SOURCE_DIR}/plot_scripts_python.cmake)
+set_tests_properties(cli_plot_scripts_use_rrrs_python_twin PROPERTIES
+                     PASS_REGULAR_EXPRESSION "-- plot_other\\.py: shebang '#!/usr/bin/env python3', expected")
 
 # The processes refuse bad model and calibration files at start-up (exit non-zero, the file and
 # the field named): rrr-controller, rrr-vision and the `rrr` commands that read these files.
