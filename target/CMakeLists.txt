@@ -13,6 +13,10 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 endif()
 include(${CMAKE_CURRENT_LIST_DIR}/../cmake/RrrWarnings.cmake)
 
+# ---- the messages: structs and codec field lists generated from lcmtypes/*.lcm --------------
+# (rrr::core_messages; generated in this build tree, so the Cortex-M4 sub-build makes its own)
+include(${CMAKE_CURRENT_LIST_DIR}/../lcmtypes/core_messages.cmake)
+
 # ---- the core -------------------------------------------------------------------------------
 add_library(rrr_core STATIC
   src/kinematics.cpp
@@ -26,6 +30,7 @@ add_library(rrr_core STATIC
 )
 add_library(rrr::core ALIAS rrr_core)
 target_include_directories(rrr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rrr_core PUBLIC rrr_core_messages)
 target_compile_features(rrr_core PUBLIC cxx_std_20)
 rrr_strict_core(rrr_core)
 
@@ -135,7 +140,7 @@ else()
       SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
       BINARY_DIR ${_mcu_dir}
       CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${CMAKE_CURRENT_LIST_DIR}/../cmake/arm-none-eabi-cortex-m4.cmake
-                 -DCMAKE_BUILD_TYPE=Release
+                 -DCMAKE_BUILD_TYPE=Release -DRRR_PYTHON3=${RRR_PYTHON3}
       BUILD_ALWAYS ON
       INSTALL_COMMAND ""
       BUILD_BYPRODUCTS ${_mcu_dir}/rrr_mcu_image.elf ${_mcu_dir}/librrr_core.a

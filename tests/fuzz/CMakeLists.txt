@@ -46,6 +46,9 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_include_directories(fz_controller PUBLIC ${RRR_ROOT}/target/include ${RRR_ROOT}/target/golden
                              ${RRR_ROOT}/host/runtime/include ${RRR_ROOT}/host/controller/include)
   target_include_directories(fz_controller SYSTEM PUBLIC ${RRR_LCM_GEN_INCLUDE} ${LCM_INCLUDE_DIR})
+  # The core's message structs and field lists, generated here from lcmtypes/ as every build does.
+  include(${RRR_ROOT}/lcmtypes/core_messages.cmake)
+  target_link_libraries(fz_controller PUBLIC rrr_core_messages)
   # The controller's shell checks requests against the double-precision reference kinematics.
   target_link_libraries(fz_controller PUBLIC ${LCM_LIBRARY} fz_common)
 

@@ -128,6 +128,7 @@ if(RRR_CORE_SANITIZER_TESTS)
     list(TRANSFORM _srcs PREPEND ${_dir}/)
     add_library(${lib}_sanitized STATIC ${_srcs})
     target_include_directories(${lib}_sanitized PUBLIC ${_dir}/include ${_dir}/golden)
+    target_link_libraries(${lib}_sanitized PUBLIC rrr_core_messages)  # generated from lcmtypes/
     target_compile_options(${lib}_sanitized PRIVATE ${_san})
     rrr_strict_core(${lib}_sanitized)
   endforeach()
