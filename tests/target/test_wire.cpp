@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <rrr_msgs/control_model_t.hpp>
@@ -114,6 +115,42 @@ class Values {
 #define BYTES_S(n) bytes += sizeof(l.n);
 #define BYTES_A(n) bytes += sizeof(l.n);
 
+// The generated struct's field n against lcm-gen's field n: element type and length ("" if the
+// same), and the generated codec list's entry named n: there once, and the member n itself.
+template <class T>
+std::string type_name() {
+  const char* kind = std::is_floating_point_v<T> ? "float" : std::is_signed_v<T> ? "int" : "uint";
+  return kind + std::to_string(8 * sizeof(T));
+}
+template <class C, class L>
+std::string field_mismatch(const char* name) {
+  using SC = wire::detail::Shape<C>;
+  using EL = std::remove_all_extents_t<L>;
+  const std::size_t count = std::rank_v<L> == 0 ? 1 : std::extent_v<L>;
+  if (!std::is_same_v<typename SC::Elem, EL>)
+    return std::string(name) + ": " + type_name<typename SC::Elem>() + " vs lcm-gen " +
+           type_name<EL>() + "; ";
+  if (SC::kArray != (std::rank_v<L> == 1) || SC::kCount != count)
+    return std::string(name) + ": " + std::to_string(SC::kCount) + " elements vs lcm-gen " +
+           std::to_string(count) + "; ";
+  return "";
+}
+using CodecList = std::vector<std::pair<std::string, const void*>>;
+std::string listed_as(const CodecList& codec, const char* name, const void* member) {
+  int found = 0;
+  for (const auto& [n, p] : codec) {
+    if (n != name) continue;
+    ++found;
+    if (p != member) return std::string(name) + ": the codec's entry is another member; ";
+  }
+  return found == 1 ? "" : std::string(name) + ": " + std::to_string(found) + " codec entries; ";
+}
+#define SHAPE_S(n)                                                   \
+  why += field_mismatch<decltype(c.n), decltype(l.n)>(#n);           \
+  why += listed_as(codec, #n, static_cast<const void*>(&c.n));       \
+  ++fields;
+#define SHAPE_A(n) SHAPE_S(n)
+
 template <class Core>
 struct Ops;
 
@@ -143,6 +180,23 @@ struct Ops;
       std::size_t bytes = 0;                                                       \
       FIELDS(BYTES_S, BYTES_A)                                                     \
       return bytes;                                                                \
+    }                                                                              \
+    /* "" if the generated struct and codec list agree with lcm-gen on every field */ \
+    static std::string schema_mismatch() {                                         \
+      const msg::CORE c{};                                                         \
+      const Lcm l{};                                                               \
+      CodecList codec;                                                             \
+      auto collect = [&codec](const char* n, const auto& field) {                  \
+        codec.emplace_back(n, static_cast<const void*>(&field));                   \
+      };                                                                           \
+      wire::detail::Fields<msg::CORE>::apply(c, collect);                          \
+      std::string why;                                                             \
+      std::size_t fields = 0;                                                      \
+      FIELDS(SHAPE_S, SHAPE_A)                                                     \
+      if (codec.size() != fields)                                                  \
+        why += std::to_string(codec.size()) + " codec entries for " +              \
+               std::to_string(fields) + " fields";                                 \
+      return why;                                                                  \
     }                                                                              \
   };
 
@@ -214,6 +268,14 @@ TYPED_TEST(LcmCodec, SizeAndFingerprintAreLcmGens) {
   EXPECT_EQ(wire::kFingerprint<X>, static_cast<uint64_t>(L::getHash()))
       << std::hex << wire::kFingerprint<X> << " vs lcm-gen " << static_cast<uint64_t>(L::getHash());
   EXPECT_LE(wire::kEncodedSize<X>, wire::kMaxPayload);
+}
+
+// The structs and the codec's field lists are generated from the .lcm files
+// (lcmtypes/gen_core_messages.py), lcm-gen's types from the same files: every field has
+// lcm-gen's element type and length, and the codec lists each field once, as that member. (The
+// fingerprint above fails on any such difference too; this names the field.)
+TYPED_TEST(LcmCodec, GeneratedStructHasLcmGensFields) {
+  EXPECT_EQ(Ops<TypeParam>::schema_mismatch(), "");
 }
 
 TYPED_TEST(LcmCodec, RandomMessagesEncodeAsLcmGenAndDecodeItsBytes) {
