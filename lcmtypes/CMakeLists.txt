@@ -55,3 +55,28 @@ if(Java_FOUND AND LCM_JAR)
 else()
   message(WARNING "No JDK or lcm.jar: the Java message jar (for lcm-spy) is not built")
 endif()
+
+# The core's message structs and field lists (core_messages.cmake, included by target/) come
+# from gen_core_messages.py; a .lcm it cannot turn into a fixed-size integer struct stops the
+# build with "file:line: error: why". These rows check that message on malformed files, and the
+# twin that the check fails on a good file.
+find_program(RRR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+set(_refused ${CMAKE_CURRENT_SOURCE_DIR}/malformed)
+foreach(case
+    "unknown_type_t|8: error: unknown type 'int33_t'"
+    "missing_semicolon_t|7: error: expected ';' after field 'x_nm', found 'int32_t'"
+    "double_field_t|7: error: type 'double' cannot be held"
+    "variable_array_t|8: error: field 'theta_counts': size 'n' is not a decimal number")
+  string(REPLACE "|" ";" case "${case}")
+  list(GET case 0 type)
+  list(GET case 1 why)
+  add_test(NAME lcm_core_messages_refuses_${type}
+    COMMAND ${CMAKE_COMMAND} -DPYTHON=${RRR_PYTHON3} -DGEN=${CMAKE_CURRENT_SOURCE_DIR}/gen_core_messages.py
+            -DLCM=${_refused}/${type}.lcm -DOUT=${CMAKE_CURRENT_BINARY_DIR}/refused/${type}
+            "-DEXPECT=${_refused}/${type}.lcm:${why}" -P ${_refused}/check_refused.cmake)
+endforeach()
+add_test(NAME lcm_core_messages_refusal_check_detects_acceptance
+  COMMAND ${CMAKE_COMMAND} -DPYTHON=${RRR_PYTHON3} -DGEN=${CMAKE_CURRENT_SOURCE_DIR}/gen_core_messages.py
+          -DLCM=${CMAKE_CURRENT_SOURCE_DIR}/sim_ack_t.lcm -DOUT=${CMAKE_CURRENT_BINARY_DIR}/refused/sim_ack_t
+          "-DEXPECT=${CMAKE_CURRENT_SOURCE_DIR}/sim_ack_t.lcm:" -P ${_refused}/check_refused.cmake)
+set_tests_properties(lcm_core_messages_refusal_check_detects_acceptance PROPERTIES WILL_FAIL TRUE)
