@@ -37,6 +37,7 @@ CORE_INTEGER_LIST = ", ".join(CORE_INTEGERS)
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 DECIMAL = re.compile(r"(0|[1-9][0-9]*)\Z")
 INTEGER = re.compile(r"-?(0|[1-9][0-9]*|0[xX][0-9a-fA-F]+)\Z")
+WORD = re.compile(r"[A-Za-z0-9_.-]+|.")  # a name, a number or one punctuation character
 
 
 class SchemaError(Exception):
@@ -79,6 +80,9 @@ class Source:
                 end = text.find("\n", i)
                 end = len(text) if end < 0 else end
                 body = text[i + 2:end].strip()
+                if body.endswith("\\"):
+                    raise SchemaError(self.path, line, "a comment ends in '\\', which would carry "
+                                      "the generated C++ comment over into the next line")
                 target = self.trailing_comments if line_has_code else self.own_line_comments
                 target[line] = body
                 i = end
@@ -94,7 +98,7 @@ class Source:
                 line += body.count("\n")
                 i = end + 2
             else:
-                m = re.compile(r"[A-Za-z0-9_.xX-]+|.").match(text, i)
+                m = WORD.match(text, i)
                 self.tokens.append(Token(m.group(0), line))
                 line_has_code = True
                 i = m.end()
@@ -380,6 +384,11 @@ def fields_header(structs):
 
 
 def write(path, text):
+    """Replaces the file only if its text changes, so that what includes it is not rebuilt."""
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as f:
+            if f.read() == text:
+                return
     os.makedirs(os.path.dirname(path), exist_ok=True)
     tmp = path + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:
