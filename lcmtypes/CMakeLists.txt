@@ -62,6 +62,12 @@ endif()
 # twin that the check fails on a good file.
 find_program(RRR_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 set(_refused ${CMAKE_CURRENT_SOURCE_DIR}/malformed)
+function(rrr_lcm_refusal_test name lcm expect)
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND} -DPYTHON=${RRR_PYTHON3} -DGEN=${CMAKE_CURRENT_SOURCE_DIR}/gen_core_messages.py
+            -DLCM=${lcm} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/refused/${name} "-DEXPECT=${lcm}:${expect}"
+            -P ${_refused}/check_refused.cmake)
+endfunction()
 foreach(case
     "unknown_type_t|8: error: unknown type 'int33_t'"
     "missing_semicolon_t|7: error: expected ';' after field 'x_nm', found 'int32_t'"
@@ -70,13 +76,8 @@ foreach(case
   string(REPLACE "|" ";" case "${case}")
   list(GET case 0 type)
   list(GET case 1 why)
-  add_test(NAME lcm_core_messages_refuses_${type}
-    COMMAND ${CMAKE_COMMAND} -DPYTHON=${RRR_PYTHON3} -DGEN=${CMAKE_CURRENT_SOURCE_DIR}/gen_core_messages.py
-            -DLCM=${_refused}/${type}.lcm -DOUT=${CMAKE_CURRENT_BINARY_DIR}/refused/${type}
-            "-DEXPECT=${_refused}/${type}.lcm:${why}" -P ${_refused}/check_refused.cmake)
+  rrr_lcm_refusal_test(lcm_core_messages_refuses_${type} ${_refused}/${type}.lcm "${why}")
 endforeach()
-add_test(NAME lcm_core_messages_refusal_check_detects_acceptance
-  COMMAND ${CMAKE_COMMAND} -DPYTHON=${RRR_PYTHON3} -DGEN=${CMAKE_CURRENT_SOURCE_DIR}/gen_core_messages.py
-          -DLCM=${CMAKE_CURRENT_SOURCE_DIR}/sim_ack_t.lcm -DOUT=${CMAKE_CURRENT_BINARY_DIR}/refused/sim_ack_t
-          "-DEXPECT=${CMAKE_CURRENT_SOURCE_DIR}/sim_ack_t.lcm:" -P ${_refused}/check_refused.cmake)
+rrr_lcm_refusal_test(lcm_core_messages_refusal_check_detects_acceptance
+                     ${CMAKE_CURRENT_SOURCE_DIR}/sim_ack_t.lcm "")
 set_tests_properties(lcm_core_messages_refusal_check_detects_acceptance PROPERTIES WILL_FAIL TRUE)
