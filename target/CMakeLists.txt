@@ -130,10 +130,28 @@ else()
   target_link_libraries(rrr-boot-record PRIVATE rrr_shell)
   rrr_strict(rrr-boot-record)
 
-  # ---- the same directory cross-compiled, as a sub-build, when the toolchain is installed ----
-  option(RRR_BUILD_MCU_IMAGE "Cross-compile the Cortex-M4 image when arm-none-eabi-gcc exists" ON)
-  find_program(RRR_ARM_GCC_FOUND arm-none-eabi-gcc)
-  if(RRR_BUILD_MCU_IMAGE AND RRR_ARM_GCC_FOUND)
+  # ---- the same directory cross-compiled for the STM32F405, as a sub-build ------------------
+  # The images and their tests (symbols, footprint, golden comparison, QEMU, the firmware in the
+  # loop) need the ARM toolchain and QEMU. Without them the configuration stops, unless the user
+  # turns the images off, which leaves those tests out and says so.
+  option(RRR_BUILD_MCU_IMAGE "Cross-compile the STM32F405 images and run them under QEMU in the tests" ON)
+  if(RRR_BUILD_MCU_IMAGE)
+    find_program(RRR_ARM_GCC arm-none-eabi-gcc)
+    find_program(RRR_ARM_NM arm-none-eabi-nm)
+    find_program(RRR_ARM_SIZE arm-none-eabi-size)
+    find_program(RRR_QEMU_ARM qemu-system-arm)
+    foreach(_tool RRR_ARM_GCC RRR_ARM_NM RRR_ARM_SIZE RRR_QEMU_ARM)
+      if(NOT ${_tool})
+        message(FATAL_ERROR "${_tool} not found: the controller image needs gcc-arm-none-eabi and "
+                            "qemu-system-arm (bash scripts/install-deps.sh installs them); "
+                            "-DRRR_BUILD_MCU_IMAGE=OFF builds without the image and its tests")
+      endif()
+    endforeach()
+  else()
+    message(WARNING "RRR_BUILD_MCU_IMAGE=OFF: no controller image, and none of its tests (symbols, "
+                    "footprint, golden comparison, QEMU, the firmware in the loop)")
+  endif()
+  if(RRR_BUILD_MCU_IMAGE)
     include(ExternalProject)
     set(_mcu_dir ${CMAKE_CURRENT_BINARY_DIR}/mcu)
     ExternalProject_Add(rrr_mcu
