@@ -56,6 +56,7 @@ add_library(rrr_golden STATIC
   golden/builtin_models.cpp
   golden/scripted_plant.cpp
   golden/golden.cpp
+  golden/service_bench.cpp
   golden/service_scenarios.cpp
 )
 add_library(rrr::golden ALIAS rrr_golden)

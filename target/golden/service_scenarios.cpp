@@ -1,5 +1,6 @@
 // Golden scenarios of the controller service: the gate (intake), step() and the wire encoding,
-// fed a scripted message stream tick by tick, as a shell would. Each line is one status the
+// fed a scripted message stream tick by tick, as a shell would, with the drive and camera of
+// service_bench.hpp. Each line is one status the
 // service sent (its key fields and an FNV-1a hash of its encoded bytes), plus one summary line
 // per scenario with the hash of every encoded setpoint. The x86 build and the firmware's core
 // run this same code; ctest compares the two outputs byte for byte.
@@ -8,10 +9,10 @@
 #include <new>
 
 #include "builtin_models.hpp"
-#include "rrr/core/kinematics.hpp"
 #include "rrr/core/service.hpp"
 #include "rrr/core/units.hpp"
 #include "rrr/wire/lcm_codec.hpp"
+#include "service_bench.hpp"
 
 namespace rrr::golden {
 namespace {
@@ -20,24 +21,12 @@ namespace core = rrr::core;
 namespace msg = rrr::core::msg;
 using S = msg::ControllerStatus;
 
-// An ideal drive and a camera that sees the pose the controller commands plus a constant
-// model error: what a flawed control model looks like to the correction loop.
-struct Script {
-  int64_t bias_x_nm = 0, bias_y_nm = 0;
-  int32_t bias_phi_nrad = 0;
-  int64_t camera_period_us = 33333;
-  int64_t capture_delay_us = 4000;   // capture to arrival (exposure, transfer, measurement)
-  int64_t encoder_gap_from_us = -1;  // no feedback from then ... (drives lost)
-  int64_t encoder_gap_to_us = -1;
-};
-
+// The service against the ideal drive and the camera of service_bench.hpp, with a window in
+// which the drives fall silent.
 struct Run {
-  core::ServiceState st{};
-  core::ServiceConfig cfg{};
+  ServiceBench bench{};
+  int64_t gap_from_us = -1, gap_to_us = -1;  // no feedback from then ... (drives lost)
   Fnv64 servo_hash{};
-  int64_t enc_seq = 0, pose_seq = 0;
-  int64_t next_frame_us = 0;
-  core::Joints joints{};
   int statuses = 0;
   msg::ControllerStatus last{};
 };
@@ -65,54 +54,23 @@ void print_status(const Sink& sink, const char* name, int64_t t_us, const msg::C
 
 // One tick: the drive's reading (unless in the gap), a camera frame when one is due, and the
 // extra messages given; then the service; status lines only when the state changes.
-__attribute__((noinline)) void tick(Run& r, const Script& sc, int64_t t_us, const Sink& sink, const char* name,
+__attribute__((noinline)) void tick(Run& r, int64_t t_us, const Sink& sink, const char* name,
                                     const msg::MoveRequest* move, const msg::PoseMeasurement* extra_pose,
                                     const msg::ControlModel* model, const msg::EncoderFeedback* extra_enc) noexcept {
+  r.bench.drives_on = !(t_us >= r.gap_from_us && t_us < r.gap_to_us);
+  core::TickMessages extra;
+  extra.encoders = extra_enc;
+  extra.n_encoders = extra_enc != nullptr ? 1 : 0;
+  extra.poses = extra_pose;
+  extra.n_poses = extra_pose != nullptr ? 1 : 0;
+  extra.moves = move;
+  extra.n_moves = move != nullptr ? 1 : 0;
+  extra.models = model;
+  extra.n_models = model != nullptr ? 1 : 0;
   msg::EncoderFeedback enc[2];
-  size_t n_enc = 0;
-  const bool in_gap = t_us >= sc.encoder_gap_from_us && t_us < sc.encoder_gap_to_us;
-  if (!in_gap) {
-    msg::EncoderFeedback& e = enc[n_enc++];
-    e.utime = t_us - 1000;
-    e.seq = ++r.enc_seq;
-    e.boot_id = 7;
-    for (size_t i = 0; i < 3; ++i) e.theta_counts[i] = core::units::counts_from_bam(r.joints[i]);
-  }
-  if (extra_enc != nullptr) enc[n_enc++] = *extra_enc;
   msg::PoseMeasurement poses[2];
-  size_t n_poses = 0;
-  if (t_us >= r.next_frame_us) {
-    r.next_frame_us = t_us + sc.camera_period_us;
-    msg::PoseMeasurement& p = poses[n_poses++];
-    const core::PoseFx c = r.st.out.commanded;
-    p.utime = t_us - sc.capture_delay_us;
-    p.seq = ++r.pose_seq;
-    p.x_nm = core::sat_i32(c.x_nm + sc.bias_x_nm);
-    p.y_nm = core::sat_i32(c.y_nm + sc.bias_y_nm);
-    p.phi_nrad = core::units::nrad_from_bam_sat(c.phi_bam) + sc.bias_phi_nrad;
-    p.sigma_x_nm = p.sigma_y_nm = 300;
-    p.markers = 3;
-    p.status = msg::PoseMeasurement::STATUS_OK;
-    p.processing_us = 1000;
-  }
-  if (extra_pose != nullptr) poses[n_poses++] = *extra_pose;
-  core::TickMessages in;
-  in.encoders = enc;
-  in.n_encoders = n_enc;
-  in.poses = poses;
-  in.n_poses = n_poses;
-  in.moves = move;
-  in.n_moves = move != nullptr ? 1 : 0;
-  in.models = model;
-  in.n_models = model != nullptr ? 1 : 0;
-  const core::ServiceOutputs o = core::service_tick(r.st, r.cfg, t_us, in);
-  if (o.has_servo) {
-    r.servo_hash.add(bytes_hash(o.servo));
-    // The ideal drive follows an enabled setpoint exactly; a disabled one holds.
-    if (o.servo.enabled != 0) {
-      for (size_t i = 0; i < 3; ++i) r.joints[i] = core::units::bam_from_counts_wrapping(o.servo.theta_counts[i]);
-    }
-  }
+  const core::ServiceOutputs o = bench_tick(r.bench, t_us, extra, enc, poses);
+  if (o.has_servo) r.servo_hash.add(bytes_hash(o.servo));
   if (o.has_status) {
     const bool changed = o.status.state != r.last.state || o.status.stop_reason != r.last.stop_reason ||
                          o.status.adjustments != r.last.adjustments ||
@@ -142,20 +100,29 @@ msg::MoveRequest move_to(int32_t request_id, int32_t x_nm, int32_t y_nm, int32_t
   return m;
 }
 
-void start(Run& r) noexcept {
+// The camera sees the model error `bias`; its frames arrive 4 ms after capture, 1 ms of it
+// measurement, with a sigma of 300 nm; the drives' readings carry boot id 7.
+void start(Run& r, int64_t bias_x_nm, int64_t bias_y_nm, int32_t bias_phi_nrad) noexcept {
   // Field by field: a whole Run{} temporary would be this function's stack frame.
+  ServiceBench& b = r.bench;
+  b.bias_x_nm = bias_x_nm;
+  b.bias_y_nm = bias_y_nm;
+  b.bias_phi_nrad = bias_phi_nrad;
+  b.camera_period_us = 33333;
+  b.capture_delay_us = 4000;
+  b.sigma_nm = 300;
+  b.processing_us = 1000;
+  b.encoder_boot_id = 7;
+  b.camera_on = true;
+  r.gap_from_us = r.gap_to_us = -1;
   r.servo_hash = Fnv64{};
-  r.enc_seq = r.pose_seq = r.next_frame_us = 0;
   r.statuses = 0;
   r.last = msg::ControllerStatus{};
   // Constructed in place (a prvalue is never a temporary here): no copy in this frame.
-  r.cfg.~ServiceConfig();
-  new (&r.cfg) core::ServiceConfig(core::default_service_config(kBuiltinModels[0].model));
-  r.cfg.boot_id = 3;
-  core::service_init(r.st, r.cfg);
-  core::PreparedModel pm;
-  core::prepare_model(r.cfg.initial_model, pm);
-  r.joints = core::inverse_kinematics(pm, core::PoseFx{}).theta;
+  b.cfg.~ServiceConfig();
+  new (&b.cfg) core::ServiceConfig(core::default_service_config(kBuiltinModels[0].model));
+  b.cfg.boot_id = 3;
+  bench_start(b);
 }
 
 int finish(const Sink& sink, const char* name, const Run& r, int64_t t_end_us) noexcept {
@@ -169,18 +136,13 @@ int finish(const Sink& sink, const char* name, const Run& r, int64_t t_end_us) n
 // 60 um / -40 um / 20 urad model error.
 __attribute__((noinline)) int scenario_bounds_and_move(const Sink& sink) noexcept {
   static Run r;   // static: the service state is too large for one stack frame (<= 1 KiB)
-  start(r);
-  Script sc;
-  sc.bias_x_nm = 60000;
-  sc.bias_y_nm = -40000;
-  sc.bias_phi_nrad = 20000;
+  start(r, 60000, -40000, 20000);
   const char* name = "svc_move";
   // Before the first encoder reading: refused, counted, no setpoint.
-  Script none = sc;
-  none.encoder_gap_from_us = 0;
-  none.encoder_gap_to_us = 2000;
+  r.gap_from_us = 0;
+  r.gap_to_us = 2000;
   const msg::MoveRequest early = move_to(1, 30000000, 60000000, 0);
-  tick(r, none, 1000, sink, name, &early, nullptr, nullptr, nullptr);
+  tick(r, 1000, sink, name, &early, nullptr, nullptr, nullptr);
   msg::MoveRequest bad[8];
   bad[0] = move_to(2, 0, 0, 0);
   bad[0].command = 9;                               // unknown command
@@ -197,13 +159,13 @@ __attribute__((noinline)) int scenario_bounds_and_move(const Sink& sink) noexcep
   bad[7] = move_to(9, INT32_MAX, INT32_MIN, INT32_MIN);
   int64_t t = 2000;
   for (const msg::MoveRequest& m : bad) {
-    tick(r, sc, t, sink, name, &m, nullptr, nullptr, nullptr);
+    tick(r, t, sink, name, &m, nullptr, nullptr, nullptr);
     t += 1000;
   }
   const msg::MoveRequest go = move_to(10, 30000000, 60000000, 0);
-  tick(r, sc, t, sink, name, &go, nullptr, nullptr, nullptr);
+  tick(r, t, sink, name, &go, nullptr, nullptr, nullptr);
   for (t += 1000; t < 20000000; t += 1000) {
-    tick(r, sc, t, sink, name, nullptr, nullptr, nullptr, nullptr);
+    tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
     if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
   }
   return finish(sink, name, r, t);
@@ -214,20 +176,17 @@ __attribute__((noinline)) int scenario_bounds_and_move(const Sink& sink) noexcep
 // after the move; a second request pre-empting the first; and a feedback gap that stops motion.
 __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   static Run r;
-  start(r);
-  Script sc;
-  sc.bias_x_nm = -25000;
-  sc.bias_y_nm = 35000;
+  start(r, -25000, 35000, 0);
   const char* name = "svc_gate";
   int64_t t = 1000;
-  tick(r, sc, t, sink, name, nullptr, nullptr, nullptr, nullptr);
+  tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
   t += 1000;
   const msg::MoveRequest first = move_to(21, -30000000, 30000000, 10000000);
-  tick(r, sc, t, sink, name, &first, nullptr, nullptr, nullptr);
+  tick(r, t, sink, name, &first, nullptr, nullptr, nullptr);
   // Pre-empted 200 ms into its first movement by a second target.
-  for (t += 1000; t < 200000; t += 1000) tick(r, sc, t, sink, name, nullptr, nullptr, nullptr, nullptr);
+  for (t += 1000; t < 200000; t += 1000) tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
   const msg::MoveRequest second = move_to(22, 60000000, -60000000, -20000000);
-  tick(r, sc, t, sink, name, &second, nullptr, nullptr, nullptr);
+  tick(r, t, sink, name, &second, nullptr, nullptr, nullptr);
   // A model while busy: refused (busy). (Messages static: this frame stays under 1 KiB.)
   static msg::ControlModel model;
   model = msg::ControlModel{};
@@ -244,20 +203,20 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
     model.elbow[i] = c.elbow;
   }
   t += 1000;
-  tick(r, sc, t, sink, name, nullptr, nullptr, &model, nullptr);
+  tick(r, t, sink, name, nullptr, nullptr, &model, nullptr);
   static msg::ControlModel far;
   far = model;
   far.model_id = 6;
   far.alpha_nrad[1] = 20000000000;               // 20 rad: out of range
   t += 1000;
-  tick(r, sc, t, sink, name, nullptr, nullptr, &far, nullptr);
+  tick(r, t, sink, name, nullptr, nullptr, &far, nullptr);
   // A repeated encoder reading (same seq, same boot).
   msg::EncoderFeedback again;
   again.utime = t;
-  again.seq = r.enc_seq;
+  again.seq = r.bench.enc_seq;
   again.boot_id = 7;
   t += 1000;
-  tick(r, sc, t, sink, name, nullptr, nullptr, nullptr, &again);
+  tick(r, t, sink, name, nullptr, nullptr, nullptr, &again);
   // Bad measurements, one per tick, during the move.
   msg::PoseMeasurement p;
   p.sigma_x_nm = p.sigma_y_nm = 300;
@@ -266,7 +225,7 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   static msg::PoseMeasurement bad[6];
   for (msg::PoseMeasurement& b : bad) b = p;
   bad[0].utime = t - 150000;                      // stale
-  bad[1].utime = r.st.last_capture_us;            // not newer
+  bad[1].utime = r.bench.st.last_capture_us;            // not newer
   bad[2].utime = t + 50000;                       // from the future
   bad[3].utime = t - 1000;
   bad[3].x_nm = 600000000;                        // 0.6 m: absurd
@@ -277,26 +236,25 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   bad[5].markers = 2;                             // STATUS_OK from two markers: absurd
   for (const msg::PoseMeasurement& b : bad) {
     t += 1000;
-    tick(r, sc, t, sink, name, nullptr, &b, nullptr, nullptr);
+    tick(r, t, sink, name, nullptr, &b, nullptr, nullptr);
   }
   for (t += 1000; t < 20000000; t += 1000) {
-    tick(r, sc, t, sink, name, nullptr, nullptr, nullptr, nullptr);
+    tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
     if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
   }
   // Between moves the model is taken.
   model.model_id = 8;
   t += 1000;
-  tick(r, sc, t, sink, name, nullptr, nullptr, &model, nullptr);
+  tick(r, t, sink, name, nullptr, nullptr, &model, nullptr);
   // A move, then the drives fall silent for 80 ms: motion stops, reason feedback lost.
-  Script gap = sc;
-  gap.encoder_gap_from_us = t + 300000;
-  gap.encoder_gap_to_us = t + 380000;
+  r.gap_from_us = t + 300000;
+  r.gap_to_us = t + 380000;
   const msg::MoveRequest third = move_to(23, 0, 0, 0);
   t += 1000;
-  tick(r, gap, t, sink, name, &third, nullptr, nullptr, nullptr);
+  tick(r, t, sink, name, &third, nullptr, nullptr, nullptr);
   const int64_t t_stop = t + 1000000;
   for (t += 1000; t < t_stop; t += 1000) {
-    tick(r, gap, t, sink, name, nullptr, nullptr, nullptr, nullptr);
+    tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
     if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
   }
   return finish(sink, name, r, t);

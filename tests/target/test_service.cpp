@@ -14,6 +14,7 @@
 #include "rrr/core/service.hpp"
 #include "rrr/core/units.hpp"
 #include "rrr/kinematics.hpp"
+#include "service_bench.hpp"
 
 namespace {
 
@@ -21,23 +22,24 @@ namespace core = rrr::core;
 namespace msg = rrr::core::msg;
 using S = msg::ControllerStatus;
 
-// An ideal drive and a camera that sees the commanded pose plus a model error.
+// The service against the ideal drive and the camera of target/golden/service_bench.hpp (the
+// golden scenarios' own), ticked every servo period, with the messages a test queues and the
+// counts of what came out.
 class Bench {
  public:
   // The shell ticks every `servo_period_us` (the service's configured period).
   explicit Bench(const std::string& model = "theoretical", uint32_t servo_period_us = core::kDefaultServoPeriodUs) {
-    cfg_ = core::default_service_config(core::host::to_fixed(rrr::load_model(model)));
-    cfg_.boot_id = 42;
-    cfg_.servo_period_us = servo_period_us;
-    core::service_init(st_, cfg_);
-    core::PreparedModel pm;
-    core::prepare_model(cfg_.initial_model, pm);
-    joints_ = core::inverse_kinematics(pm, core::PoseFx{}).theta;
+    b_.cfg = core::default_service_config(core::host::to_fixed(rrr::load_model(model)));
+    b_.cfg.boot_id = 42;
+    b_.cfg.servo_period_us = servo_period_us;
+    b_.bias_x_nm = 30000;
+    b_.bias_y_nm = -20000;
+    rrr::golden::bench_start(b_);
   }
 
-  int32_t bias_x_nm = 30000, bias_y_nm = -20000;
-  bool drives_on = true;
-  bool camera_on = true;
+  int64_t bias_x_nm() const { return b_.bias_x_nm; }
+  int64_t bias_y_nm() const { return b_.bias_y_nm; }
+  void drives_on(bool on) { b_.drives_on = on; }
   std::vector<msg::MoveRequest> moves;
   std::vector<msg::ControlModel> models;
   std::vector<msg::PoseMeasurement> extra_poses;
@@ -45,43 +47,21 @@ class Bench {
   uint32_t undecodable = 0, overflowed = 0;
 
   core::ServiceOutputs tick() {
-    t_ += cfg_.servo_period_us;
-    std::vector<msg::EncoderFeedback> enc;
-    if (drives_on) {
-      msg::EncoderFeedback e;
-      e.utime = t_ - 1000;
-      e.seq = ++enc_seq_;
-      e.boot_id = 1;
-      for (size_t i = 0; i < 3; ++i) e.theta_counts[i] = core::units::counts_from_bam(joints_[i]);
-      enc.push_back(e);
-    }
-    enc.insert(enc.end(), extra_encoders.begin(), extra_encoders.end());
-    std::vector<msg::PoseMeasurement> poses;
-    if (camera_on && t_ >= next_frame_) {
-      next_frame_ = t_ + 33333;
-      msg::PoseMeasurement p;
-      p.utime = t_ - 3000;
-      p.seq = ++pose_seq_;
-      p.x_nm = st_.out.commanded.x_nm + bias_x_nm;
-      p.y_nm = st_.out.commanded.y_nm + bias_y_nm;
-      p.phi_nrad = core::units::nrad_from_bam_sat(st_.out.commanded.phi_bam);
-      p.markers = 3;
-      p.status = msg::PoseMeasurement::STATUS_OK;
-      poses.push_back(p);
-    }
-    poses.insert(poses.end(), extra_poses.begin(), extra_poses.end());
-    core::TickMessages in;
-    in.encoders = enc.data();
-    in.n_encoders = enc.size();
-    in.poses = poses.data();
-    in.n_poses = poses.size();
-    in.moves = moves.data();
-    in.n_moves = moves.size();
-    in.models = models.data();
-    in.n_models = models.size();
-    in.undecodable = undecodable;
-    in.overflowed = overflowed;
-    const core::ServiceOutputs o = core::service_tick(st_, cfg_, t_, in);
+    t_ += b_.cfg.servo_period_us;
+    core::TickMessages extra;
+    extra.encoders = extra_encoders.data();
+    extra.n_encoders = extra_encoders.size();
+    extra.poses = extra_poses.data();
+    extra.n_poses = extra_poses.size();
+    extra.moves = moves.data();
+    extra.n_moves = moves.size();
+    extra.models = models.data();
+    extra.n_models = models.size();
+    extra.undecodable = undecodable;
+    extra.overflowed = overflowed;
+    std::vector<msg::EncoderFeedback> enc(1 + extra_encoders.size());
+    std::vector<msg::PoseMeasurement> poses(1 + extra_poses.size());
+    const core::ServiceOutputs o = rrr::golden::bench_tick(b_, t_, extra, enc.data(), poses.data());
     moves.clear();
     models.clear();
     extra_poses.clear();
@@ -89,16 +69,6 @@ class Bench {
     undecodable = overflowed = 0;
     if (o.has_servo) {
       ++servos;
-      if (o.servo.enabled != 0) {
-        // The step the drive is given: from where it stands (the ideal drive is at its last
-        // enabled setpoint, and holds where it is while disabled) to the new setpoint.
-        for (size_t i = 0; i < 3; ++i) {
-          const core::Bam32 sp = core::units::bam_from_counts_wrapping(o.servo.theta_counts[i]);
-          const int64_t step = std::llabs(static_cast<int64_t>(static_cast<int32_t>(sp.raw() - joints_[i].raw())));
-          max_step_bam = std::max(max_step_bam, step);
-          joints_[i] = sp;
-        }
-      }
       last_servo = o.servo;
     }
     if (o.has_status) {
@@ -111,7 +81,7 @@ class Bench {
   int run_until_done(int max_ticks = 20000) {
     for (int k = 0; k < max_ticks; ++k) {
       tick();
-      if (st_.out.phase == core::Phase::converged || st_.out.phase == core::Phase::failed) return k;
+      if (b_.st.out.phase == core::Phase::converged || b_.st.out.phase == core::Phase::failed) return k;
     }
     return max_ticks;
   }
@@ -124,28 +94,27 @@ class Bench {
     for (int k = 0; k < n; ++k) {
       msg::EncoderFeedback e;
       e.utime = from_us + 1000 * k;
-      e.seq = ++enc_seq_;
-      e.boot_id = 1;
+      e.seq = ++b_.enc_seq;
+      e.boot_id = b_.encoder_boot_id;
       for (size_t i = 0; i < 3; ++i) {
-        e.theta_counts[i] = core::units::counts_from_bam(joints_[i] - core::Bam32::from_signed(lag_bam));
+        e.theta_counts[i] = core::units::counts_from_bam(b_.joints[i] - core::Bam32::from_signed(lag_bam));
       }
       extra_encoders.push_back(e);
     }
   }
-  const core::ServiceState& state() const { return st_; }
-  const core::ServiceConfig& config() const { return cfg_; }
+  const core::ServiceState& state() const { return b_.st; }
+  const core::ServiceConfig& config() const { return b_.cfg; }
   int64_t now() const { return t_; }
+  // The largest setpoint step a drive was given.
+  int64_t max_step_bam() const { return b_.max_step_bam; }
 
   msg::ControllerStatus status{};
   msg::ServoSetpoint last_servo{};
   int servos = 0, statuses = 0;
-  int64_t max_step_bam = 0;   // the largest setpoint step a drive was given
 
  private:
-  core::ServiceConfig cfg_;
-  core::ServiceState st_;
-  core::Joints joints_{};
-  int64_t t_ = 0, enc_seq_ = 0, pose_seq_ = 0, next_frame_ = 0;
+  rrr::golden::ServiceBench b_;
+  int64_t t_ = 0;
 };
 
 msg::MoveRequest move(int32_t id, double x_mm, double y_mm, int8_t controller = msg::MoveRequest::CONTROLLER_FUZZY_PI) {
@@ -177,7 +146,7 @@ msg::ControlModel model_message(const std::string& name, int32_t id) {
 
 TEST(Service, WithoutFeedbackNoSetpointHoldAndRequestsRefused) {
   Bench b;
-  b.drives_on = false;
+  b.drives_on(false);
   b.moves.push_back(move(1, 30, 60));
   const core::ServiceOutputs o = b.tick();
   EXPECT_FALSE(o.has_servo);
@@ -215,8 +184,8 @@ TEST(Service, FirstSetpointsAreTheEncodersAndAMoveConvergesAgainstAModelError) {
   EXPECT_LT(std::abs(b.status.error_x_nm), 10000);
   EXPECT_LT(std::abs(b.status.error_y_nm), 10000);
   // The first measured error is the model error the camera adds (target - measured).
-  EXPECT_NEAR(b.status.first_move_error_x_nm, -b.bias_x_nm, 2);
-  EXPECT_NEAR(b.status.first_move_error_y_nm, -b.bias_y_nm, 2);
+  EXPECT_NEAR(b.status.first_move_error_x_nm, -b.bias_x_nm(), 2);
+  EXPECT_NEAR(b.status.first_move_error_y_nm, -b.bias_y_nm(), 2);
   EXPECT_EQ(b.status.measurements_rejected, 0);
   EXPECT_EQ(b.status.messages_dropped, 0);
 }
@@ -270,13 +239,13 @@ void next_move_converges(Bench& b) {
   b.tick();
   b.run_until_done();
   EXPECT_EQ(b.state().out.phase, core::Phase::converged);
-  EXPECT_LE(b.max_step_bam, step_limit_bam(b.config()));
+  EXPECT_LE(b.max_step_bam(), step_limit_bam(b.config()));
 }
 
 TEST(Service, LostFeedbackHoldsThenTheMoveGoesOnFromTheEncoders) {
   Bench b;
   move_under_way(b, 100);
-  b.drives_on = false;
+  b.drives_on(false);
   const int64_t silent_from = b.now();
   while (b.now() + 1000 - silent_from <= b.config().limits.feedback_timeout_us) {
     b.tick();
@@ -290,19 +259,19 @@ TEST(Service, LostFeedbackHoldsThenTheMoveGoesOnFromTheEncoders) {
   EXPECT_EQ(b.status.stop_reason, S::REASON_FEEDBACK_LOST);
   EXPECT_TRUE(core::cycle_active(b.state().out.phase));
   EXPECT_EQ(b.last_servo.theta_counts, frozen.theta_counts);
-  b.drives_on = true;
+  b.drives_on(true);
   b.tick();
   EXPECT_EQ(b.last_servo.enabled, 1);
   EXPECT_EQ(b.state().out.phase, core::Phase::moving);
   b.run_until_done();
   EXPECT_EQ(b.state().out.phase, core::Phase::converged);
-  EXPECT_LE(b.max_step_bam, step_limit_bam(b.config()));
+  EXPECT_LE(b.max_step_bam(), step_limit_bam(b.config()));
 }
 
 TEST(Service, LostFeedbackBeyondTheHoldLimitFailsWithItsReason) {
   Bench b;
   move_under_way(b, 100);
-  b.drives_on = false;
+  b.drives_on(false);
   const int64_t ticks = (b.config().limits.feedback_timeout_us + b.config().fuzzy_params.hold_give_up_us) / 1000 + 10;
   for (int64_t k = 0; k < ticks; ++k) b.tick();
   EXPECT_EQ(b.state().out.phase, core::Phase::failed);
@@ -310,7 +279,7 @@ TEST(Service, LostFeedbackBeyondTheHoldLimitFailsWithItsReason) {
   EXPECT_EQ(b.last_servo.enabled, 0);
   // Feedback back: the drives are enabled where they stand (they followed the setpoints for
   // 50 ms after the last reading the controller had), and the next move converges.
-  b.drives_on = true;
+  b.drives_on(true);
   b.tick();
   EXPECT_EQ(b.last_servo.enabled, 1);
   next_move_converges(b);
@@ -325,7 +294,7 @@ TEST(Service, AStallOfTheControllerItselfIsRiddenOutWithoutASetpointStep) {
     Bench b;
     move_under_way(b, 200);
     ASSERT_EQ(b.state().out.phase, core::Phase::moving);
-    const int64_t step_before = b.max_step_bam;
+    const int64_t step_before = b.max_step_bam();
     b.stall(stall_us);
     b.tick();
     EXPECT_FALSE(b.state().feedback_lost) << stall_us << " us";
@@ -333,7 +302,7 @@ TEST(Service, AStallOfTheControllerItselfIsRiddenOutWithoutASetpointStep) {
     EXPECT_EQ(b.state().core.stalls, 1u);
     b.run_until_done();
     EXPECT_EQ(b.state().out.phase, core::Phase::converged) << stall_us << " us";
-    EXPECT_LE(b.max_step_bam, step_limit_bam(b.config())) << stall_us << " us (before the stall: " << step_before << ")";
+    EXPECT_LE(b.max_step_bam(), step_limit_bam(b.config())) << stall_us << " us (before the stall: " << step_before << ")";
   }
 }
 
@@ -358,7 +327,7 @@ TEST(Service, AMoveAtAFiveMillisecondPeriodTakesTheProfilesOwnTime) {
     r.first_move_us = b.now() - t0;
     b.run_until_done();
     EXPECT_EQ(b.state().out.phase, core::Phase::converged) << period_us << " us";
-    EXPECT_LE(b.max_step_bam, step_limit_bam(b.config())) << period_us << " us";
+    EXPECT_LE(b.max_step_bam(), step_limit_bam(b.config())) << period_us << " us";
     r.move_us = b.now() - t0;
     r.stalls = b.state().core.stalls;
     r.adjustments = b.state().out.adjustments;
@@ -428,15 +397,15 @@ TEST(Service, AfterAStallTheBacklogOfOldReadingsIsNotWhereTheDrivesStand) {
     const int32_t lag_bam = static_cast<int32_t>(20 * step_limit_bam(b.config()));
     const int64_t stalled_at = b.now();
     b.stall(stall_us);
-    b.drives_on = false;             // this tick: nothing but the backlog
+    b.drives_on(false);             // this tick: nothing but the backlog
     b.queue_backlog(150, stalled_at, lag_bam);
     b.tick();
     EXPECT_EQ(b.last_servo.enabled, 0) << stall_us << " us";
     EXPECT_TRUE(b.state().feedback_lost) << stall_us << " us";
-    b.drives_on = true;
+    b.drives_on(true);
     b.tick();
     EXPECT_EQ(b.last_servo.enabled, 1) << stall_us << " us";
-    EXPECT_LE(b.max_step_bam, step_limit_bam(b.config())) << stall_us << " us";
+    EXPECT_LE(b.max_step_bam(), step_limit_bam(b.config())) << stall_us << " us";
     if (stall_us > b.config().fuzzy_params.stall_limit_us) {
       EXPECT_EQ(b.state().out.phase, core::Phase::failed);
       EXPECT_EQ(b.status.stop_reason, S::REASON_CONTROLLER_STALLED);
@@ -444,7 +413,7 @@ TEST(Service, AfterAStallTheBacklogOfOldReadingsIsNotWhereTheDrivesStand) {
     } else {
       b.run_until_done();
       EXPECT_EQ(b.state().out.phase, core::Phase::converged) << stall_us << " us";
-      EXPECT_LE(b.max_step_bam, step_limit_bam(b.config())) << stall_us << " us";
+      EXPECT_LE(b.max_step_bam(), step_limit_bam(b.config())) << stall_us << " us";
     }
   }
 }
@@ -518,11 +487,11 @@ TEST(Service, ModelsTakenBetweenMovesOnly) {
 
 TEST(Service, AModelBeforeTheFirstFeedbackIsTakenWithIt) {
   Bench b;
-  b.drives_on = false;
+  b.drives_on(false);
   b.models.push_back(model_message("modified-2", 21));
   b.tick();
   b.tick();
-  b.drives_on = true;
+  b.drives_on(true);
   b.tick();
   for (int k = 0; k < 25; ++k) b.tick();
   EXPECT_EQ(b.status.last_model_result, S::MODEL_ACCEPTED);
