@@ -1,11 +1,8 @@
 # Two "hosts" for a test: two network namespaces joined by a veth pair, made inside the private
 # namespace of scripts/in_netns.sh, at addresses that exist only there. Sourced (not run) by the
 # tests that need two stacks (tests/system/test_two_hosts.sh, tests/aravis/test_gv_veth.sh),
-# after `set -euo pipefail`.
-#
-# Sourcing it also gives what every such test starts with: $work (a temporary folder), ${pids[@]}
-# (the test appends the pid of each process it starts in the namespaces), `fail` (says why,
-# exits 1), and an exit trap that stops those processes, removes the pair, then the folder.
+# after tests/support/proc_test.sh (the process tests' $work, ${pids[@]}, fail and exit trap):
+# at exit, once the test's processes are stopped, the pair is removed, then the folder.
 #
 #   netns_pair A IF_A CIDR_A B IF_B CIDR_B [MTU] [MULTICAST]
 #
@@ -18,18 +15,8 @@
 # process in them with `setpriv --pdeathsig` so that none outlives the test, even a killed one.
 
 holders=()
-work=$(mktemp -d)
-pids=()
-fail() { echo "FAIL: $*"; exit 1; }
-netns_pair_exit() {
-  local p
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  netns_pair_cleanup
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap netns_pair_exit EXIT
+declare -F proc_test_exit > /dev/null || { echo "netns_pair.sh: source tests/support/proc_test.sh first" >&2; exit 1; }
+proc_test_exit_hooks+=(netns_pair_cleanup)
 
 netns_links() { ip -o link show | awk -F': ' '{ sub(/@.*/, "", $2); print $2 }' | sort | tr '\n' ' '; }
 

@@ -9,7 +9,9 @@ set -euo pipefail
 server=$1 test=$2
 host_if=rrr-ahost0 cam_if=rrr-acam0
 host_ip=10.233.0.1/30 cam_ip=10.233.0.2/30 cam_addr=10.233.0.2
-# $work, ${pids[@]}, fail and the exit trap come with it.
+# $work, ${pids[@]}, spawn, fail and the exit trap: proc_test.sh.
+# shellcheck source=../support/proc_test.sh
+source "$(dirname "$0")/../support/proc_test.sh"
 # shellcheck source=../../scripts/netns_pair.sh
 source "$(dirname "$0")/../../scripts/netns_pair.sh"
 # "host" and "cam", 9000-byte jumbo frames as on a camera's own NIC; every isolation check is
@@ -19,16 +21,15 @@ in_host ip -br addr
 in_cam ip -br addr
 
 # The server checks its own namespace too (RRR_ARAVIS_GV_LINK names the one link allowed up).
-# nsenter and setpriv exec, so the job's pid is the server's (a function would add a subshell).
-RRR_ARAVIS_GV_LINK=$cam_if nsenter -t "$cam" -n setpriv --pdeathsig KILL "$server" "$cam_if" > "$work/server.log" 2>&1 & pids+=($!)
-for _ in $(seq 200); do grep -q ready "$work/server.log" && break; kill -0 "${pids[0]}" 2>/dev/null || break; sleep 0.05; done
-grep -q ready "$work/server.log" || { cat "$work/server.log"; fail "the fake camera did not start"; }
+# nsenter and setpriv exec, so the pid spawn keeps is the server's.
+RRR_ARAVIS_GV_LINK=$cam_if spawn server.log nsenter -t "$cam" -n setpriv --pdeathsig KILL "$server" "$cam_if"
+wait_for_line "$work/server.log" ready "$spawned" 10
 
 rc=0
 RRR_ARAVIS_GV_CAMERA=$cam_addr RRR_ARAVIS_GV_LINK=$host_if \
   in_host "$test" --gtest_filter='GvFake.Mono8PoseWithinOneMicrometreOverGvsp:GvFake.Mono16PoseWithinOneMicrometreOverGvsp' || rc=$?
-kill "${pids[0]}"; src=0; wait "${pids[0]}" || src=$?
-[ "$src" = 0 ] || { cat "$work/server.log"; fail "the fake camera exited with $src"; }
+stop "${pids[0]}"
+[ "$stopped_rc" = 0 ] || { cat "$work/server.log"; fail "the fake camera exited with $stopped_rc"; }
 pids=()
 cat "$work/server.log"
 [ "$rc" = 0 ] || fail "pose tests across the veth failed (rc $rc)"

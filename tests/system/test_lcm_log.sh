@@ -6,38 +6,37 @@
 set -euo pipefail
 bin=$1 rrr=$2 jar=$3 lcmjar=$4 classes=$5
 url='udpm://239.255.76.67:7667?ttl=0'
-work=$(mktemp -d)
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
-trap cleanup EXIT
+# shellcheck source=../support/proc_test.sh
+source "$(dirname "$0")/../support/proc_test.sh"
 
-lcm-logger --lcm-url="$url" -f "$work/run.lcmlog" >/dev/null 2>&1 & pids+=($!)
+spawn logger.log lcm-logger --lcm-url="$url" -f "$work/run.lcmlog"
+logger=$spawned
 "$bin/rrr-stage" --lcm-url "$url" --duration 8 & pids+=($!)
 "$bin/rrr-vision" --lcm-url "$url" --duration 8 & pids+=($!)
 "$bin/rrr-controller" --lcm-url "$url" --duration 8 & pids+=($!)
 sleep 1
 "$rrr" move 30 60 0 --model modified-1 --lcm-url "$url" --timeout 6 > "$work/move.txt"
-grep -q '^result,converged' "$work/move.txt" || { echo "move did not converge:"; cat "$work/move.txt"; exit 1; }
+grep -q '^result,converged' "$work/move.txt" || { cat "$work/move.txt"; fail "move did not converge"; }
 sleep 0.5
-kill "${pids[0]}"; wait "${pids[0]}" 2>/dev/null || true
+stop "$logger"
 for p in "${pids[@]:1}"; do wait "$p" 2>/dev/null || true; done
 pids=()
 
 java -cp "$lcmjar:$jar:$classes" DecodeLog "$jar" "$work/run.lcmlog" | tee "$work/decoded.txt"
 for ch in RRR_POSE RRR_MOVE RRR_STATUS RRR_SERVO RRR_ENCODER RRR_MODEL RRR_SIM_TRUTH RRR_SIM_SCENE RRR_VISION_STATUS; do
-  grep -q "^$ch " "$work/decoded.txt" || { echo "no $ch events in the log"; exit 1; }
+  grep -q "^$ch " "$work/decoded.txt" || fail "no $ch events in the log"
 done
 
-lcm-logger --lcm-url="$url" -f "$work/replay.lcmlog" >/dev/null 2>&1 & pids+=($!)
+spawn replay_logger.log lcm-logger --lcm-url="$url" -f "$work/replay.lcmlog"
 sleep 0.3
 lcm-logplayer --lcm-url="$url" --speed=1 "$work/run.lcmlog"
 sleep 0.5
-kill "${pids[0]}"; wait "${pids[0]}" 2>/dev/null || true
+stop "$spawned"
 pids=()
 java -cp "$lcmjar:$jar:$classes" DecodeLog "$jar" "$work/replay.lcmlog" | tail -1
 orig=$(tail -1 "$work/decoded.txt" | cut -d' ' -f1)
 again=$(java -cp "$lcmjar:$jar:$classes" DecodeLog "$jar" "$work/replay.lcmlog" | tail -1 | cut -d' ' -f1)
 echo "recorded $orig events, replay recorded $again"
 # UDP on loopback can drop under load: the replay must bring back nearly all of it.
-[ "$again" -ge $((orig * 95 / 100)) ] || { echo "replay lost more than 5 % of the events"; exit 1; }
+[ "$again" -ge $((orig * 95 / 100)) ] || fail "replay lost more than 5 % of the events"
 echo "lcm log test: passed"

@@ -10,59 +10,45 @@
 set -euo pipefail
 bin=$1 rrr=$2
 url='udpm://239.255.76.67:7667?ttl=0'
-work=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-failures=0
+# shellcheck source=../support/proc_test.sh
+source "$(dirname "$0")/../support/proc_test.sh"
 
 # expect NAME STATUS STDERR_PATTERN -- rrr move ARGS...: runs it, checks the status and that the
 # last line on stderr matches.
 expect() {
   local name=$1 want=$2 pattern=$3
   shift 4
-  local rc=0 t0 t1
+  local rc=0 t0 took last
   t0=$(date +%s.%N)
   "$rrr" move "$@" --lcm-url "$url" > "$work/$name.out" 2> "$work/$name.err" || rc=$?
-  t1=$(date +%s.%N)
-  local last
+  took=$(elapsed "$t0")
   last=$(tr '\r' '\n' < "$work/$name.err" | grep -v '^ *$' | tail -1)
-  printf '%-22s exit %3d (want %3d) %5.1f s  %s\n' "$name" "$rc" "$want" "$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')" "$last"
+  printf '%-22s exit %3d (want %3d) %5.1f s  %s\n' "$name" "$rc" "$want" "$took" "$last"
   if [ "$rc" -ne "$want" ]; then
-    echo "FAIL: $name: exit status $rc, expected $want"; cat "$work/$name.out" "$work/$name.err"; failures=$((failures + 1))
+    failure "$name: exit status $rc, expected $want"; cat "$work/$name.out" "$work/$name.err"
   elif ! grep -Eq "$pattern" <<< "$last"; then
-    echo "FAIL: $name: last stderr line does not match /$pattern/"; failures=$((failures + 1))
+    failure "$name: last stderr line does not match /$pattern/"
   fi
 }
 
 expect no_controller 11 'no controller status on udpm://' -- 30 60 0 --timeout 1.5
 
-"$bin/rrr-controller" --lcm-url "$url" --no-rt > "$work/controller_alone.log" 2>&1 & pids+=($!)
+spawn controller_alone.log "$bin/rrr-controller" --lcm-url "$url" --no-rt
 sleep 0.5
 expect controller_no_drives 7 'no drive feedback.*rrr-stage' -- 30 60 0 --timeout 1.5
-kill "${pids[0]}" 2>/dev/null || { echo "FAIL: rrr-controller alone had exited:"; cat "$work/controller_alone.log"; failures=$((failures + 1)); }
-wait "${pids[0]}" 2>/dev/null || true
+kill -0 "$spawned" 2>/dev/null || { failure "rrr-controller alone had exited:"; cat "$work/controller_alone.log"; }
+stop "$spawned"
 pids=()
 
-"$bin/rrr-stage" --lcm-url "$url" > "$work/stage.log" 2>&1 & pids+=($!)
-"$bin/rrr-vision" --lcm-url "$url" > "$work/vision.log" 2>&1 & pids+=($!)
-"$bin/rrr-controller" --lcm-url "$url" > "$work/controller.log" 2>&1 & pids+=($!)
+spawn stage.log "$bin/rrr-stage" --lcm-url "$url"
+spawn vision.log "$bin/rrr-vision" --lcm-url "$url"
+spawn controller.log "$bin/rrr-controller" --lcm-url "$url"
 sleep 1
 expect converged 0 '' -- 30 60 0 --model modified-1 --timeout 15
-grep -q '^result,converged$' "$work/converged.out" || { echo "FAIL: converged: no result,converged"; failures=$((failures + 1)); }
+grep -q '^result,converged$' "$work/converged.out" || failure "converged: no result,converged"
 expect refused 3 '^rrr: error: request refused by the controller .*reach limit, chain [123]$' -- 400 0 0 --timeout 5
 expect max_adjustments 4 '^rrr: error: move not converged: maximum adjustments reached' -- \
   60 -60 0 --model modified-1 --controller pi --max-adjustments 1 --timeout 15
 
-for p in "${pids[@]}"; do
-  kill -0 "$p" 2>/dev/null || { echo "FAIL: a process died during the test (pid $p)"; failures=$((failures + 1)); }
-done
-if [ "$failures" -ne 0 ]; then
-  echo "logs:"; tail -n 5 "$work"/*.log
-  echo "move exit status test: $failures failed"; exit 1
-fi
-echo "move exit status test: passed"
+check_alive
+finish "move exit status test"

@@ -20,8 +20,10 @@ ctl_if=rrr-ctl0 stg_if=rrr-stg0
 ctl_ip=10.231.0.1/30 stg_ip=10.231.0.2/30
 # Everything started here dies with this script: each process is started with a parent-death
 # signal (setpriv --pdeathsig), so even a killed test leaves no namespace held open; on an
-# ordinary exit netns_pair's trap stops the processes (${pids[@]}), then the holders (their
-# namespaces and the veth pair go with them). $work and fail come with it too.
+# ordinary exit proc_test's trap stops the processes (${pids[@]}), then netns_pair's hook the
+# holders (their namespaces and the veth pair go with them).
+# shellcheck source=../support/proc_test.sh
+source "$(dirname "$0")/../support/proc_test.sh"
 # shellcheck source=../../scripts/netns_pair.sh
 source "$(dirname "$0")/../../scripts/netns_pair.sh"
 t_start=$(date +%s.%N)
@@ -45,38 +47,32 @@ counters_line() {
 start() { # NS LOG CMD...: starts CMD in that namespace, in the background
   local ns=$1 log=$2
   shift 2
-  nsenter -t "${!ns}" -n setpriv --pdeathsig TERM "$@" > "$work/$log" 2>&1 &  # one process: each execs the next
-  pids+=($!)
+  spawn "$log" nsenter -t "${!ns}" -n setpriv --pdeathsig TERM "$@"  # one process: each execs the next
 }
 start ctl controller.log "$bin/rrr-controller" --lcm-url "$url"
 start stg stage.log "$bin/rrr-stage" --lcm-url "$url"
 start stg vision.log "$bin/rrr-vision" --lcm-url "$url"
 start stg recorder.txt "$recorder" --lcm-url "$url"
-recorder_pid=${pids[-1]}
+recorder_pid=$spawned
 t_procs=$(date +%s.%N)
 sleep 1
 
 moves=("30 60 0" "60 -60 0" "-30 0 0.05" "0 0 0")
-failures=0
 for target in "${moves[@]}"; do
   rc=0 t0=$(date +%s.%N)
   # shellcheck disable=SC2086
   in_stg "$rrr" move $target --model modified-1 --lcm-url "$url" --timeout 20 \
     > "$work/move.out" 2> "$work/move.err" || rc=$?
-  t1=$(date +%s.%N)
-  printf 'rrr move %-12s exit %d  %4.1f s  %s\n' "$target" "$rc" "$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')" \
+  printf 'rrr move %-12s exit %d  %4.1f s  %s\n' "$target" "$rc" "$(elapsed "$t0")" \
     "$(grep -E '^(adjustments|measured_error_x_um|measured_error_y_um),' "$work/move.out" | tr '\n' ' ')"
   if [ "$rc" -ne 0 ]; then
-    failures=$((failures + 1))
-    echo "FAIL: rrr move $target exited $rc:"; tr '\r' '\n' < "$work/move.err" | tail -3
+    failure "rrr move $target exited $rc:"; tr '\r' '\n' < "$work/move.err" | tail -3
   fi
 done
 sleep 0.5
 kill "$recorder_pid"; wait "$recorder_pid" || fail "the recorder saw no setpoint on the drives' side"
-for p in "${pids[@]}"; do
-  [ "$p" = "$recorder_pid" ] || kill -0 "$p" 2>/dev/null || { echo "FAIL: a process died (pid $p)"; failures=$((failures + 1)); }
-done
-t_link=$(awk -v a="$t_procs" -v b="$(date +%s.%N)" 'BEGIN { print b - a }')
+check_alive "$recorder_pid"
+t_link=$(elapsed "$t_procs")
 echo "link $ctl_if (controller side): $(counters_line ctl "$ctl_if" "$t_link")"
 echo "link $stg_if (drives side):     $(counters_line stg "$stg_if" "$t_link")"
 sed 's/^/recorder: /' "$work/recorder.txt"
@@ -91,4 +87,4 @@ value() { awk -F, -v k="$1" '$1 == k { print $2 }' "$work/recorder.txt"; }
 [ "$(value controller_messages_dropped)" -eq 0 ] || fail "the controller dropped messages that did not decode"
 [ "$(value controller_inbox_overflows)" -eq 0 ] || fail "the controller's inbox overflowed"
 [ "$failures" -eq 0 ] || { tail -n 3 "$work"/*.log; fail "$failures of ${#moves[@]} moves did not converge"; }
-echo "two hosts test: passed in $(awk -v a="$t_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }') s"
+echo "two hosts test: passed in $(elapsed "$t_start") s"
