@@ -9,8 +9,9 @@ target_compile_definitions(rrr_test_load PRIVATE
 add_dependencies(rrr_test_load rrr-stage rrr-vision rrr-controller)
 rrr_strict(rrr_test_load)
 # Alone (RUN_SERIAL): the processes are pinned to both cores. 180 s of load, a move's timeout
-# at the end and the start-up and drain: well inside 400 s.
+# at the end and the start-up and drain: well inside 400 s. One row, one process: the run
+# happens once (the fixture's set-up) and every test of the fixture checks a property of it.
 add_test(NAME load.twice_normal_rates_nothing_dropped_memory_flat
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_load>)
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_load> --gtest_filter=Load.*)
 set_tests_properties(load.twice_normal_rates_nothing_dropped_memory_flat PROPERTIES
   TIMEOUT 400 RUN_SERIAL TRUE SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

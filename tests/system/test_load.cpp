@@ -49,6 +49,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <optional>
 #include <sstream>
@@ -488,10 +489,58 @@ std::string fmt_seq(const char* name, const SeqTrack& s) {
   return b;
 }
 
-TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
-  if (!in_private_netns()) GTEST_SKIP() << "not inside a private network namespace (run via scripts/in_netns.sh)";
-  const int64_t duration_us = static_cast<int64_t>(g_duration_s * 1e6);
-  const int64_t warmup_us = static_cast<int64_t>(std::min(g_warmup_s, g_duration_s / 3) * 1e6);
+// --- One run of the load (its minutes happen once, in SetUpTestSuite), the figures taken of it,
+// and a test per property it must have.
+
+// VmRSS (its largest value) and VmHWM growth from the first sample after the warm-up (`base`,
+// nullptr if there is none) to the end.
+struct MemGrowth {
+  const MemSample* base = nullptr;
+  int64_t rss_growth = 0, hwm_growth = 0;
+};
+
+MemGrowth mem_growth(const std::vector<MemSample>& v, int64_t warmup_us) {
+  MemGrowth g;
+  const auto base = std::find_if(v.begin(), v.end(), [&](const MemSample& s) { return s.t_us >= warmup_us; });
+  if (base == v.end()) return g;
+  g.base = &*base;
+  int64_t max_rss = base->rss_kib;
+  for (auto it = base; it != v.end(); ++it) max_rss = std::max(max_rss, it->rss_kib);
+  g.rss_growth = max_rss - base->rss_kib;
+  g.hwm_growth = v.back().hwm_kib - base->hwm_kib;
+  return g;
+}
+
+struct LoadRun {
+  bool complete = false;       // the run got to its end (its set-up's failures say why not)
+  int64_t duration_us = 0, warmup_us = 0;
+  Probe probe;
+  std::vector<Child> kids;     // controller, vision, stage
+  tools::MonitorOptions mo;
+  std::unique_ptr<tools::StallMonitor> monitor;
+  std::vector<std::vector<MemSample>> mem;  // by kid
+  std::vector<MoveRecord> moves;
+  std::vector<bool> alive_at_end;           // by kid, when the moves had ended
+  int64_t t0 = 0, t_run_end = 0;
+  int64_t rcvbuf_errors = 0;
+  rrr_msgs::controller_status_t final_status{};
+  bool status_after_last_pose = false;
+  // The figures taken of it (take_figures).
+  std::map<std::string, std::map<std::string, double>> rt;     // each process's realtime report
+  std::map<std::string, std::vector<int64_t>> late_hist;      // ... and its lateness histogram
+  int64_t explainable_skips = 0, scenes_not_measured = 0;
+  std::vector<int64_t> proc;                                   // vision processing times, sorted
+  int64_t proc_p50 = 0, proc_p99 = 0, proc_max = 0, slower_than_a_frame = 0;
+  int64_t poses_used = 0, poses_superseded = 0, poses_lost = 0;
+  int converged = 0, timed_out = 0, adjustments = 0, stalled = 0, failed = 0;
+  double worst_err_um = 0, worst_s = 0, sum_s = 0;
+};
+
+// The run: the stall monitor, the three processes, moves one after another for the duration,
+// then the processes stopped in turn.
+void run_load(LoadRun& r) {
+  const int64_t duration_us = r.duration_us = static_cast<int64_t>(g_duration_s * 1e6);
+  const int64_t warmup_us = r.warmup_us = static_cast<int64_t>(std::min(g_warmup_s, g_duration_s / 3) * 1e6);
   std::printf("load test: %.0f s at period %lld us (2 kHz servo and ticks), camera %lld us (60 fps), "
               "warm-up %.0f s\n",
               g_duration_s, static_cast<long long>(kPeriodUs), static_cast<long long>(kCameraPeriodUs),
@@ -504,7 +553,7 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   const int64_t rcvbuf_errors_before = udp_rcvbuf_errors();
   lcm::LCM lcm(kLoadUrl);
   ASSERT_TRUE(lcm.good());
-  Probe probe;
+  Probe& probe = r.probe;
   // LCM's default queue of 30 messages a subscription would drop after a 15 ms stall of this
   // process (see runtime::kLcmQueueMessages).
   for (lcm::Subscription* sub : {lcm.subscribe(channels::kServo, &Probe::on_servo, &probe),
@@ -518,9 +567,10 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
 
   const std::string dir = ::testing::TempDir();
   const std::string period = std::to_string(kPeriodUs);
-  std::vector<Child> kids = {{"controller", dir + "rrr_load_controller.log"},
+  r.kids = {{"controller", dir + "rrr_load_controller.log"},
                              {"vision", dir + "rrr_load_vision.log"},
                              {"stage", dir + "rrr_load_stage.log"}};
+  std::vector<Child>& kids = r.kids;
   Child& controller = kids[0];
   Child& vision = kids[1];
   Child& stage = kids[2];
@@ -531,13 +581,14 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
     }
   } cleanup{kids};
   // The stall monitor first, so that its wake threads run before the processes start.
-  tools::MonitorOptions mo;
+  tools::MonitorOptions& mo = r.mo;
   mo.period_us = 1000;
   mo.fifo_priority = kMonitorPriority;
   mo.sample_period_us = kMonitorSampleUs;
   mo.expected_duration_us = duration_us + kMoveTimeoutUs + 10000000;
   for (int c : tools::parse_cpu_list(tools::read_task(getpid()).cpus_allowed)) mo.cpus.push_back(c);
-  tools::StallMonitor monitor(mo);
+  r.monitor = std::make_unique<tools::StallMonitor>(mo);
+  tools::StallMonitor& monitor = *r.monitor;
   for (const std::string& why : monitor.start()) std::printf("warning: stall monitor: %s\n", why.c_str());
   // The processes' real-time defaults on the real clock (pinned, SCHED_FIFO, memory locked):
   // the 2 kHz stage and controller share CPU 0, the vision service has CPU 1; checked below.
@@ -557,12 +608,13 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   ASSERT_TRUE(spawn(stage, {RRR_STAGE_BIN, "--lcm-url", kLoadUrl, "--period-us", period, "--camera-period-us",
                             std::to_string(kCameraPeriodUs)}));
   monitor.watch(stage.name, stage.proc.pid);
-  const int64_t t0 = now_us();
+  const int64_t t0 = r.t0 = now_us();
   // The controller takes the stage's encoders, then moves start.
   pump(lcm, t0 + 1000000);
   ASSERT_GT(probe.encoder.received, 0) << "no feedback from the stage: " << slurp(stage.log);
 
-  std::vector<std::vector<MemSample>> mem(kids.size());
+  std::vector<std::vector<MemSample>>& mem = r.mem;
+  mem.assign(kids.size(), {});
   auto sample = [&](int64_t t) {
     for (size_t i = 0; i < kids.size(); ++i) {
       MemSample s{t - t0, 0, 0};
@@ -571,7 +623,7 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   };
   // Moves one after another, each followed to its end by a MoveDriver, with a pause at the target.
   const std::vector<Pose> targets = {{30, 60, 0}, {-60, 30, 0}, {0, -60, 0}, {-30, 0, 0.05}};
-  std::vector<MoveRecord> moves;
+  std::vector<MoveRecord>& moves = r.moves;
   MoveJob job;
   std::optional<MoveDriver> driver;
   int64_t next_sample = t0, next_move = t0;
@@ -601,42 +653,47 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   // Every move has ended (or timed out); a last memory sample, then the stage stops first and
   // the vision service drains what it received.
   sample(now_us());
-  const int64_t t_run_end = now_us();
+  r.t_run_end = now_us();
   monitor.stop();
-  for (const Child& c : kids) EXPECT_TRUE(alive(c.proc)) << c.name << " exited during the run: " << slurp(c.log);
+  for (const Child& c : kids) r.alive_at_end.push_back(alive(c.proc));
   stop(stage, 3000);
   pump(lcm, now_us() + 1000000);
   stop(vision, 3000);
   pump(lcm, now_us() + 300000);
-  const rrr_msgs::controller_status_t final_status = probe.last_status;
-  const bool status_after_last_pose = probe.last_status_rx_us > probe.last_pose_rx_us + 100000;
+  r.final_status = probe.last_status;
+  r.status_after_last_pose = probe.last_status_rx_us > probe.last_pose_rx_us + 100000;
   stop(controller, 3000);
   pump(lcm, now_us() + 100000);
-  const int64_t rcvbuf_errors = udp_rcvbuf_errors() - rcvbuf_errors_before;
+  r.rcvbuf_errors = udp_rcvbuf_errors() - rcvbuf_errors_before;
+  r.complete = true;
+}
 
+// The figures of the run, printed in the order the tests check them.
+void take_figures(LoadRun& r) {
+  const Probe& probe = r.probe;
+  const std::vector<Child>& kids = r.kids;
+  const std::vector<MoveRecord>& moves = r.moves;
+  const rrr_msgs::controller_status_t& final_status = r.final_status;
+  const int64_t rcvbuf_errors = r.rcvbuf_errors;
+  auto& rt = r.rt;
+  auto& late_hist = r.late_hist;
   // --- Memory: flat after the warm-up.
   std::printf("memory (VmRSS / VmHWM KiB, every %lld s):\n", static_cast<long long>(kSamplePeriodUs / 1000000));
-  for (size_t i = 0; i < kids.size(); ++i) {
-    const auto& v = mem[i];
-    ASSERT_GE(v.size(), 3u) << kids[i].name;
-    std::printf("  %-10s", kids[i].name.c_str());
+  for (size_t i = 0; i < r.kids.size(); ++i) {
+    const auto& v = r.mem[i];
+    std::printf("  %-10s", r.kids[i].name.c_str());
     for (const auto& s : v) {
       std::printf(" %lld:%lld/%lld", static_cast<long long>(s.t_us / 1000000), static_cast<long long>(s.rss_kib),
                   static_cast<long long>(s.hwm_kib));
     }
     std::printf("\n");
-    const auto base = std::find_if(v.begin(), v.end(), [&](const MemSample& s) { return s.t_us >= warmup_us; });
-    ASSERT_NE(base, v.end()) << kids[i].name << ": no sample after the warm-up";
-    int64_t max_rss = base->rss_kib;
-    for (auto it = base; it != v.end(); ++it) max_rss = std::max(max_rss, it->rss_kib);
-    const int64_t rss_growth = max_rss - base->rss_kib, hwm_growth = v.back().hwm_kib - base->hwm_kib;
+    const MemGrowth g = mem_growth(v, r.warmup_us);
+    if (g.base == nullptr) continue;
     std::printf("  %-10s after %lld s: VmRSS %lld -> %lld KiB (max growth %+lld), VmHWM %lld -> %lld KiB (%+lld)\n",
-                kids[i].name.c_str(), static_cast<long long>(base->t_us / 1000000),
-                static_cast<long long>(base->rss_kib), static_cast<long long>(v.back().rss_kib),
-                static_cast<long long>(rss_growth), static_cast<long long>(base->hwm_kib),
-                static_cast<long long>(v.back().hwm_kib), static_cast<long long>(hwm_growth));
-    EXPECT_LT(rss_growth, kMaxGrowthKiB) << kids[i].name << ": VmRSS grows after the warm-up";
-    EXPECT_LT(hwm_growth, kMaxGrowthKiB) << kids[i].name << ": VmHWM grows after the warm-up";
+                r.kids[i].name.c_str(), static_cast<long long>(g.base->t_us / 1000000),
+                static_cast<long long>(g.base->rss_kib), static_cast<long long>(v.back().rss_kib),
+                static_cast<long long>(g.rss_growth), static_cast<long long>(g.base->hwm_kib),
+                static_cast<long long>(v.back().hwm_kib), static_cast<long long>(g.hwm_growth));
   }
 
   // --- Streams as this process received them: no sequence gaps.
@@ -647,22 +704,15 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
                        : s == &probe.pose    ? "pose_measurement"
                                              : "controller_status";
     std::printf("  %s\n", fmt_seq(name, *s).c_str());
-    EXPECT_EQ(s->gaps, 0) << name << ": sequence gaps";
-    EXPECT_EQ(s->backwards, 0) << name << ": repeated or reordered";
   }
-  EXPECT_EQ(probe.undecodable, 0);
   std::printf("  UDP datagrams the kernel dropped for a full socket buffer (all sockets): %lld\n",
               static_cast<long long>(rcvbuf_errors));
-  EXPECT_EQ(rcvbuf_errors, 0) << "datagrams lost in a socket buffer";
-  EXPECT_EQ(probe.pose.first, 1) << "the first pose of the vision service was not seen";
-  EXPECT_EQ(probe.scene.first, 1) << "the first scene of the stage was not seen";
+
 
   // --- The vision service measured every scene, except those a late tick explains: when more
   // than one scene waits at a tick it measures only the newest (a frame that old is of no use
   // to the controller). A tick late by L leaves at most floor((L + period) / camera period)
   // scenes unmeasured; the vision service's exit report has its late ticks by delay.
-  std::map<std::string, std::map<std::string, double>> rt;
-  std::map<std::string, std::vector<int64_t>> late_hist;
   for (const Child& c : kids) {
     const std::string log = slurp(c.log);
     rt[c.name] = realtime_report(log);
@@ -673,7 +723,7 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
       while (std::getline(hs, item, ',')) late_hist[c.name].push_back(std::atoll(item.c_str() + item.find(':') + 1));
     }
   }
-  int64_t explainable_skips = 0;
+  int64_t& explainable_skips = r.explainable_skips;
   const auto& vh = late_hist["vision"];
   for (size_t b = 0; b < vh.size(); ++b) {
     const int64_t upper = b < std::size(runtime::kLateEdgesUs) ? runtime::kLateEdgesUs[b]
@@ -682,27 +732,23 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
   }
   // The vision service listened 3 s before the stage started: it should have had every scene.
   const int64_t before_vision = probe.scenes_before_vision();
-  const int64_t scenes_not_measured = probe.scene.last - probe.pose.last;
+  const int64_t scenes_not_measured = r.scenes_not_measured = probe.scene.last - probe.pose.last;
   std::printf("  vision: scenes %lld, poses %lld, not measured %lld (late ticks explain at most %lld); the first "
               "pose was captured after scene %lld\n",
               static_cast<long long>(probe.scene.last), static_cast<long long>(probe.pose.last),
               static_cast<long long>(scenes_not_measured), static_cast<long long>(explainable_skips),
               static_cast<long long>(before_vision + 1));
-  EXPECT_EQ(vh.size(), static_cast<size_t>(runtime::kLateBuckets)) << "no lateness histogram from the vision service";
-  EXPECT_GE(scenes_not_measured, 0);
-  EXPECT_LE(scenes_not_measured, explainable_skips)
-      << "the vision service left more scenes unmeasured than its late ticks explain";
-  std::vector<int64_t> proc = probe.processing_us;
+  std::vector<int64_t>& proc = r.proc;
+  proc = probe.processing_us;
   std::sort(proc.begin(), proc.end());
-  const int64_t proc_p50 = proc.empty() ? 0 : proc[proc.size() / 2];
-  const int64_t proc_p99 = proc.empty() ? 0 : proc[std::min(proc.size() - 1, proc.size() * 99 / 100)];
-  const int64_t proc_max = proc.empty() ? 0 : proc.back();
-  const auto slower_than_a_frame =
-      std::count_if(proc.begin(), proc.end(), [](int64_t p) { return p > kCameraPeriodUs; });
+  r.proc_p50 = proc.empty() ? 0 : proc[proc.size() / 2];
+  r.proc_p99 = proc.empty() ? 0 : proc[std::min(proc.size() - 1, proc.size() * 99 / 100)];
+  r.proc_max = proc.empty() ? 0 : proc.back();
+  r.slower_than_a_frame = std::count_if(proc.begin(), proc.end(), [](int64_t p) { return p > kCameraPeriodUs; });
+
 
   // --- Every pose reached the controller: rejected only those flagged NO_POSE, none dropped, and
   // the last one accepted is the last one published.
-  ASSERT_GT(probe.status.received, 0);
   std::printf("  controller: boot ids %lld, measurements_rejected %d (NO_POSE poses published %lld), "
               "messages_dropped %d, inbox_overflows %d, requests_refused %d, requests_without_feedback %d, "
               "encoder_readings_rejected %d, last accepted capture %lld, last pose %lld\n",
@@ -711,24 +757,13 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
               final_status.inbox_overflows, final_status.requests_refused, final_status.requests_without_feedback,
               final_status.encoder_readings_rejected, static_cast<long long>(final_status.last_measurement_utime),
               static_cast<long long>(probe.last_pose_utime));
-  EXPECT_EQ(probe.boot_ids_seen, 1) << "the controller restarted";
-  EXPECT_EQ(final_status.measurements_rejected, probe.poses_flagged_no_pose)
-      << "the controller refused measurements other than the NO_POSE ones";
-  EXPECT_EQ(final_status.messages_dropped, 0);
   // Nothing else lost or refused either (one counter per cause).
-  EXPECT_EQ(final_status.inbox_overflows, 0);
-  EXPECT_EQ(final_status.requests_refused, 0);
-  EXPECT_EQ(final_status.requests_without_feedback, 0);
-  EXPECT_EQ(final_status.encoder_readings_rejected, 0);
-  EXPECT_TRUE(status_after_last_pose) << "no controller status after the last pose";
   if (probe.poses_flagged_no_pose == 0) {
-    EXPECT_EQ(final_status.last_measurement_utime, probe.last_pose_utime)
-        << "the last pose published is not the last one the controller accepted";
   }
   // Each pose the controller should accept shows up in the setpoint stream as the measurement a
   // setpoint uses, unless a later pose arrived at the same tick (a controller tick late by more
   // than two periods: both are accepted, the later one is used). Any other is lost.
-  int64_t poses_used = 0, poses_superseded = 0, poses_lost = 0;
+  int64_t &poses_used = r.poses_used, &poses_superseded = r.poses_superseded, &poses_lost = r.poses_lost;
   for (const auto& [utime, st] : probe.poses) {
     using P = rrr_msgs::pose_measurement_t;
     if (st != P::STATUS_OK && st != P::STATUS_TWO_MARKERS) continue;
@@ -752,11 +787,12 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
               static_cast<long long>(poses_used), static_cast<long long>(poses_superseded),
               static_cast<long long>(poses_lost), static_cast<long long>(lat_p50), static_cast<long long>(lat_p99),
               static_cast<long long>(lat.empty() ? 0 : lat.back()));
-  EXPECT_EQ(poses_lost, 0) << "poses published that the controller never used";
+
 
   // --- Moves converge.
-  int converged = 0, timed_out = 0, adjustments = 0, stalled = 0, failed = 0;
-  double worst_err_um = 0, worst_s = 0, sum_s = 0;
+  int &converged = r.converged, &timed_out = r.timed_out, &adjustments = r.adjustments, &stalled = r.stalled,
+      &failed = r.failed;
+  double &worst_err_um = r.worst_err_um, &worst_s = r.worst_s, &sum_s = r.sum_s;
   for (const auto& m : moves) {
     const MoveResult& r = m.result;
     converged += r.converged ? 1 : 0;
@@ -778,17 +814,34 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
                   why ? why : "NOT EXPLAINED by a stall");
     }
   }
-  ASSERT_GE(moves.size(), 4u) << "too few moves to load the stage";
   // A move failed because a process did not run for longer than the controller's limits is the
   // limit working (reported); any other end but convergence is a failure: shorter stalls are
   // ridden out.
-  EXPECT_EQ(failed, 0) << "moves that did not converge, not explained by a stall";
-  EXPECT_GT(converged, 0);
-  EXPECT_LT(worst_err_um, 10.0) << "a converged move ended farther than 10 um (truth) from its target";
 
-  // --- The stall monitor: the processes' real-time settings, the CPUs' own wake-up latency, the
-  // machine's and each process's figures, and a cause for each late tick and watchdog stop.
-  check_realtime_defaults(monitor, kids, t_run_end);
+}
+
+// What the stall monitor saw, the late ticks and the summary lines: reported, not failed.
+void report_stalls(LoadRun& r) {
+  const tools::StallMonitor& monitor = *r.monitor;
+  const tools::MonitorOptions& mo = r.mo;
+  const int64_t t0 = r.t0, t_run_end = r.t_run_end;
+  const Probe& probe = r.probe;
+  const std::vector<Child>& kids = r.kids;
+  const std::vector<std::vector<MemSample>>& mem = r.mem;
+  const std::vector<MoveRecord>& moves = r.moves;
+  const rrr_msgs::controller_status_t& final_status = r.final_status;
+  const int64_t rcvbuf_errors = r.rcvbuf_errors;
+  auto& rt = r.rt;
+  auto& late_hist = r.late_hist;
+  const int converged = r.converged, timed_out = r.timed_out, adjustments = r.adjustments, stalled = r.stalled,
+            failed = r.failed;
+  const double worst_err_um = r.worst_err_um, worst_s = r.worst_s, sum_s = r.sum_s;
+  const int64_t scenes_not_measured = r.scenes_not_measured, explainable_skips = r.explainable_skips;
+  const int64_t poses_used = r.poses_used, poses_superseded = r.poses_superseded, poses_lost = r.poses_lost;
+  // The first or the last VmRSS sample (0 without one: the memory test says so).
+  auto rss_kib_at = [](const std::vector<MemSample>& v, bool last) { return v.empty() ? 0 : (last ? v.back() : v.front()).rss_kib; };
+  // --- The stall monitor: the CPUs' own wake-up latency, the machine's and each process's
+  // figures, and a cause for each late tick and watchdog stop.
   bool top = true;
   for (const auto& w : monitor.wake_threads()) top = top && w.sched == "fifo:" + std::to_string(kMonitorPriority);
   std::printf("stall monitor (a wake thread per CPU, %s, every %lld us; figures every %lld ms):\n",
@@ -913,17 +966,14 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
                 ex.text.c_str());
   }
 
+
   // --- Late ticks: reported, not failed.
-  for (const Child& c : kids) {
-    EXPECT_EQ(c.rc, 0) << c.name << " exit status; its log:\n" << slurp(c.log);
-    EXPECT_FALSE(rt[c.name].empty()) << c.name << ": no realtime report; its log:\n" << slurp(c.log);
-    std::printf("  %-10s %s", c.name.c_str(), slurp(c.log).c_str());
-  }
   auto rv = [&](const char* n, const char* k) { return static_cast<long long>(rt[n][k]); };
   std::printf("  vision processing capture -> publication: p50 %lld us, p99 %lld us, max %lld us, "
               "%lld of %zu longer than a frame period\n",
-              static_cast<long long>(proc_p50), static_cast<long long>(proc_p99), static_cast<long long>(proc_max),
-              static_cast<long long>(slower_than_a_frame), proc.size());
+              static_cast<long long>(r.proc_p50), static_cast<long long>(r.proc_p99),
+              static_cast<long long>(r.proc_max),
+              static_cast<long long>(r.slower_than_a_frame), r.proc.size());
   std::printf("  controller HOLD statuses during the run (watchdog: measurement late): %lld\n",
               static_cast<long long>(probe.hold_statuses));
   std::printf(
@@ -945,9 +995,9 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
       static_cast<long long>(probe.scene.missing), static_cast<long long>(probe.pose.missing),
       static_cast<long long>(probe.status.missing), rv("stage", "late"), rv("stage", "max_late_us"),
       rv("vision", "late"), rv("vision", "max_late_us"), rv("controller", "late"), rv("controller", "max_late_us"),
-      static_cast<long long>(mem[2].front().rss_kib), static_cast<long long>(mem[2].back().rss_kib),
-      static_cast<long long>(mem[1].front().rss_kib), static_cast<long long>(mem[1].back().rss_kib),
-      static_cast<long long>(mem[0].front().rss_kib), static_cast<long long>(mem[0].back().rss_kib));
+      static_cast<long long>(rss_kib_at(mem[2], false)), static_cast<long long>(rss_kib_at(mem[2], true)),
+      static_cast<long long>(rss_kib_at(mem[1], false)), static_cast<long long>(rss_kib_at(mem[1], true)),
+      static_cast<long long>(rss_kib_at(mem[0], false)), static_cast<long long>(rss_kib_at(mem[0], true)));
   std::printf("LOAD STALLS: monitor %s; wake-ups over 2 ms %lld (held off after waking %lld, woken late %lld, "
               "with another CPU %lld); steal %lld ms; major faults %lld; %s; gaps setpoint %s; encoder %s; pose %s; "
               "watchdog stops %d, put to a measured stall %d\n",
@@ -956,8 +1006,129 @@ TEST(Load, TwiceTheNormalRatesNothingDroppedMemoryFlat) {
               static_cast<long long>(all_cpu.steal_ms), static_cast<long long>(whole.vm.pgmajfault),
               proc_summary.c_str(), gc_servo.line().c_str(), gc_enc.line().c_str(), gc_pose.line().c_str(), stops,
               stops_attributed);
-  RecordProperty("moves", static_cast<int>(moves.size()));
-  RecordProperty("late_ticks_controller", static_cast<int>(rv("controller", "late")));
+}
+
+class Load : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    run_ = new LoadRun;
+    if (!in_private_netns()) return;
+    run_load(*run_);
+    if (!run_->complete) return;
+    take_figures(*run_);
+    report_stalls(*run_);
+  }
+  static void TearDownTestSuite() {
+    delete run_;
+    run_ = nullptr;
+  }
+  void SetUp() override {
+    if (!in_private_netns()) GTEST_SKIP() << "not inside a private network namespace (run via scripts/in_netns.sh)";
+    ASSERT_TRUE(run_->complete) << "the load run did not get to its end (the failures before the first test say why)";
+  }
+  static LoadRun* run_;
+};
+
+LoadRun* Load::run_ = nullptr;
+
+TEST_F(Load, MemoryOfEachProcessIsFlatAfterTheWarmUp) {
+  const LoadRun& r = *run_;
+  for (size_t i = 0; i < r.kids.size(); ++i) {
+    ASSERT_GE(r.mem[i].size(), 3u) << r.kids[i].name;
+    const MemGrowth g = mem_growth(r.mem[i], r.warmup_us);
+    ASSERT_NE(g.base, nullptr) << r.kids[i].name << ": no sample after the warm-up";
+    EXPECT_LT(g.rss_growth, kMaxGrowthKiB) << r.kids[i].name << ": VmRSS grows after the warm-up";
+    EXPECT_LT(g.hwm_growth, kMaxGrowthKiB) << r.kids[i].name << ": VmHWM grows after the warm-up";
+  }
+}
+
+// The setpoint, feedback, scene, pose and status streams as this process received them.
+TEST_F(Load, EveryStreamArrivesWithoutAGapARepeatOrAKernelDrop) {
+  const Probe& probe = run_->probe;
+  for (const auto* s : {&probe.servo, &probe.encoder, &probe.scene, &probe.pose, &probe.status}) {
+    const char* name = s == &probe.servo     ? "servo_setpoint"
+                       : s == &probe.encoder ? "encoder_feedback"
+                       : s == &probe.scene   ? "camera_scene"
+                       : s == &probe.pose    ? "pose_measurement"
+                                             : "controller_status";
+    EXPECT_EQ(s->gaps, 0) << name << ": sequence gaps";
+    EXPECT_EQ(s->backwards, 0) << name << ": repeated or reordered";
+  }
+  EXPECT_EQ(probe.undecodable, 0);
+  EXPECT_EQ(run_->rcvbuf_errors, 0) << "datagrams lost in a socket buffer";
+  EXPECT_EQ(probe.pose.first, 1) << "the first pose of the vision service was not seen";
+  EXPECT_EQ(probe.scene.first, 1) << "the first scene of the stage was not seen";
+}
+
+// When more than one scene waits at a tick the vision service measures only the newest; a tick
+// late by L leaves at most floor((L + period) / camera period) scenes unmeasured.
+TEST_F(Load, TheVisionServiceMeasuredEverySceneButThoseItsLateTicksExplain) {
+  const LoadRun& r = *run_;
+  const auto vh = r.late_hist.find("vision");
+  EXPECT_EQ(vh == r.late_hist.end() ? 0 : vh->second.size(), static_cast<size_t>(runtime::kLateBuckets))
+      << "no lateness histogram from the vision service";
+  EXPECT_GE(r.scenes_not_measured, 0);
+  EXPECT_LE(r.scenes_not_measured, r.explainable_skips)
+      << "the vision service left more scenes unmeasured than its late ticks explain";
+}
+
+TEST_F(Load, TheControllerRejectedOnlyTheNoPosePosesAndLostNothing) {
+  const LoadRun& r = *run_;
+  const Probe& probe = r.probe;
+  const rrr_msgs::controller_status_t& final_status = r.final_status;
+  ASSERT_GT(probe.status.received, 0);
+  EXPECT_EQ(probe.boot_ids_seen, 1) << "the controller restarted";
+  EXPECT_EQ(final_status.measurements_rejected, probe.poses_flagged_no_pose)
+      << "the controller refused measurements other than the NO_POSE ones";
+  EXPECT_EQ(final_status.messages_dropped, 0);
+  // Nothing else lost or refused either (one counter per cause).
+  EXPECT_EQ(final_status.inbox_overflows, 0);
+  EXPECT_EQ(final_status.requests_refused, 0);
+  EXPECT_EQ(final_status.requests_without_feedback, 0);
+  EXPECT_EQ(final_status.encoder_readings_rejected, 0);
+  EXPECT_TRUE(r.status_after_last_pose) << "no controller status after the last pose";
+  if (probe.poses_flagged_no_pose == 0) {
+    EXPECT_EQ(final_status.last_measurement_utime, probe.last_pose_utime)
+        << "the last pose published is not the last one the controller accepted";
+  }
+}
+
+// Each OK or two-marker pose shows up in the setpoint stream as the measurement a setpoint uses,
+// unless a later pose arrived at the same tick (a controller tick late by more than two periods).
+TEST_F(Load, EveryPoseTheControllerShouldTakeIsUsedByASetpoint) {
+  EXPECT_EQ(run_->poses_lost, 0) << "poses published that the controller never used";
+}
+
+// A move failed because a process did not run for longer than the controller's limits is the
+// limit working (reported); any other end but convergence is a failure: shorter stalls are
+// ridden out.
+TEST_F(Load, MovesConvergeWithinTenMicrometresOrStopForAStallBeyondTheLimits) {
+  const LoadRun& r = *run_;
+  RecordProperty("moves", static_cast<int>(r.moves.size()));
+  ASSERT_GE(r.moves.size(), 4u) << "too few moves to load the stage";
+  EXPECT_EQ(r.failed, 0) << "moves that did not converge, not explained by a stall";
+  EXPECT_GT(r.converged, 0);
+  EXPECT_LT(r.worst_err_um, 10.0) << "a converged move ended farther than 10 um (truth) from its target";
+}
+
+TEST_F(Load, EachProcessRunsWithItsRealTimeDefaults) {
+  check_realtime_defaults(*run_->monitor, run_->kids, run_->t_run_end);
+}
+
+TEST_F(Load, EachProcessRanToTheEndExitedZeroAndReportedItsTicks) {
+  const LoadRun& r = *run_;
+  for (size_t i = 0; i < r.kids.size(); ++i) {
+    const Child& c = r.kids[i];
+    EXPECT_TRUE(r.alive_at_end[i]) << c.name << " exited during the run: " << slurp(c.log);
+    EXPECT_EQ(c.rc, 0) << c.name << " exit status; its log:\n" << slurp(c.log);
+    const auto rt = r.rt.find(c.name);
+    EXPECT_FALSE(rt == r.rt.end() || rt->second.empty()) << c.name << ": no realtime report; its log:\n" << slurp(c.log);
+    std::printf("  %-10s %s", c.name.c_str(), slurp(c.log).c_str());
+  }
+  const auto controller = r.rt.find("controller");
+  if (controller != r.rt.end() && controller->second.count("late")) {
+    RecordProperty("late_ticks_controller", static_cast<int>(controller->second.at("late")));
+  }
 }
 
 }  // namespace
