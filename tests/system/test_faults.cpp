@@ -5,6 +5,7 @@
 // run as in test_loopback.cpp (loopback::System): lockstep, udpm with ttl=0, inside the private
 // namespace of in_netns.sh.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -398,67 +399,151 @@ M request_to(Pose q) {
 }
 
 // Fault row "a move to a pose outside the workspace or near a singularity" and the bounds of a
-// command: refused before any motion, with the reason, the limit and the chain; the stage does
-// not move and the controller stays idle.
-TEST_F(Faults, RequestsBreakingABoundAreRefusedBeforeAnyMotion) {
-  const StageModel model = load_model("theoretical");
-  core::PreparedModel pm;
-  ASSERT_EQ(core::prepare_model(core::host::to_fixed(model), pm), core::ModelStatus::ok);
-  const BoundTargets b = bound_targets(model, pm);
-  std::printf("reach boundary at x = %.6f mm; singular target (%.4f, 0), condition %.1f; unreachable (%.4f, 0)\n",
-              b.reach_x_mm, b.singular.x_mm, inverse_kinematics(model, b.singular).condition, b.unreachable.x_mm);
-  ASSERT_GT(b.parallel_cond, 100.0) << "no parallel singularity found near (-168, 0, -0.6)";
-  std::printf("parallel singularity at (%.2f, %.2f, %.2f): condition %.1f\n", b.parallel.x_mm, b.parallel.y_mm,
-              b.parallel.phi_rad, b.parallel_cond);
-  ASSERT_TRUE(b.have_singular && b.have_unreachable);
-
-  System sys({.controller = {"--model", "theoretical"}});
-  ASSERT_TRUE(sys.ready());
-  const Watch& w = sys.watch;
-  ASSERT_TRUE(sys.run_for(200000));
-  ASSERT_FALSE(w.servo.empty());
-  const rrr_msgs::stage_truth_t start = w.truth;
-  const std::vector<int32_t> start_sp(w.servo.back().theta_counts, w.servo.back().theta_counts + 3);
+// command, in one run of the processes: each request that breaks a bound, then each control
+// model that cannot be used, then a sane request and a model sent during its move. What the
+// controller said after each is kept; a test per property of it.
+class RequestsBreakingABound : public NetnsTest {
+ protected:
   struct Req {
     const char* what;
     M m;
     int8_t reason, limit;
+    S status{};  // the controller's, 60 ms after the request
   };
-  std::vector<Req> reqs;
-  reqs.push_back({"unreachable target", request_to(b.unreachable), S::REASON_UNREACHABLE, S::LIMIT_REACH});
-  reqs.push_back({"near a singularity", request_to(b.singular), S::REASON_SINGULAR, -1});
-  reqs.push_back({"parallel singularity", request_to(b.parallel), S::REASON_SINGULAR, S::LIMIT_CONDITION});
-  reqs.push_back({"150 mm off, rotated 1.5 rad", request_to(Pose{150, 0, 1.5}), S::REASON_UNREACHABLE, S::LIMIT_REACH});
-  M ext = request_to(Pose{});
-  ext.x_nm = INT32_MAX;
-  ext.y_nm = INT32_MIN;
-  ext.phi_nrad = INT32_MIN;
-  reqs.push_back({"int32 extremes as a target", ext, S::REASON_UNREACHABLE, S::LIMIT_REACH});
-  M tol = request_to(Pose{10, 10, 0});
-  tol.tolerance_xy_nm = INT32_MAX;
-  reqs.push_back({"tolerance 2.1 m", tol, S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE});
-  M ntol = request_to(Pose{10, 10, 0});
-  ntol.tolerance_phi_nrad = INT32_MIN;
-  reqs.push_back({"negative phi tolerance", ntol, S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE});
-  M adj = request_to(Pose{10, 10, 0});
-  adj.max_adjustments = INT16_MAX;
-  reqs.push_back({"32767 adjustments", adj, S::REASON_BAD_REQUEST, S::LIMIT_ADJUSTMENTS});
-  M cmd = request_to(Pose{10, 10, 0});
-  cmd.command = 77;
-  reqs.push_back({"unknown command", cmd, S::REASON_BAD_REQUEST, S::LIMIT_COMMAND});
-  M ctl = request_to(Pose{10, 10, 0});
-  ctl.controller = -5;
-  reqs.push_back({"unknown controller", ctl, S::REASON_BAD_REQUEST, S::LIMIT_COMMAND});
-  int32_t id = 600;
-  for (Req& rq : reqs) {
-    rq.m.request_id = ++id;
-    rq.m.utime = sys.t;
-    rq.m.seq = id;
-    sys.lcm.publish(channels::kMove, &rq.m);
+  struct ModelCase {
+    const char* what;
+    rrr_msgs::control_model_t m;
+    int8_t result;
+    S status{};  // 30 ms after the model
+  };
+  struct Run {
+    bool complete = false;
+    BoundTargets b;
+    std::vector<Req> reqs;
+    std::vector<ModelCase> models;
+    std::vector<int32_t> start_sp;                       // the setpoint before the requests
+    std::vector<std::array<int32_t, 3>> sp_refusing;     // every setpoint until the sane request
+    double moved_um = 0;                                 // the stage, meanwhile (truth)
+    S after_ok{}, after_busy{};                          // after the sane request; after the model during it
+  };
+
+  static void SetUpTestSuite() {
+    run_ = new Run;
+    if (in_private_netns()) run(*run_);
+  }
+  static void TearDownTestSuite() {
+    delete run_;
+    run_ = nullptr;
+  }
+  void SetUp() override {
+    NetnsTest::SetUp();
+    if (IsSkipped()) return;
+    ASSERT_TRUE(run_->complete) << "the run did not get to its end (the failures before the first test say why)";
+  }
+
+  static void run(Run& r) {
+    const StageModel model = load_model("theoretical");
+    core::PreparedModel pm;
+    ASSERT_EQ(core::prepare_model(core::host::to_fixed(model), pm), core::ModelStatus::ok);
+    const BoundTargets& b = r.b = bound_targets(model, pm);
+    std::printf("reach boundary at x = %.6f mm; singular target (%.4f, 0), condition %.1f; unreachable (%.4f, 0)\n",
+                b.reach_x_mm, b.singular.x_mm, inverse_kinematics(model, b.singular).condition, b.unreachable.x_mm);
+    ASSERT_GT(b.parallel_cond, 100.0) << "no parallel singularity found near (-168, 0, -0.6)";
+    std::printf("parallel singularity at (%.2f, %.2f, %.2f): condition %.1f\n", b.parallel.x_mm, b.parallel.y_mm,
+                b.parallel.phi_rad, b.parallel_cond);
+    ASSERT_TRUE(b.have_singular && b.have_unreachable);
+
+    System sys({.controller = {"--model", "theoretical"}});
+    ASSERT_TRUE(sys.ready());
+    const Watch& w = sys.watch;
+    ASSERT_TRUE(sys.run_for(200000));
+    ASSERT_FALSE(w.servo.empty());
+    const rrr_msgs::stage_truth_t start = w.truth;
+    r.start_sp.assign(w.servo.back().theta_counts, w.servo.back().theta_counts + 3);
+    std::vector<Req>& reqs = r.reqs;
+    reqs.push_back({"unreachable target", request_to(b.unreachable), S::REASON_UNREACHABLE, S::LIMIT_REACH});
+    reqs.push_back({"near a singularity", request_to(b.singular), S::REASON_SINGULAR, -1});
+    reqs.push_back({"parallel singularity", request_to(b.parallel), S::REASON_SINGULAR, S::LIMIT_CONDITION});
+    reqs.push_back({"150 mm off, rotated 1.5 rad", request_to(Pose{150, 0, 1.5}), S::REASON_UNREACHABLE, S::LIMIT_REACH});
+    M ext = request_to(Pose{});
+    ext.x_nm = INT32_MAX;
+    ext.y_nm = INT32_MIN;
+    ext.phi_nrad = INT32_MIN;
+    reqs.push_back({"int32 extremes as a target", ext, S::REASON_UNREACHABLE, S::LIMIT_REACH});
+    M tol = request_to(Pose{10, 10, 0});
+    tol.tolerance_xy_nm = INT32_MAX;
+    reqs.push_back({"tolerance 2.1 m", tol, S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE});
+    M ntol = request_to(Pose{10, 10, 0});
+    ntol.tolerance_phi_nrad = INT32_MIN;
+    reqs.push_back({"negative phi tolerance", ntol, S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE});
+    M adj = request_to(Pose{10, 10, 0});
+    adj.max_adjustments = INT16_MAX;
+    reqs.push_back({"32767 adjustments", adj, S::REASON_BAD_REQUEST, S::LIMIT_ADJUSTMENTS});
+    M cmd = request_to(Pose{10, 10, 0});
+    cmd.command = 77;
+    reqs.push_back({"unknown command", cmd, S::REASON_BAD_REQUEST, S::LIMIT_COMMAND});
+    M ctl = request_to(Pose{10, 10, 0});
+    ctl.controller = -5;
+    reqs.push_back({"unknown controller", ctl, S::REASON_BAD_REQUEST, S::LIMIT_COMMAND});
+    int32_t id = 600;
+    for (Req& rq : reqs) {
+      rq.m.request_id = ++id;
+      rq.m.utime = sys.t;
+      rq.m.seq = id;
+      sys.lcm.publish(channels::kMove, &rq.m);
+      ASSERT_TRUE(sys.run_for(60000));
+      const S& st = rq.status = w.status;
+      std::printf("%-28s -> refused %d: reason %d, limit %d, chain %d, value %d; state %d\n", rq.what,
+                  st.refused_request_id, st.refused_reason, st.refused_limit, st.refused_chain, st.refused_value, st.state);
+    }
+    for (const auto& sp : w.servo) r.sp_refusing.push_back({sp.theta_counts[0], sp.theta_counts[1], sp.theta_counts[2]});
+    r.moved_um = moved_um(start, w.truth);
+    std::printf("stage moved %.4f um while refusing %zu requests\n", r.moved_um, reqs.size());
+    std::vector<ModelCase>& models = r.models;
+    rrr_msgs::control_model_t neg = model_message(model, sys.t, 1, 11);
+    neg.a_nm[1] = -1;
+    models.push_back({"negative rod length", neg, S::MODEL_INVALID});
+    rrr_msgs::control_model_t elbow = model_message(model, sys.t, 2, 12);
+    elbow.elbow[2] = 0;
+    models.push_back({"elbow 0", elbow, S::MODEL_INVALID});
+    rrr_msgs::control_model_t far = model_message(model, sys.t, 3, 13);
+    far.alpha_nrad[0] = INT64_MAX;
+    models.push_back({"angle INT64_MAX nrad", far, S::MODEL_OUT_OF_RANGE});
+    rrr_msgs::control_model_t apart = model_message(model, sys.t, 4, 14);
+    apart.d_nm[0] = 2000000000;  // base joint 2 m out: no chain configuration closes
+    models.push_back({"base joint 2 m out", apart, S::MODEL_INVALID});
+    models.push_back({"the same model, valid", model_message(model, sys.t, 5, 15), S::MODEL_ACCEPTED});
+    for (ModelCase& mc : models) {
+      mc.m.utime = sys.t;
+      sys.lcm.publish(channels::kModel, &mc.m);
+      ASSERT_TRUE(sys.run_for(30000));
+      const S& st = mc.status = w.status;
+      std::printf("model %-24s -> last model %d: result %d; model in use %d\n", mc.what, st.last_model_id,
+                  st.last_model_result, st.model_id);
+    }
+    M ok = request_to(Pose{10, 10, 0});
+    ok.request_id = 700;
+    sys.lcm.publish(channels::kMove, &ok);
     ASSERT_TRUE(sys.run_for(60000));
-    const S& s = w.status;
-    std::printf("%-28s -> refused %d: reason %d, limit %d, chain %d, value %d; state %d\n", rq.what,
-                s.refused_request_id, s.refused_reason, s.refused_limit, s.refused_chain, s.refused_value, s.state);
+    r.after_ok = w.status;
+    rrr_msgs::control_model_t busy = model_message(model, sys.t, 6, 16);
+    sys.lcm.publish(channels::kModel, &busy);
+    ASSERT_TRUE(sys.run_for(30000));
+    r.after_busy = w.status;
+    r.complete = true;
+  }
+  static Run* run_;
+};
+
+RequestsBreakingABound::Run* RequestsBreakingABound::run_ = nullptr;
+
+// Refused before any motion, with the reason, the limit and the chain; counted, not taken up.
+TEST_F(RequestsBreakingABound, EachIsRefusedWithItsReasonLimitAndChainAndCounted) {
+  const BoundTargets& b = run_->b;
+  int32_t id = 600;
+  for (const Req& rq : run_->reqs) {
+    ++id;
+    const S& s = rq.status;
     EXPECT_EQ(s.refused_request_id, id) << rq.what;
     EXPECT_EQ(s.refused_reason, rq.reason) << rq.what;
     if (rq.limit >= 0) {
@@ -477,58 +562,34 @@ TEST_F(Faults, RequestsBreakingABoundAreRefusedBeforeAnyMotion) {
     EXPECT_NE(s.request_id, id) << rq.what << ": taken up";
     EXPECT_EQ(s.requests_refused, id - 600) << rq.what << ": not counted";
   }
-  // No motion at all (until the sane request below).
-  for (const auto& sp : w.servo) {
-    for (int i = 0; i < 3; ++i) ASSERT_EQ(sp.theta_counts[i], start_sp[static_cast<size_t>(i)]) << "a setpoint moved";
+}
+
+// No motion at all while refusing (until the sane request).
+TEST_F(RequestsBreakingABound, NoSetpointMovesAndTheStageStaysWhileTheyAreRefused) {
+  for (const auto& sp : run_->sp_refusing) {
+    for (size_t i = 0; i < 3; ++i) ASSERT_EQ(sp[i], run_->start_sp[i]) << "a setpoint moved";
   }
-  const double moved = moved_um(start, w.truth);
-  std::printf("stage moved %.4f um while refusing %zu requests\n", moved, reqs.size());
-  EXPECT_LT(moved, 0.1);
-  // Control models (RRR_MODEL) that cannot be used are refused and said so; the one in use stays.
-  struct ModelCase {
-    const char* what;
-    rrr_msgs::control_model_t m;
-    int8_t result;
-  };
-  std::vector<ModelCase> models;
-  rrr_msgs::control_model_t neg = model_message(model, sys.t, 1, 11);
-  neg.a_nm[1] = -1;
-  models.push_back({"negative rod length", neg, S::MODEL_INVALID});
-  rrr_msgs::control_model_t elbow = model_message(model, sys.t, 2, 12);
-  elbow.elbow[2] = 0;
-  models.push_back({"elbow 0", elbow, S::MODEL_INVALID});
-  rrr_msgs::control_model_t far = model_message(model, sys.t, 3, 13);
-  far.alpha_nrad[0] = INT64_MAX;
-  models.push_back({"angle INT64_MAX nrad", far, S::MODEL_OUT_OF_RANGE});
-  rrr_msgs::control_model_t apart = model_message(model, sys.t, 4, 14);
-  apart.d_nm[0] = 2000000000;  // base joint 2 m out: no chain configuration closes
-  models.push_back({"base joint 2 m out", apart, S::MODEL_INVALID});
-  models.push_back({"the same model, valid", model_message(model, sys.t, 5, 15), S::MODEL_ACCEPTED});
-  for (ModelCase& mc : models) {
-    mc.m.utime = sys.t;
-    sys.lcm.publish(channels::kModel, &mc.m);
-    ASSERT_TRUE(sys.run_for(30000));
-    const S& s = w.status;
-    std::printf("model %-24s -> last model %d: result %d; model in use %d\n", mc.what, s.last_model_id,
-                s.last_model_result, s.model_id);
+  EXPECT_LT(run_->moved_um, 0.1);
+}
+
+// Control models (RRR_MODEL) that cannot be used are refused and said so; the one in use stays.
+TEST_F(RequestsBreakingABound, UnusableModelsAreRefusedAndTheOneInUseStays) {
+  for (const ModelCase& mc : run_->models) {
+    const S& s = mc.status;
     EXPECT_EQ(s.last_model_id, mc.m.model_id) << mc.what;
     EXPECT_EQ(s.last_model_result, mc.result) << mc.what;
     EXPECT_EQ(s.model_id, mc.result == S::MODEL_ACCEPTED ? mc.m.model_id : 0) << mc.what;
     EXPECT_EQ(s.state, S::STATE_IDLE) << mc.what;
   }
-  // A sane request after all that is served; a model sent during the move is refused as busy.
-  M ok = request_to(Pose{10, 10, 0});
-  ok.request_id = 700;
-  sys.lcm.publish(channels::kMove, &ok);
-  ASSERT_TRUE(sys.run_for(60000));
-  EXPECT_EQ(w.status.request_id, 700);
-  EXPECT_EQ(w.status.state, S::STATE_MOVING);
-  rrr_msgs::control_model_t busy = model_message(model, sys.t, 6, 16);
-  sys.lcm.publish(channels::kModel, &busy);
-  ASSERT_TRUE(sys.run_for(30000));
-  EXPECT_EQ(w.status.last_model_id, 16);
-  EXPECT_EQ(w.status.last_model_result, S::MODEL_BUSY);
-  EXPECT_EQ(w.status.model_id, 15);
+}
+
+// A sane request after all that is served; a model sent during the move is refused as busy.
+TEST_F(RequestsBreakingABound, ASaneRequestAfterwardsIsServedAndAModelDuringItsMoveRefusedAsBusy) {
+  EXPECT_EQ(run_->after_ok.request_id, 700);
+  EXPECT_EQ(run_->after_ok.state, S::STATE_MOVING);
+  EXPECT_EQ(run_->after_busy.last_model_id, 16);
+  EXPECT_EQ(run_->after_busy.last_model_result, S::MODEL_BUSY);
+  EXPECT_EQ(run_->after_busy.model_id, 15);
 }
 
 // Fault row "errors and gains at the limits of their fixed-point formats", through the processes:
