@@ -511,6 +511,15 @@ MemGrowth mem_growth(const std::vector<MemSample>& v, int64_t warmup_us) {
   return g;
 }
 
+// The streams this process takes, each with its message's name.
+std::vector<std::pair<const char*, const SeqTrack*>> streams(const Probe& probe) {
+  return {{"servo_setpoint", &probe.servo},
+          {"encoder_feedback", &probe.encoder},
+          {"camera_scene", &probe.scene},
+          {"pose_measurement", &probe.pose},
+          {"controller_status", &probe.status}};
+}
+
 struct LoadRun {
   bool complete = false;       // the run got to its end (its set-up's failures say why not)
   int64_t duration_us = 0, warmup_us = 0;
@@ -697,12 +706,7 @@ void take_figures(LoadRun& r) {
   }
 
   // --- Streams as this process received them: no sequence gaps.
-  for (const auto* s : {&probe.servo, &probe.encoder, &probe.scene, &probe.pose, &probe.status}) {
-    const char* name = s == &probe.servo     ? "servo_setpoint"
-                       : s == &probe.encoder ? "encoder_feedback"
-                       : s == &probe.scene   ? "camera_scene"
-                       : s == &probe.pose    ? "pose_measurement"
-                                             : "controller_status";
+  for (const auto& [name, s] : streams(probe)) {
     std::printf("  %s\n", fmt_seq(name, *s).c_str());
   }
   std::printf("  UDP datagrams the kernel dropped for a full socket buffer (all sockets): %lld\n",
@@ -1045,12 +1049,7 @@ TEST_F(Load, MemoryOfEachProcessIsFlatAfterTheWarmUp) {
 // The setpoint, feedback, scene, pose and status streams as this process received them.
 TEST_F(Load, EveryStreamArrivesWithoutAGapARepeatOrAKernelDrop) {
   const Probe& probe = run_->probe;
-  for (const auto* s : {&probe.servo, &probe.encoder, &probe.scene, &probe.pose, &probe.status}) {
-    const char* name = s == &probe.servo     ? "servo_setpoint"
-                       : s == &probe.encoder ? "encoder_feedback"
-                       : s == &probe.scene   ? "camera_scene"
-                       : s == &probe.pose    ? "pose_measurement"
-                                             : "controller_status";
+  for (const auto& [name, s] : streams(probe)) {
     EXPECT_EQ(s->gaps, 0) << name << ": sequence gaps";
     EXPECT_EQ(s->backwards, 0) << name << ": repeated or reordered";
   }
