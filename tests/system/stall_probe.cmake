@@ -7,6 +7,7 @@ if(TARGET rrr-stall-probe)
   target_compile_definitions(rrr_test_stall_probe PRIVATE RRR_STALL_PROBE_BIN="$<TARGET_FILE:rrr-stall-probe>")
   add_dependencies(rrr_test_stall_probe rrr-stall-probe)
   rrr_strict(rrr_test_stall_probe)
-  gtest_discover_tests(rrr_test_stall_probe TEST_PREFIX stall_probe. DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE)
+  # One row, one process: the probe runs once (the fixture's set-up) for every test of its report.
+  add_test(NAME stall_probe.report_self_consistent_sees_faults_and_run_delay COMMAND rrr_test_stall_probe)
+  set_tests_properties(stall_probe.report_self_consistent_sees_faults_and_run_delay PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE)
 endif()

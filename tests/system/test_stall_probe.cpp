@@ -153,36 +153,68 @@ ProbeRun run_probe(const std::string& args, F&& on_started) {
   return r;
 }
 
-TEST(StallProbe, ReportIsSelfConsistentAndSeesTheFaultsAndRunDelayItIsShown) {
-  const long page = sysconf(_SC_PAGESIZE);
-  const size_t touch = 64u << 20;
-  const int64_t pages = static_cast<int64_t>(touch) / page;
-  const pid_t a = child(touch, 1.0, "stallprobe-kid");
-  const pid_t b = child(0, 1.0, "stallprobe-kid2");
-  const pid_t c = child(0, 0, "stallprobe-kid3");  // watched by name only
-  ASSERT_GT(a, 0);
-  ASSERT_GT(b, 0);
-  ASSERT_GT(c, 0);
-  const double duration_s = 4, period_us = 1000, report_over_us = 1000;
-  const int max_reports = 5;
-  char args[256];
-  std::snprintf(args, sizeof args,
-                "--duration %g --period-us %g --cpus all --pid %d --pid %d --comm stallprobe-kid3 --sample-ms 50 "
-                "--report-over-us %g --max-reports %d",
-                duration_s, period_us, a, b, report_over_us, max_reports);
-  const ProbeRun r = run_probe(args, [&] {
-    kill(a, SIGUSR1);
-    kill(b, SIGUSR1);
-    kill(c, SIGUSR1);
-  });
-  for (const pid_t k : {a, b, c}) {
-    kill(k, SIGKILL);
-    waitpid(k, nullptr, 0);
-  }
-  ASSERT_EQ(r.status, 0);
-  for (const Line* w : r.of("warning")) std::printf("probe warning: %s\n", w->rest.c_str());
+// One run of the probe while the children make their faults and run delay (the fixture's
+// set-up, once), and a test per part of its report.
+class StallProbeReport : public ::testing::Test {
+ protected:
+  static constexpr double duration_s = 4, period_us = 1000, report_over_us = 1000;
+  static constexpr int max_reports = 5;
 
-  // Kernel: what uname says, and a known preemption model.
+  struct Shown {
+    bool complete = false;
+    pid_t a = 0, b = 0, c = 0;  // 64 MiB touched and a second of spinning; a second of spinning; found by name
+    int64_t pages = 0;          // of a's 64 MiB
+    ProbeRun r;
+  };
+
+  static void SetUpTestSuite() {
+    shown_ = new Shown;
+    run(*shown_);
+  }
+  static void TearDownTestSuite() {
+    delete shown_;
+    shown_ = nullptr;
+  }
+  void SetUp() override {
+    ASSERT_TRUE(shown_->complete) << "the probe's run did not get to its end (the failures before the first test say why)";
+  }
+
+  static void run(Shown& sh) {
+    const long page = sysconf(_SC_PAGESIZE);
+    const size_t touch = 64u << 20;
+    sh.pages = static_cast<int64_t>(touch) / page;
+    const pid_t a = sh.a = child(touch, 1.0, "stallprobe-kid");
+    const pid_t b = sh.b = child(0, 1.0, "stallprobe-kid2");
+    const pid_t c = sh.c = child(0, 0, "stallprobe-kid3");  // watched by name only
+    ASSERT_GT(a, 0);
+    ASSERT_GT(b, 0);
+    ASSERT_GT(c, 0);
+    char args[256];
+    std::snprintf(args, sizeof args,
+                  "--duration %g --period-us %g --cpus all --pid %d --pid %d --comm stallprobe-kid3 --sample-ms 50 "
+                  "--report-over-us %g --max-reports %d",
+                  duration_s, period_us, a, b, report_over_us, max_reports);
+    sh.r = run_probe(args, [&] {
+      kill(a, SIGUSR1);
+      kill(b, SIGUSR1);
+      kill(c, SIGUSR1);
+    });
+    for (const pid_t k : {a, b, c}) {
+      kill(k, SIGKILL);
+      waitpid(k, nullptr, 0);
+    }
+    ASSERT_EQ(sh.r.status, 0);
+    for (const Line* w : sh.r.of("warning")) std::printf("probe warning: %s\n", w->rest.c_str());
+    sh.complete = true;
+  }
+  static Shown* shown_;
+};
+
+StallProbeReport::Shown* StallProbeReport::shown_ = nullptr;
+
+// Kernel: what uname says, and a known preemption model.
+TEST_F(StallProbeReport, TheKernelIsWhatUnameSaysWithAKnownPreemptionModel) {
+  const ProbeRun& r = shown_->r;
   ASSERT_EQ(r.of("kernel").size(), 1u);
   const Fields& k = r.of("kernel")[0]->f;
   utsname u{};
@@ -197,15 +229,17 @@ TEST(StallProbe, ReportIsSelfConsistentAndSeesTheFaultsAndRunDelayItIsShown) {
   }
   std::printf("kernel %s %s: preempt=%s (%s)\n", u.release, u.version, k.at("preempt").c_str(),
               k.at("preempt_source").c_str());
+}
 
-  // Wake-ups: one thread per CPU allowed; counts, percentiles and histogram agree.
+// Wake-ups: one thread per CPU allowed; counts, percentiles and histogram agree.
+TEST_F(StallProbeReport, EachCpusWakeUpCountsPercentilesAndHistogramAgree) {
+  const ProbeRun& r = shown_->r;
   cpu_set_t mine;
   ASSERT_EQ(sched_getaffinity(0, sizeof mine, &mine), 0);
   const auto wake = r.of("wakeup");
   const auto hist = r.of("hist");
   ASSERT_EQ(wake.size(), static_cast<size_t>(CPU_COUNT(&mine)));
   ASSERT_EQ(hist.size(), wake.size());
-  double n_all = 0, max_all = 0, over_all = 0, p99_lo = 1e18, p99_hi = 0;
   for (size_t i = 0; i < wake.size(); ++i) {
     const Fields& w = wake[i]->f;
     const double n = num(w, "n"), missed = num(w, "missed"), covered_us = num(w, "covered_us");
@@ -251,16 +285,14 @@ TEST(StallProbe, ReportIsSelfConsistentAndSeesTheFaultsAndRunDelayItIsShown) {
     }
     EXPECT_GE(num(w, "over_period"), over_lo);
     EXPECT_LE(num(w, "over_period"), over_hi);
-    n_all += n;
-    max_all = std::max(max_all, mx);
-    over_all += num(w, "over_period");
-    p99_lo = std::min(p99_lo, p99);
-    p99_hi = std::max(p99_hi, p99);
     std::printf("thread %zu cpu %s: n %g p50 %g p99 %g p99.9 %g max %g us, run delay %g us\n", i, w.at("cpu").c_str(),
                 n, p50, p99, p999, mx, num(w, "run_delay_us"));
   }
+}
 
-  // CPU times: the sum line is the sum of the per-CPU lines, and the CPUs existed for the interval.
+// CPU times: the sum line is the sum of the per-CPU lines, and the CPUs existed for the interval.
+TEST_F(StallProbeReport, TheCpuSumLineIsThePerCpuLinesSummedOverTheInterval) {
+  const ProbeRun& r = shown_->r;
   const auto cpu = r.of("cpu");
   ASSERT_EQ(cpu.size(), 1 + static_cast<size_t>(sysconf(_SC_NPROCESSORS_ONLN)));
   ASSERT_EQ(cpu[0]->f.at("cpu"), "all");
@@ -296,8 +328,13 @@ TEST(StallProbe, ReportIsSelfConsistentAndSeesTheFaultsAndRunDelayItIsShown) {
       EXPECT_NEAR(num(c->f, "steal_pct"), 100 * num(c->f, "steal_ms") / total, 0.01);
     }
   }
+}
 
-  // The children: the faults and the run delay made for the probe to see.
+// The children: the faults and the run delay made for the probe to see.
+TEST_F(StallProbeReport, TheChildrenShowTheFaultsAndTheRunDelayMadeForIt) {
+  const ProbeRun& r = shown_->r;
+  const pid_t a = shown_->a, b = shown_->b, c = shown_->c;
+  const int64_t pages = shown_->pages;
   const Line* ta = nullptr;
   const Line* tb = nullptr;
   const Line* tcomm = nullptr;
@@ -331,10 +368,14 @@ TEST(StallProbe, ReportIsSelfConsistentAndSeesTheFaultsAndRunDelayItIsShown) {
   EXPECT_GE(num(r.of("vmstat")[0]->f, "pgfault"), num(ta->f, "minflt") + num(tb->f, "minflt"));
   std::printf("children: %g and %g minor faults, run delay %g and %g us\n", num(ta->f, "minflt"),
               num(tb->f, "minflt"), num(ta->f, "run_delay_us"), num(tb->f, "run_delay_us"));
+}
 
-  // Late wake-ups: the worst first, each over the threshold and within its thread's maximum.
+// Late wake-ups: the worst first, each over the threshold and within its thread's maximum.
+TEST_F(StallProbeReport, LateWakeUpsComeWorstFirstOverTheThresholdEachWithACause) {
+  const ProbeRun& r = shown_->r;
   ASSERT_EQ(r.of("summary").size(), 1u);
   const Fields& s = r.of("summary")[0]->f;
+  const auto wake = r.of("wakeup");
   const auto late = r.of("late");
   EXPECT_EQ(static_cast<double>(late.size()), std::min<double>(num(s, "over_report"), max_reports));
   double prev = 1e18;
@@ -350,8 +391,24 @@ TEST(StallProbe, ReportIsSelfConsistentAndSeesTheFaultsAndRunDelayItIsShown) {
     EXPECT_NE(std::find(causes.begin(), causes.end(), l->f.at("cause")), causes.end()) << l->f.at("cause");
     EXPECT_FALSE(l->rest.empty());
   }
+}
 
-  // Summary: the threads' figures together.
+// Summary: the threads' figures together.
+TEST_F(StallProbeReport, TheSummaryIsTheThreadsFiguresTogether) {
+  const ProbeRun& r = shown_->r;
+  ASSERT_EQ(r.of("summary").size(), 1u);
+  const Fields& s = r.of("summary")[0]->f;
+  const auto cpu = r.of("cpu");
+  ASSERT_FALSE(cpu.empty());
+  ASSERT_EQ(r.of("vmstat").size(), 1u);
+  double n_all = 0, max_all = 0, over_all = 0, p99_lo = 1e18, p99_hi = 0;
+  for (const Line* l : r.of("wakeup")) {
+    n_all += num(l->f, "n");
+    max_all = std::max(max_all, num(l->f, "max_us"));
+    over_all += num(l->f, "over_period");
+    p99_lo = std::min(p99_lo, num(l->f, "p99_us"));
+    p99_hi = std::max(p99_hi, num(l->f, "p99_us"));
+  }
   EXPECT_EQ(num(s, "wakeups"), n_all);
   EXPECT_NEAR(num(s, "max_us"), max_all, 0.05);
   EXPECT_EQ(num(s, "over_period"), over_all);
