@@ -17,5 +17,11 @@ if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu)
   rrr_strict(rrr_test_firmware_qemu)
   # QEMU's STM32 USART takes one received byte per turn of QEMU's main loop (~10 kB/s on this
   # machine): a lockstep tick with ~120 bytes in costs ~10 ms of wall time, so these run minutes.
-  gtest_discover_tests(rrr_test_firmware_qemu DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900)
+  gtest_discover_tests(rrr_test_firmware_qemu TEST_FILTER -FirmwareQemuTickCost.* DISCOVERY_TIMEOUT 30
+                       PROPERTIES TIMEOUT 900)
+  # The tick cost's move runs once (its fixture's set-up) for all the tests of its figures: one
+  # row, one process.
+  add_test(NAME FirmwareQemu.TickCostAndBytesPerTickOfAnExperimentMove
+           COMMAND rrr_test_firmware_qemu --gtest_filter=FirmwareQemuTickCost.*)
+  set_tests_properties(FirmwareQemu.TickCostAndBytesPerTickOfAnExperimentMove PROPERTIES TIMEOUT 900)
 endif()

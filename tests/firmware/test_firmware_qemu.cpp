@@ -536,147 +536,203 @@ TEST(FirmwareQemu, GarbageIsDroppedCountedAndTheLineRecovers) {
 // Budget: a tenth of a 1 ms period on a 168 MHz Cortex-M4 at one cycle per instruction, 16,800
 // instructions for the worst tick, and 5,000 for the median tick of the correction phase.
 constexpr int64_t kWorstTickBudget = 16800, kMedianCorrectionTickBudget = 5000;
+constexpr int64_t kCostMoveTick = 50;  // the tick the move request arrives
 
-TEST(FirmwareQemu, TickCostAndBytesPerTickOfAnExperimentMove) {
-  Rig rig("tick_cost", 7, true, /*trace_cost=*/true);
-  World world(rig, rrr::load_model("modified-1"));
-  constexpr int64_t kMoveTick = 50, kMaxTicks = 6000;
-  std::vector<uint64_t> to_fw, from_fw, to_fw_rc, from_fw_rc;
-  std::vector<int8_t> state_at;      // the controller's state in each tick (from its statuses)
-  int64_t done_at = -1, first_measuring = -1;
-  msg::ControllerStatus last;
-  int8_t state = msg::ControllerStatus::STATE_IDLE;
-  for (int64_t n = 1; n <= kMaxTicks && !rig.dead(); ++n) {
-    const int64_t t = tick_time(n);
-    world.send_encoder(t);
-    if (n == kMoveTick) world.send_move(t, 1, 30.0, 60.0);
-    if (n > kMoveTick && n % 33 == 0) world.send_pose(t);
-    const TickResult r = rig.tick(t, n);
-    if (rig.dead()) break;
-    world.take(r);
-    to_fw.push_back(r.bytes_to_fw);
-    from_fw.push_back(r.bytes_from_fw);
-    to_fw_rc.push_back(r.bytes_to_fw_rc);
-    from_fw_rc.push_back(r.bytes_from_fw_rc);
-    if (r.has_status) {  // a status on every change of state: the state of every tick is known
-      last = r.status;
-      state = r.status.state;
-      if (first_measuring < 0 && state == msg::ControllerStatus::STATE_MEASURING) first_measuring = n;
-      if (done_at < 0 && (r.status.state == msg::ControllerStatus::STATE_CONVERGED ||
-                          r.status.state == msg::ControllerStatus::STATE_FAILED)) {
-        done_at = n;
+// One such move (the fixture's set-up, once: it runs minutes in QEMU), its figures printed,
+// and a test per property they must have.
+class FirmwareQemuTickCost : public ::testing::Test {
+ protected:
+  struct Run {
+    bool dead = true;                    // QEMU stopped answering
+    int mismatches = -1;                 // payloads different from x86's
+    int64_t done_at = -1, first_measuring = -1, ticks_run = 0;
+    msg::ControllerStatus last{};
+    std::string log;                     // QEMU's, with the firmware's diagnostics
+    int64_t worst = -1, worst_tick = -1, missing = 0, running_worst = -1, stack_used = 0;
+    std::vector<uint64_t> correction, before_move;  // costs while correcting; before the request
+    std::vector<uint64_t> to_fw, from_fw, to_fw_rc, from_fw_rc;  // bytes per tick
+    long baud = 0;                       // 0: no boot line
+  };
+
+  static void SetUpTestSuite() {
+    run_ = new Run;
+    move(*run_);
+    report(*run_);
+  }
+  static void TearDownTestSuite() {
+    delete run_;
+    run_ = nullptr;
+  }
+
+  static void move(Run& f) {
+    Rig rig("tick_cost", 7, true, /*trace_cost=*/true);
+    World world(rig, rrr::load_model("modified-1"));
+    constexpr int64_t kMaxTicks = 6000;
+    int8_t state = msg::ControllerStatus::STATE_IDLE;
+    for (int64_t n = 1; n <= kMaxTicks && !rig.dead(); ++n) {
+      const int64_t t = tick_time(n);
+      world.send_encoder(t);
+      if (n == kCostMoveTick) world.send_move(t, 1, 30.0, 60.0);
+      if (n > kCostMoveTick && n % 33 == 0) world.send_pose(t);
+      const TickResult r = rig.tick(t, n);
+      if (rig.dead()) break;
+      world.take(r);
+      f.to_fw.push_back(r.bytes_to_fw);
+      f.from_fw.push_back(r.bytes_from_fw);
+      f.to_fw_rc.push_back(r.bytes_to_fw_rc);
+      f.from_fw_rc.push_back(r.bytes_from_fw_rc);
+      if (r.has_status) {  // a status on every change of state: the state of every tick is known
+        f.last = r.status;
+        state = r.status.state;
+        if (f.first_measuring < 0 && state == msg::ControllerStatus::STATE_MEASURING) f.first_measuring = n;
+        if (f.done_at < 0 && (r.status.state == msg::ControllerStatus::STATE_CONVERGED ||
+                              r.status.state == msg::ControllerStatus::STATE_FAILED)) {
+          f.done_at = n;
+        }
       }
+      // Two whole windows of the firmware's per-1000-tick figure: the first holds the request,
+      // the second the correction movements (the move ends near tick 1450).
+      if (f.done_at > 0 && n >= std::max<int64_t>(f.done_at + 10, 2000)) break;
     }
-    state_at.push_back(state);
-    // Two whole windows of the firmware's per-1000-tick figure: the first holds the request,
-    // the second the correction movements (the move ends near tick 1450).
-    if (done_at > 0 && n >= std::max<int64_t>(done_at + 10, 2000)) break;
-  }
-  const int64_t ticks_run = static_cast<int64_t>(to_fw.size());
-  ASSERT_FALSE(rig.dead());
-  EXPECT_EQ(rig.mismatches(), 0);
-  ASSERT_GT(done_at, 0) << "the move did not end in " << kMaxTicks << " ticks";
-  ASSERT_GT(first_measuring, 0);
-  EXPECT_EQ(last.state, msg::ControllerStatus::STATE_CONVERGED);
-  EXPECT_GE(last.adjustments, 1) << "modified-1 should need a correction movement";
+    f.ticks_run = static_cast<int64_t>(f.to_fw.size());
+    f.dead = rig.dead();
+    f.mismatches = rig.mismatches();
 
-  // The firmware's own figures, from its diagnostics (semihosting, in QEMU's log).
-  rig.qemu().kill(SIGTERM);
-  for (int i = 0; i < 100 && rig.qemu().running(); ++i) usleep(10000);
-  const std::string log = read_file(rig.log());
-  std::vector<int64_t> cost(static_cast<size_t>(ticks_run) + 1, -1);
-  const std::regex trace_re(R"(# cost (\d+) (\d+))");
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), trace_re); it != std::sregex_iterator(); ++it) {
-    const int64_t tick = std::stoll((*it)[1]);
-    if (tick >= 1 && tick <= ticks_run) cost[static_cast<size_t>(tick)] = std::stoll((*it)[2]);
-  }
-  int64_t worst = -1, worst_tick = -1, missing = 0;
-  std::vector<uint64_t> correction, before_move;
-  for (int64_t n = 1; n <= ticks_run; ++n) {
-    const int64_t c = cost[static_cast<size_t>(n)];
-    if (c < 0) {
-      ++missing;
-      continue;
+    // The firmware's own figures, from its diagnostics (semihosting, in QEMU's log).
+    rig.qemu().kill(SIGTERM);
+    for (int i = 0; i < 100 && rig.qemu().running(); ++i) usleep(10000);
+    f.log = read_file(rig.log());
+    const std::string& log = f.log;
+    std::vector<int64_t> cost(static_cast<size_t>(f.ticks_run) + 1, -1);
+    const std::regex trace_re(R"(# cost (\d+) (\d+))");
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), trace_re); it != std::sregex_iterator(); ++it) {
+      const int64_t tick = std::stoll((*it)[1]);
+      if (tick >= 1 && tick <= f.ticks_run) cost[static_cast<size_t>(tick)] = std::stoll((*it)[2]);
     }
-    if (c > worst) {
-      worst = c;
-      worst_tick = n;
+    for (int64_t n = 1; n <= f.ticks_run; ++n) {
+      const int64_t c = cost[static_cast<size_t>(n)];
+      if (c < 0) {
+        ++f.missing;
+        continue;
+      }
+      if (c > f.worst) {
+        f.worst = c;
+        f.worst_tick = n;
+      }
+      if (n >= f.first_measuring && n < f.done_at) f.correction.push_back(static_cast<uint64_t>(c));
+      if (n < kCostMoveTick) f.before_move.push_back(static_cast<uint64_t>(c));
     }
-    if (n >= first_measuring && n < done_at) correction.push_back(static_cast<uint64_t>(c));
-    if (n < kMoveTick) before_move.push_back(static_cast<uint64_t>(c));
+    // The firmware's running worst, to agree with its per-tick lines.
+    const std::regex worst_re(R"(# tick cost: worst (\d+) ns \(tick (-?\d+)\))");
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), worst_re); it != std::sregex_iterator(); ++it) {
+      f.running_worst = std::stoll((*it)[1]);
+    }
+    const std::regex stack_re(R"(# stack high-water: (\d+) of (\d+) bytes)");
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), stack_re); it != std::sregex_iterator(); ++it) {
+      f.stack_used = std::max<int64_t>(f.stack_used, std::stoll((*it)[1]));
+    }
+    // The line's rate as the firmware reports it in its boot line.
+    std::smatch m;
+    if (std::regex_search(log, m, std::regex(R"(serial (\d+) baud)"))) f.baud = std::stol(m[1]);
   }
-  EXPECT_EQ(missing, 0) << "ticks without a cost line";
-  ASSERT_GT(worst, 0) << "no tick cost in the log:\n" << log.substr(0, 2000);
-  ASSERT_GT(correction.size(), 100u);
-  // The firmware's running worst agrees with its per-tick lines.
-  std::smatch m;
-  int64_t running_worst = -1;
-  const std::regex worst_re(R"(# tick cost: worst (\d+) ns \(tick (-?\d+)\))");
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), worst_re); it != std::sregex_iterator(); ++it) {
-    running_worst = std::stoll((*it)[1]);
-  }
-  EXPECT_EQ(running_worst, worst);
-  int64_t stack_used = 0;
-  const std::regex stack_re(R"(# stack high-water: (\d+) of (\d+) bytes)");
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), stack_re); it != std::sregex_iterator(); ++it) {
-    stack_used = std::max<int64_t>(stack_used, std::stoll((*it)[1]));
-  }
-  const uint64_t median_correction = median(correction);
-  std::printf("tick cost on the STM32F405 image (first byte in .. last byte out, receive interrupt included), "
-              "instructions over %lld ticks:\n", static_cast<long long>(ticks_run));
-  std::printf("  worst tick      %6lld (tick %lld; the move request arrives at tick %lld)   budget %lld\n",
-              static_cast<long long>(worst), static_cast<long long>(worst_tick), static_cast<long long>(kMoveTick),
-              static_cast<long long>(kWorstTickBudget));
-  std::printf("  correction      median %6llu, worst %6llu over %zu ticks (%lld..%lld)   budget (median) %lld\n",
-              static_cast<unsigned long long>(median_correction),
-              static_cast<unsigned long long>(*std::max_element(correction.begin(), correction.end())),
-              correction.size(), static_cast<long long>(first_measuring), static_cast<long long>(done_at - 1),
-              static_cast<long long>(kMedianCorrectionTickBudget));
-  std::printf("  holding at home median %6llu\n", static_cast<unsigned long long>(median(before_move)));
-  std::printf("  worst tick at 168 MHz, one cycle an instruction: %.1f us = %.1f %% of a 1000 us period "
-              "(at 1.5 cycles an instruction: %.1f %%)\n",
-              static_cast<double>(worst) / 168.0, 100.0 * static_cast<double>(worst) / 168000.0,
-              150.0 * static_cast<double>(worst) / 168000.0);
-  std::printf("  budget of a tenth of the period: worst %s (%lld against %lld), median correction %s (%llu against %lld)\n",
-              worst <= kWorstTickBudget ? "met" : "MISSED", static_cast<long long>(worst),
-              static_cast<long long>(kWorstTickBudget),
-              static_cast<int64_t>(median_correction) <= kMedianCorrectionTickBudget ? "met" : "MISSED",
-              static_cast<unsigned long long>(median_correction), static_cast<long long>(kMedianCorrectionTickBudget));
-  std::printf("stack high-water %lld bytes of 4096\n", static_cast<long long>(stack_used));
-  // What is required of every tick: it fits in the servo period at 1.5 cycles an instruction
-  // (flash wait states behind the accelerator, taken branches). The tenth-of-a-period budget
-  // above is printed, not required: the receive interrupt and the loop's wake-up for every byte
-  // (about 60 instructions a byte under QEMU) alone exceed it (README, "Cost on the target").
-  EXPECT_LT(1.5 * static_cast<double>(worst), 168000.0) << "a tick would not fit in the servo period";
-  EXPECT_LT(stack_used, 4096);
 
-  // Bytes per tick, each way, against the line (8N1: baud / 10 bytes a second).
-  auto mean = [](const std::vector<uint64_t>& v) {
-    double s = 0;
-    for (uint64_t x : v) s += static_cast<double>(x);
-    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
-  };
-  // The line's rate as the firmware reports it in its boot line.
-  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(serial (\d+) baud)"))) << log.substr(0, 2000);
-  const long baud = std::stol(m[1]);
-  const double line_bytes_per_ms = static_cast<double>(baud) / 10.0 / 1000.0;
-  auto row = [&](const char* what, const std::vector<uint64_t>& v) {
-    const uint64_t w = *std::max_element(v.begin(), v.end());
-    std::printf("  | %-38s | %4llu B | %6.1f B | %4llu B | %5.1f %% |\n", what,
-                static_cast<unsigned long long>(median(v)), mean(v), static_cast<unsigned long long>(w),
-                100.0 * static_cast<double>(w) / line_bytes_per_ms);
-  };
-  std::printf("bytes per 1 ms tick over %zu ticks, against the firmware's line (%ld baud 8N1: %.0f B/ms each way):\n",
-              to_fw.size(), baud, line_bytes_per_ms);
-  std::printf("  | direction | median | mean | worst | worst / line |\n  | --- | --- | --- | --- | --- |\n");
-  row("host -> firmware, lockstep", to_fw);
-  row("firmware -> host, lockstep", from_fw);
-  row("host -> firmware, real clock (no tick)", to_fw_rc);
-  row("firmware -> host, real clock (no ack)", from_fw_rc);
-  // Real clock (the lockstep frames exist only with the simulator): the worst tick each way
-  // within 75 % of what the line carries in a period.
-  EXPECT_LE(static_cast<double>(*std::max_element(to_fw_rc.begin(), to_fw_rc.end())), 0.75 * line_bytes_per_ms);
-  EXPECT_LE(static_cast<double>(*std::max_element(from_fw_rc.begin(), from_fw_rc.end())), 0.75 * line_bytes_per_ms);
+  // The line's rate, 8N1: baud / 10 bytes a second.
+  static double line_bytes_per_ms(const Run& f) { return static_cast<double>(f.baud) / 10.0 / 1000.0; }
+
+  static void report(const Run& f) {
+    if (f.worst <= 0 || f.correction.empty()) return;
+    const int64_t ticks_run = f.ticks_run, worst = f.worst, worst_tick = f.worst_tick, stack_used = f.stack_used;
+    const int64_t first_measuring = f.first_measuring, done_at = f.done_at;
+    const std::vector<uint64_t>& correction = f.correction;
+    const uint64_t median_correction = median(correction);
+    std::printf("tick cost on the STM32F405 image (first byte in .. last byte out, receive interrupt included), "
+                "instructions over %lld ticks:\n", static_cast<long long>(ticks_run));
+    std::printf("  worst tick      %6lld (tick %lld; the move request arrives at tick %lld)   budget %lld\n",
+                static_cast<long long>(worst), static_cast<long long>(worst_tick), static_cast<long long>(kCostMoveTick),
+                static_cast<long long>(kWorstTickBudget));
+    std::printf("  correction      median %6llu, worst %6llu over %zu ticks (%lld..%lld)   budget (median) %lld\n",
+                static_cast<unsigned long long>(median_correction),
+                static_cast<unsigned long long>(*std::max_element(correction.begin(), correction.end())),
+                correction.size(), static_cast<long long>(first_measuring), static_cast<long long>(done_at - 1),
+                static_cast<long long>(kMedianCorrectionTickBudget));
+    std::printf("  holding at home median %6llu\n", static_cast<unsigned long long>(median(f.before_move)));
+    std::printf("  worst tick at 168 MHz, one cycle an instruction: %.1f us = %.1f %% of a 1000 us period "
+                "(at 1.5 cycles an instruction: %.1f %%)\n",
+                static_cast<double>(worst) / 168.0, 100.0 * static_cast<double>(worst) / 168000.0,
+                150.0 * static_cast<double>(worst) / 168000.0);
+    std::printf("  budget of a tenth of the period: worst %s (%lld against %lld), median correction %s (%llu against %lld)\n",
+                worst <= kWorstTickBudget ? "met" : "MISSED", static_cast<long long>(worst),
+                static_cast<long long>(kWorstTickBudget),
+                static_cast<int64_t>(median_correction) <= kMedianCorrectionTickBudget ? "met" : "MISSED",
+                static_cast<unsigned long long>(median_correction), static_cast<long long>(kMedianCorrectionTickBudget));
+    std::printf("stack high-water %lld bytes of 4096\n", static_cast<long long>(stack_used));
+    // Bytes per tick, each way, against the line (8N1: baud / 10 bytes a second).
+    auto mean = [](const std::vector<uint64_t>& v) {
+      double s = 0;
+      for (uint64_t x : v) s += static_cast<double>(x);
+      return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+    };
+    if (f.baud == 0) return;
+    const long baud = f.baud;
+    const double line_bytes_per_ms = FirmwareQemuTickCost::line_bytes_per_ms(f);
+    auto row = [&](const char* what, const std::vector<uint64_t>& v) {
+      const uint64_t w = *std::max_element(v.begin(), v.end());
+      std::printf("  | %-38s | %4llu B | %6.1f B | %4llu B | %5.1f %% |\n", what,
+                  static_cast<unsigned long long>(median(v)), mean(v), static_cast<unsigned long long>(w),
+                  100.0 * static_cast<double>(w) / line_bytes_per_ms);
+    };
+    std::printf("bytes per 1 ms tick over %zu ticks, against the firmware's line (%ld baud 8N1: %.0f B/ms each way):\n",
+                f.to_fw.size(), baud, line_bytes_per_ms);
+    std::printf("  | direction | median | mean | worst | worst / line |\n  | --- | --- | --- | --- | --- |\n");
+    row("host -> firmware, lockstep", f.to_fw);
+    row("firmware -> host, lockstep", f.from_fw);
+    row("host -> firmware, real clock (no tick)", f.to_fw_rc);
+    row("firmware -> host, real clock (no ack)", f.from_fw_rc);
+  }
+  static Run* run_;
+};
+
+FirmwareQemuTickCost::Run* FirmwareQemuTickCost::run_ = nullptr;
+
+TEST_F(FirmwareQemuTickCost, TheMoveConvergesWithEveryPayloadIdenticalToX86) {
+  const Run& f = *run_;
+  ASSERT_FALSE(f.dead);
+  EXPECT_EQ(f.mismatches, 0);
+  ASSERT_GT(f.done_at, 0) << "the move did not end in 6000 ticks";
+  ASSERT_GT(f.first_measuring, 0);
+  EXPECT_EQ(f.last.state, msg::ControllerStatus::STATE_CONVERGED);
+  EXPECT_GE(f.last.adjustments, 1) << "modified-1 should need a correction movement";
+}
+
+TEST_F(FirmwareQemuTickCost, EveryTickHasItsCostLineAndTheRunningWorstAgrees) {
+  const Run& f = *run_;
+  EXPECT_EQ(f.missing, 0) << "ticks without a cost line";
+  ASSERT_GT(f.worst, 0) << "no tick cost in the log:\n" << f.log.substr(0, 2000);
+  ASSERT_GT(f.correction.size(), 100u);
+  EXPECT_EQ(f.running_worst, f.worst);
+}
+
+// What is required of every tick: it fits in the servo period at 1.5 cycles an instruction
+// (flash wait states behind the accelerator, taken branches). The tenth-of-a-period budget
+// is printed, not required: the receive interrupt and the loop's wake-up for every byte
+// (about 60 instructions a byte under QEMU) alone exceed it (README, "Cost on the target").
+TEST_F(FirmwareQemuTickCost, TheWorstTickFitsTheServoPeriodAtOneAndAHalfCyclesAnInstruction) {
+  ASSERT_GT(run_->worst, 0) << "no tick cost in the log";
+  EXPECT_LT(1.5 * static_cast<double>(run_->worst), 168000.0) << "a tick would not fit in the servo period";
+}
+
+TEST_F(FirmwareQemuTickCost, TheStackHighWaterStaysBelowItsReserve) {
+  EXPECT_LT(run_->stack_used, 4096);
+}
+
+// Real clock (the lockstep frames exist only with the simulator): the worst tick each way
+// within 75 % of what the line carries in a period.
+TEST_F(FirmwareQemuTickCost, TheRealClocksWorstTickEachWayUsesAtMostThreeQuartersOfTheLine) {
+  const Run& f = *run_;
+  ASSERT_NE(f.baud, 0) << "no serial rate in the boot line:\n" << f.log.substr(0, 2000);
+  ASSERT_FALSE(f.to_fw_rc.empty());
+  EXPECT_LE(static_cast<double>(*std::max_element(f.to_fw_rc.begin(), f.to_fw_rc.end())), 0.75 * line_bytes_per_ms(f));
+  EXPECT_LE(static_cast<double>(*std::max_element(f.from_fw_rc.begin(), f.from_fw_rc.end())), 0.75 * line_bytes_per_ms(f));
 }
 
 // Real clock: no servo before the host's clock sync; after it, the firmware steps on its own
