@@ -16,7 +16,7 @@ if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu AND TARGET rrr-vision)
   rrr_strict(rrr_test_firmware_loop)
   set(firmware_loop_tests
     controller_process_equals_x86 FirmwareLoop.ControllerProcessWithTheFirmwareEqualsTheX86CoreInOneProcess
-    fault_bad_frames_on_the_serial_line FirmwareLoop.BadFramesOnTheSerialLineAreDroppedAndCountedAndTheMoveConverges
+    fault_bad_frames_on_the_serial_line BadFramesOnTheSerialLine.*
     fault_stale_out_of_order_measurements FirmwareLoop.StaleAndOutOfOrderMeasurementsAreRefused
     fault_drive_feedback_lost FirmwareLoop.DriveFeedbackLostStopsMotion
     fault_request_breaking_a_bound FirmwareLoop.RequestsBreakingABoundAreRefusedWithTheLimit

@@ -296,135 +296,189 @@ struct Loop {
 // Fault row "bytes on the serial line that are not a frame": random bytes, frames with a bad
 // CRC, truncated frames and foreign frames (good CRC, unknown channel or a payload of another
 // type), injected both ways between the bridge and the firmware during a move; and LCM messages
-// on the controller's channels that do not decode. Each is dropped and counted where it arrives,
-// exactly once; the move converges.
-TEST_F(FirmwareLoop, BadFramesOnTheSerialLineAreDroppedAndCountedAndTheMoveConverges) {
-  Loop L;
-  ASSERT_TRUE(L.master.roll_call(15000)) << L.master.missing();
-  MoveJob job = job_to(30, 60);
-  job.request_id = 61;
-  MoveDriver driver(L.lcm, job);
-  std::mt19937 rng(61);
+// on the controller's channels that do not decode. One such move (the fixture's set-up, once),
+// and a test per property: each is dropped and counted where it arrives, exactly once; the move
+// converges.
+class BadFramesOnTheSerialLine : public FirmwareLoop {
+ protected:
   struct Sent {
     int random = 0, bad_crc = 0, truncated = 0, unknown_channel = 0, wrong_type = 0;
     int bad() const { return random + bad_crc + truncated; }
-  } to_fw, to_bridge;
-  int lcm_junk = 0;
-  // A well-formed message to corrupt: a pose (what the firmware decodes) or a status.
-  auto some_message = [&](bool to_firmware) {
-    if (to_firmware) {
-      core::msg::PoseMeasurement m{};
-      m.utime = L.t;
-      return std::make_pair(core::msg::kChannelPose, encoded(m));
-    }
-    core::msg::ControllerStatus m{};
-    m.utime = L.t;
-    return std::make_pair(core::msg::kChannelStatus, encoded(m));
   };
-  auto inject = [&](int kind, bool to_firmware) {
-    Sent& s = to_firmware ? to_fw : to_bridge;
-    Bytes b;
-    switch (kind) {
-      case 0: {  // random bytes without a delimiter among them, then one: one bad frame
-        b.resize(1 + rng() % 120);
-        for (auto& x : b) x = static_cast<uint8_t>(1 + rng() % 255);
-        b.push_back(0);
-        ++s.random;
-        break;
-      }
-      case 1: {  // a well-formed frame whose CRC is off by one bit
-        const auto [ch, m] = some_message(to_firmware);
-        b = frame_with_bad_crc(ch, m);
-        ++s.bad_crc;
-        break;
-      }
-      case 2: {  // a good frame cut short, then the delimiter
-        const auto [ch, m] = some_message(to_firmware);
-        b = frame(ch, m);
-        b.resize(b.size() / 2);
-        b.push_back(0);
-        ++s.truncated;
-        break;
-      }
-      case 3: {  // a good frame on a channel nobody speaks
-        core::msg::SimAck m{};
-        b = frame("RRR_FOREIGN", encoded(m));
-        ++s.unknown_channel;
-        break;
-      }
-      case 4: {  // a good frame on a known channel carrying another type (wrong fingerprint)
-        core::msg::SimAck m{};
-        b = frame(to_firmware ? core::msg::kChannelPose : core::msg::kChannelStatus, encoded(m));
-        ++s.wrong_type;
-        break;
-      }
-    }
-    if (to_firmware) {
-      L.fw.tap->inject_to_firmware(b);
-    } else {
-      L.fw.tap->inject_to_bridge(b);
-    }
+  struct Run {
+    bool complete = false;
+    Sent to_fw, to_bridge;
+    int lcm_junk = 0;
+    S before{};                // the firmware's counters before the first injection
+    bool have_before = false;
+    S status{};                // ... and at the end
+    rrr_msgs::serial_bridge_status_t bridge{};
+    std::vector<int64_t> boot_ids;  // of every status seen
+    int fw_link = 0, fw_dropped = 0;  // the firmware's link counters and messages_dropped, since `before`
+    MoveResult result{};
   };
-  // Counters before (the firmware's status, the bridge's).
-  int k = 0;
-  S before{};
-  bool have_before = false;
-  while (!driver.done() && L.t < 40000000) {
-    ASSERT_TRUE(L.tick({&driver}));
-    if (!have_before && L.watch->statuses.size() > 0) {
-      before = L.watch->status;
-      have_before = true;
-    }
-    if (have_before && L.t >= job.start_us && (L.t / 1000) % 7 == 0 && k < 200) {
-      inject(k % 5, (k / 5) % 2 == 0);
-      ++k;
-    }
-    if (have_before && (L.t / 1000) % 53 == 0 && lcm_junk < 20) {  // LCM bytes that are no message
-      Bytes junk(1 + rng() % 60);
-      for (auto& x : junk) x = static_cast<uint8_t>(rng());
-      L.lcm.publish(lcm_junk % 2 ? channels::kPose : channels::kEncoder, junk.data(), static_cast<unsigned>(junk.size()));
-      ++lcm_junk;
-    }
+
+  static void SetUpTestSuite() {
+    run_ = new Run;
+    if (in_private_netns()) move(*run_);
   }
-  for (int i = 0; i < 60; ++i) ASSERT_TRUE(L.tick());
-  const MoveResult& r = driver.result();
-  const S& s = L.watch->status;
-  const rrr_msgs::serial_bridge_status_t& b = L.bridge->status();
-  const int fw_link = (s.link_crc_errors - before.link_crc_errors) + (s.link_framing_errors - before.link_framing_errors) +
-                      (s.link_overruns - before.link_overruns);
-  const int fw_dropped = s.messages_dropped - before.messages_dropped;
-  std::printf("to the firmware: %d random, %d bad CRC, %d truncated, %d unknown channel, %d wrong type; firmware "
-              "counted crc %d, framing %d, overruns %d (+%d), messages_dropped +%d\n",
-              to_fw.random, to_fw.bad_crc, to_fw.truncated, to_fw.unknown_channel, to_fw.wrong_type,
-              s.link_crc_errors, s.link_framing_errors, s.link_overruns, fw_link, fw_dropped);
-  std::printf("to the bridge: %d random, %d bad CRC, %d truncated, %d unknown channel, %d wrong type; bridge "
-              "counted crc %d, framing %d, overruns %d, unknown channel %d, undecodable %d; %d LCM junk messages: "
-              "bridge lcm_undecodable %d\n",
-              to_bridge.random, to_bridge.bad_crc, to_bridge.truncated, to_bridge.unknown_channel, to_bridge.wrong_type,
-              b.crc_errors, b.framing_errors, b.overruns, b.unknown_channel_frames, b.undecodable_frames, lcm_junk,
-              b.lcm_undecodable);
-  std::printf("move %s after %d adjustments in %.2f s, truth error (%.3f, %.3f) um; frames to the firmware %lld, from "
-              "it %lld; worst ack wait %.1f ms\n",
-              r.converged ? "converged" : "NOT converged", r.adjustments, r.sim_time_s, r.final_error_x_um,
-              r.final_error_y_um, static_cast<long long>(b.frames_to_firmware),
-              static_cast<long long>(b.frames_from_firmware), b.worst_ack_us * 1e-3);
-  ASSERT_TRUE(have_before);
-  EXPECT_GE(to_fw.bad(), 30);
-  EXPECT_GE(to_bridge.bad(), 30);
-  // The firmware: every bad frame once on its link counters, every foreign frame and every LCM
-  // message that did not decode once in messages_dropped.
-  EXPECT_EQ(fw_link, to_fw.bad());
-  EXPECT_GE(s.link_crc_errors - before.link_crc_errors, to_fw.bad_crc);  // and truncated ones may be CRC errors
-  EXPECT_EQ(fw_dropped, to_fw.unknown_channel + to_fw.wrong_type + lcm_junk);
-  // The bridge: the same for what came from the firmware's side; nothing of it on the bus.
-  EXPECT_EQ(static_cast<int>(b.crc_errors + b.framing_errors + b.overruns), to_bridge.bad());
-  EXPECT_GE(b.crc_errors, to_bridge.bad_crc);
-  EXPECT_EQ(b.unknown_channel_frames, to_bridge.unknown_channel);
-  EXPECT_EQ(b.undecodable_frames, to_bridge.wrong_type);
-  EXPECT_EQ(b.lcm_undecodable, lcm_junk);
+  static void TearDownTestSuite() {
+    delete run_;
+    run_ = nullptr;
+  }
+  void SetUp() override {
+    FirmwareLoop::SetUp();
+    if (IsSkipped()) return;
+    ASSERT_TRUE(run_->complete) << "the move did not get to its end (the failures before the first test say why)";
+    ASSERT_TRUE(run_->have_before);
+  }
+
+  static void move(Run& f) {
+    Loop L;
+    ASSERT_TRUE(L.master.roll_call(15000)) << L.master.missing();
+    MoveJob job = job_to(30, 60);
+    job.request_id = 61;
+    MoveDriver driver(L.lcm, job);
+    std::mt19937 rng(61);
+    Sent &to_fw = f.to_fw, &to_bridge = f.to_bridge;
+    int& lcm_junk = f.lcm_junk;
+    // A well-formed message to corrupt: a pose (what the firmware decodes) or a status.
+    auto some_message = [&](bool to_firmware) {
+      if (to_firmware) {
+        core::msg::PoseMeasurement m{};
+        m.utime = L.t;
+        return std::make_pair(core::msg::kChannelPose, encoded(m));
+      }
+      core::msg::ControllerStatus m{};
+      m.utime = L.t;
+      return std::make_pair(core::msg::kChannelStatus, encoded(m));
+    };
+    auto inject = [&](int kind, bool to_firmware) {
+      Sent& s = to_firmware ? to_fw : to_bridge;
+      Bytes b;
+      switch (kind) {
+        case 0: {  // random bytes without a delimiter among them, then one: one bad frame
+          b.resize(1 + rng() % 120);
+          for (auto& x : b) x = static_cast<uint8_t>(1 + rng() % 255);
+          b.push_back(0);
+          ++s.random;
+          break;
+        }
+        case 1: {  // a well-formed frame whose CRC is off by one bit
+          const auto [ch, m] = some_message(to_firmware);
+          b = frame_with_bad_crc(ch, m);
+          ++s.bad_crc;
+          break;
+        }
+        case 2: {  // a good frame cut short, then the delimiter
+          const auto [ch, m] = some_message(to_firmware);
+          b = frame(ch, m);
+          b.resize(b.size() / 2);
+          b.push_back(0);
+          ++s.truncated;
+          break;
+        }
+        case 3: {  // a good frame on a channel nobody speaks
+          core::msg::SimAck m{};
+          b = frame("RRR_FOREIGN", encoded(m));
+          ++s.unknown_channel;
+          break;
+        }
+        case 4: {  // a good frame on a known channel carrying another type (wrong fingerprint)
+          core::msg::SimAck m{};
+          b = frame(to_firmware ? core::msg::kChannelPose : core::msg::kChannelStatus, encoded(m));
+          ++s.wrong_type;
+          break;
+        }
+      }
+      if (to_firmware) {
+        L.fw.tap->inject_to_firmware(b);
+      } else {
+        L.fw.tap->inject_to_bridge(b);
+      }
+    };
+    // Counters before (the firmware's status, the bridge's).
+    int k = 0;
+    S& before = f.before;
+    bool& have_before = f.have_before;
+    while (!driver.done() && L.t < 40000000) {
+      ASSERT_TRUE(L.tick({&driver}));
+      if (!have_before && L.watch->statuses.size() > 0) {
+        before = L.watch->status;
+        have_before = true;
+      }
+      if (have_before && L.t >= job.start_us && (L.t / 1000) % 7 == 0 && k < 200) {
+        inject(k % 5, (k / 5) % 2 == 0);
+        ++k;
+      }
+      if (have_before && (L.t / 1000) % 53 == 0 && lcm_junk < 20) {  // LCM bytes that are no message
+        Bytes junk(1 + rng() % 60);
+        for (auto& x : junk) x = static_cast<uint8_t>(rng());
+        L.lcm.publish(lcm_junk % 2 ? channels::kPose : channels::kEncoder, junk.data(), static_cast<unsigned>(junk.size()));
+        ++lcm_junk;
+      }
+    }
+    for (int i = 0; i < 60; ++i) ASSERT_TRUE(L.tick());
+    f.result = driver.result();
+    f.status = L.watch->status;
+    f.bridge = L.bridge->status();
+    for (const S& st : L.watch->statuses) f.boot_ids.push_back(st.boot_id);
+    const MoveResult& r = f.result;
+    const S& s = f.status;
+    const rrr_msgs::serial_bridge_status_t& b = f.bridge;
+    const int fw_link = f.fw_link = (s.link_crc_errors - before.link_crc_errors) + (s.link_framing_errors - before.link_framing_errors) +
+                        (s.link_overruns - before.link_overruns);
+    const int fw_dropped = f.fw_dropped = s.messages_dropped - before.messages_dropped;
+    std::printf("to the firmware: %d random, %d bad CRC, %d truncated, %d unknown channel, %d wrong type; firmware "
+                "counted crc %d, framing %d, overruns %d (+%d), messages_dropped +%d\n",
+                to_fw.random, to_fw.bad_crc, to_fw.truncated, to_fw.unknown_channel, to_fw.wrong_type,
+                s.link_crc_errors, s.link_framing_errors, s.link_overruns, fw_link, fw_dropped);
+    std::printf("to the bridge: %d random, %d bad CRC, %d truncated, %d unknown channel, %d wrong type; bridge "
+                "counted crc %d, framing %d, overruns %d, unknown channel %d, undecodable %d; %d LCM junk messages: "
+                "bridge lcm_undecodable %d\n",
+                to_bridge.random, to_bridge.bad_crc, to_bridge.truncated, to_bridge.unknown_channel, to_bridge.wrong_type,
+                b.crc_errors, b.framing_errors, b.overruns, b.unknown_channel_frames, b.undecodable_frames, lcm_junk,
+                b.lcm_undecodable);
+    std::printf("move %s after %d adjustments in %.2f s, truth error (%.3f, %.3f) um; frames to the firmware %lld, from "
+                "it %lld; worst ack wait %.1f ms\n",
+                r.converged ? "converged" : "NOT converged", r.adjustments, r.sim_time_s, r.final_error_x_um,
+                r.final_error_y_um, static_cast<long long>(b.frames_to_firmware),
+                static_cast<long long>(b.frames_from_firmware), b.worst_ack_us * 1e-3);
+    f.complete = true;
+  }
+  static Run* run_;
+};
+
+BadFramesOnTheSerialLine::Run* BadFramesOnTheSerialLine::run_ = nullptr;
+
+// Every bad frame once on its link counters, every foreign frame and every LCM message that
+// did not decode once in messages_dropped.
+TEST_F(BadFramesOnTheSerialLine, TheFirmwareCountsEachOnceOnItsLinkOrAsDropped) {
+  const Run& f = *run_;
+  const S& s = f.status;
+  EXPECT_GE(f.to_fw.bad(), 30);
+  EXPECT_EQ(f.fw_link, f.to_fw.bad());
+  EXPECT_GE(s.link_crc_errors - f.before.link_crc_errors, f.to_fw.bad_crc);  // and truncated ones may be CRC errors
+  EXPECT_EQ(f.fw_dropped, f.to_fw.unknown_channel + f.to_fw.wrong_type + f.lcm_junk);
+}
+
+// The same for what came from the firmware's side; nothing of it on the bus; the link stays up.
+TEST_F(BadFramesOnTheSerialLine, TheBridgeCountsEachOnceAndPutsNoneOnTheBus) {
+  const Run& f = *run_;
+  const rrr_msgs::serial_bridge_status_t& b = f.bridge;
+  EXPECT_GE(f.to_bridge.bad(), 30);
+  EXPECT_EQ(static_cast<int>(b.crc_errors + b.framing_errors + b.overruns), f.to_bridge.bad());
+  EXPECT_GE(b.crc_errors, f.to_bridge.bad_crc);
+  EXPECT_EQ(b.unknown_channel_frames, f.to_bridge.unknown_channel);
+  EXPECT_EQ(b.undecodable_frames, f.to_bridge.wrong_type);
+  EXPECT_EQ(b.lcm_undecodable, f.lcm_junk);
   EXPECT_EQ(b.link_up, 1);
   EXPECT_EQ(b.ack_timeouts, 0);
-  for (const S& st : L.watch->statuses) EXPECT_EQ(st.boot_id, 1) << "a status that is not the firmware's";
+  for (const int64_t boot_id : f.boot_ids) EXPECT_EQ(boot_id, 1) << "a status that is not the firmware's";
+}
+
+TEST_F(BadFramesOnTheSerialLine, TheMoveConvergesWithinTenMicrometres) {
+  const MoveResult& r = run_->result;
   ASSERT_TRUE(r.finished);
   EXPECT_TRUE(r.converged);
   EXPECT_LT(std::abs(r.final_error_x_um), 10.0);
