@@ -1,6 +1,7 @@
 # shellcheck shell=bash
 # What every process test starts with, in one place: sourced (not run) by the test scripts that
-# start processes (tests/system/*.sh, tests/aravis/test_gv_veth.sh), after `set -euo pipefail`.
+# start processes (tests/system/*.sh and atomic/, tests/aravis/test_gv_veth.sh), after
+# `set -euo pipefail`.
 # Each script then says only what it tests. Sourcing it gives:
 #
 #   $work          a temporary folder, removed at exit

@@ -7,11 +7,12 @@
 set -euo pipefail
 export LC_ALL=C
 repo=$1 build=$2
-work=$(mktemp -d)
+# shellcheck source=../../support/proc_test.sh
+source "$(dirname "$0")/../../support/proc_test.sh"
 out=$work/out
-pgid=
-cleanup() { [ -n "$pgid" ] && kill -9 -- "-$pgid" 2>/dev/null; rm -rf "$work"; }
-trap cleanup EXIT
+pgid=  # the demo being killed, every process of it: SIGKILL at exit too
+kill_demo() { [ -z "$pgid" ] || kill -9 -- "-$pgid" 2>/dev/null || true; }
+proc_test_exit_hooks+=(kill_demo)
 fail() { echo "FAIL: $*"; (cd "$out" && ls -laR) 2>/dev/null || true; exit 1; }
 export RRR_OUT=$out RRR_BUILD=$build RRR_DEMO_EXPERIMENT="--controller fuzzy-pi --model theoretical"
 logs="lcm.lcmlog moves.txt rrr-controller.log rrr-stage.log rrr-vision.log"

@@ -11,11 +11,12 @@
 set -euo pipefail
 export LC_ALL=C
 rrr=$1
-work=$(mktemp -d)
+# shellcheck source=../../support/proc_test.sh
+source "$(dirname "$0")/../../support/proc_test.sh"
 dir=$work/ex
-pid=
-cleanup() { [ -n "$pid" ] && kill -9 "$pid" 2>/dev/null; rm -rf "$work"; }
-trap cleanup EXIT
+pid=  # the run being killed: SIGKILL at exit too
+kill_run() { [ -z "$pid" ] || kill -9 "$pid" 2>/dev/null || true; }
+proc_test_exit_hooks+=(kill_run)
 fail() { echo "FAIL: $*"; ls -la "$dir" 2>/dev/null || true; exit 1; }
 run=(experiment --controller fuzzy-pi --model modified-1 --threads 2)
 
