@@ -824,35 +824,34 @@ void take_figures(LoadRun& r) {
 
 }
 
-// What the stall monitor saw, the late ticks and the summary lines: reported, not failed.
-void report_stalls(LoadRun& r) {
+// What the stall monitor saw beside the streams' late ticks and the moves' watchdog stops, for
+// the summary lines.
+struct StallFigures {
+  bool top = true;  // every wake thread above every process
+  std::string wake_summary, proc_summary;
+  int64_t wake_late_2ms = 0, wake_late_run_delay = 0, wake_late_timer = 0, wake_late_together = 0;
+  tools::Window whole{};
+  tools::CpuTimes all_cpu{};
+  std::vector<std::string> cpus_of;  // by kid
+  GapCauses gc_servo, gc_pose, gc_enc;
+  int stops = 0, stops_attributed = 0;
+};
+
+// The CPUs' own wake-up latency, each wake thread's, and its wake-ups over 2 ms.
+void report_wake_ups(const LoadRun& r, StallFigures& sf) {
   const tools::StallMonitor& monitor = *r.monitor;
   const tools::MonitorOptions& mo = r.mo;
-  const int64_t t0 = r.t0, t_run_end = r.t_run_end;
-  const Probe& probe = r.probe;
-  const std::vector<Child>& kids = r.kids;
-  const std::vector<std::vector<MemSample>>& mem = r.mem;
-  const std::vector<MoveRecord>& moves = r.moves;
-  const rrr_msgs::controller_status_t& final_status = r.final_status;
-  const int64_t rcvbuf_errors = r.rcvbuf_errors;
-  auto& rt = r.rt;
-  auto& late_hist = r.late_hist;
-  const int converged = r.converged, timed_out = r.timed_out, adjustments = r.adjustments, stalled = r.stalled,
-            failed = r.failed;
-  const double worst_err_um = r.worst_err_um, worst_s = r.worst_s, sum_s = r.sum_s;
-  const int64_t scenes_not_measured = r.scenes_not_measured, explainable_skips = r.explainable_skips;
-  const int64_t poses_used = r.poses_used, poses_superseded = r.poses_superseded, poses_lost = r.poses_lost;
-  // The first or the last VmRSS sample (0 without one: the memory test says so).
-  auto rss_kib_at = [](const std::vector<MemSample>& v, bool last) { return v.empty() ? 0 : (last ? v.back() : v.front()).rss_kib; };
   // --- The stall monitor: the CPUs' own wake-up latency, the machine's and each process's
   // figures, and a cause for each late tick and watchdog stop.
-  bool top = true;
+  bool& top = sf.top;
+  top = true;
   for (const auto& w : monitor.wake_threads()) top = top && w.sched == "fifo:" + std::to_string(kMonitorPriority);
   std::printf("stall monitor (a wake thread per CPU, %s, every %lld us; figures every %lld ms):\n",
               top ? "SCHED_FIFO above every process" : "NOT above every process", static_cast<long long>(mo.period_us),
               static_cast<long long>(kMonitorSampleUs / 1000));
-  std::string wake_summary;
-  int64_t wake_late_2ms = 0, wake_late_run_delay = 0, wake_late_timer = 0, wake_late_together = 0;
+  std::string& wake_summary = sf.wake_summary;
+  int64_t &wake_late_2ms = sf.wake_late_2ms, &wake_late_run_delay = sf.wake_late_run_delay,
+          &wake_late_timer = sf.wake_late_timer, &wake_late_together = sf.wake_late_together;
   const auto& wts = monitor.wake_threads();
   for (size_t i = 0; i < wts.size(); ++i) {
     const tools::LatencySummary ls = tools::summarize(wts[i].late_ns);
@@ -892,8 +891,15 @@ void report_stalls(LoadRun& r) {
               "woken late (timer interrupt or virtual CPU) %lld; late on another CPU at the same time %lld\n",
               static_cast<long long>(wake_late_2ms), static_cast<long long>(wake_late_run_delay),
               static_cast<long long>(wake_late_timer), static_cast<long long>(wake_late_together));
-  const tools::Window whole = monitor.window(t0, t_run_end);
-  const tools::CpuTimes all_cpu = whole.cpu.empty() ? tools::CpuTimes{} : whole.cpu.front();
+}
+
+// The machine's figures over the run, and each process's.
+void report_machine_and_processes(const LoadRun& r, StallFigures& sf) {
+  const std::vector<Child>& kids = r.kids;
+  sf.whole = r.monitor->window(r.t0, r.t_run_end);
+  const tools::Window& whole = sf.whole;
+  sf.all_cpu = whole.cpu.empty() ? tools::CpuTimes{} : whole.cpu.front();
+  const tools::CpuTimes& all_cpu = sf.all_cpu;
   std::printf("  machine over %.0f s: steal %lld ms (%.2f %%), iowait %lld ms, irq %lld ms, softirq %lld ms, "
               "idle %lld ms of %lld ms; page faults %lld, major %lld\n",
               static_cast<double>(whole.sampled_to_us - whole.sampled_from_us) * 1e-6,
@@ -904,8 +910,9 @@ void report_stalls(LoadRun& r) {
               static_cast<long long>(all_cpu.softirq_ms), static_cast<long long>(all_cpu.idle_ms),
               static_cast<long long>(all_cpu.total_ms()), static_cast<long long>(whole.vm.pgfault),
               static_cast<long long>(whole.vm.pgmajfault));
-  std::string proc_summary;
-  std::vector<std::string> cpus_of(kids.size());
+  std::string& proc_summary = sf.proc_summary;
+  std::vector<std::string>& cpus_of = sf.cpus_of;
+  cpus_of.assign(kids.size(), {});
   for (size_t i = 0; i < kids.size() && i < whole.tasks.size(); ++i) {
     const tools::TaskCounters& d = whole.tasks[i];
     cpus_of[i] = d.cpus_allowed;
@@ -921,12 +928,24 @@ void report_stalls(LoadRun& r) {
                   static_cast<double>(d.run_delay_ns) * 1e-6);
     proc_summary += b;
   }
+}
+
+// A cause for each late tick the streams show and for each watchdog stop.
+void report_late_ticks_and_stops(LoadRun& r, StallFigures& sf) {
+  const tools::StallMonitor& monitor = *r.monitor;
+  const Probe& probe = r.probe;
+  const std::vector<Child>& kids = r.kids;
+  const std::vector<MoveRecord>& moves = r.moves;
+  auto& rt = r.rt;
+  auto& late_hist = r.late_hist;
+  const bool top = sf.top;
+  const std::vector<std::string>& cpus_of = sf.cpus_of;
   // Late ticks as the streams show them (gaps of four periods or more in a 2 kHz stream, of a
   // frame and a half in the poses), each put to a cause if the monitor measured one.
   std::printf("  late ticks in the streams, by cause (the worst three each):\n");
-  const GapCauses gc_servo = explain_gaps(monitor, probe.servo_gaps, 0, cpus_of[0], top, "setpoint", "controller");
-  const GapCauses gc_pose = explain_gaps(monitor, probe.pose_gaps, 1, cpus_of[1], top, "pose", "vision");
-  const GapCauses gc_enc = explain_gaps(monitor, probe.encoder_gaps, 2, cpus_of[2], top, "encoder", "stage");
+  const GapCauses& gc_servo = sf.gc_servo = explain_gaps(monitor, probe.servo_gaps, 0, cpus_of[0], top, "setpoint", "controller");
+  const GapCauses& gc_pose = sf.gc_pose = explain_gaps(monitor, probe.pose_gaps, 1, cpus_of[1], top, "pose", "vision");
+  const GapCauses& gc_enc = sf.gc_enc = explain_gaps(monitor, probe.encoder_gaps, 2, cpus_of[2], top, "encoder", "stage");
   // The processes' own counts of late ticks, all and those 2 ms late or more (their histograms).
   auto late_counts = [&](const char* name) {
     const auto& h = late_hist[name];
@@ -941,7 +960,7 @@ void report_stalls(LoadRun& r) {
   std::printf("  pose gaps >= %s: %s; the vision service counted %s\n", ms_text(kLatePoseGapUs).c_str(),
               gc_pose.line().c_str(), late_counts("vision").c_str());
   // Each move a watchdog stopped, with the cause of the stream gap that set it off.
-  int stops_attributed = 0, stops = 0;
+  int &stops_attributed = sf.stops_attributed, &stops = sf.stops;
   for (const auto& m : moves) {
     if (m.result.converged || m.result.timed_out) continue;
     ++stops;
@@ -971,6 +990,23 @@ void report_stalls(LoadRun& r) {
   }
 
 
+}
+
+// The processes' reports, and the two summary lines.
+void print_summary(LoadRun& r, const StallFigures& sf) {
+  const Probe& probe = r.probe;
+  const std::vector<std::vector<MemSample>>& mem = r.mem;
+  const std::vector<MoveRecord>& moves = r.moves;
+  const rrr_msgs::controller_status_t& final_status = r.final_status;
+  const int64_t rcvbuf_errors = r.rcvbuf_errors, t0 = r.t0, t_run_end = r.t_run_end;
+  auto& rt = r.rt;
+  const int converged = r.converged, timed_out = r.timed_out, adjustments = r.adjustments, stalled = r.stalled,
+            failed = r.failed;
+  const double worst_err_um = r.worst_err_um, worst_s = r.worst_s, sum_s = r.sum_s;
+  const int64_t scenes_not_measured = r.scenes_not_measured, explainable_skips = r.explainable_skips;
+  const int64_t poses_used = r.poses_used, poses_superseded = r.poses_superseded, poses_lost = r.poses_lost;
+  // The first or the last VmRSS sample (0 without one: the memory test says so).
+  auto rss_kib_at = [](const std::vector<MemSample>& v, bool last) { return v.empty() ? 0 : (last ? v.back() : v.front()).rss_kib; };
   // --- Late ticks: reported, not failed.
   auto rv = [&](const char* n, const char* k) { return static_cast<long long>(rt[n][k]); };
   std::printf("  vision processing capture -> publication: p50 %lld us, p99 %lld us, max %lld us, "
@@ -1005,11 +1041,20 @@ void report_stalls(LoadRun& r) {
   std::printf("LOAD STALLS: monitor %s; wake-ups over 2 ms %lld (held off after waking %lld, woken late %lld, "
               "with another CPU %lld); steal %lld ms; major faults %lld; %s; gaps setpoint %s; encoder %s; pose %s; "
               "watchdog stops %d, put to a measured stall %d\n",
-              wake_summary.c_str(), static_cast<long long>(wake_late_2ms), static_cast<long long>(wake_late_run_delay),
-              static_cast<long long>(wake_late_timer), static_cast<long long>(wake_late_together),
-              static_cast<long long>(all_cpu.steal_ms), static_cast<long long>(whole.vm.pgmajfault),
-              proc_summary.c_str(), gc_servo.line().c_str(), gc_enc.line().c_str(), gc_pose.line().c_str(), stops,
-              stops_attributed);
+              sf.wake_summary.c_str(), static_cast<long long>(sf.wake_late_2ms), static_cast<long long>(sf.wake_late_run_delay),
+              static_cast<long long>(sf.wake_late_timer), static_cast<long long>(sf.wake_late_together),
+              static_cast<long long>(sf.all_cpu.steal_ms), static_cast<long long>(sf.whole.vm.pgmajfault),
+              sf.proc_summary.c_str(), sf.gc_servo.line().c_str(), sf.gc_enc.line().c_str(), sf.gc_pose.line().c_str(), sf.stops,
+              sf.stops_attributed);
+}
+
+// What the stall monitor saw, the late ticks and the summary lines: reported, not failed.
+void report_stalls(LoadRun& r) {
+  StallFigures sf;
+  report_wake_ups(r, sf);
+  report_machine_and_processes(r, sf);
+  report_late_ticks_and_stops(r, sf);
+  print_summary(r, sf);
 }
 
 class Load : public ::testing::Test {
