@@ -678,14 +678,7 @@ void run_load(LoadRun& r) {
 }
 
 // The figures of the run, printed in the order the tests check them.
-void take_figures(LoadRun& r) {
-  const Probe& probe = r.probe;
-  const std::vector<Child>& kids = r.kids;
-  const std::vector<MoveRecord>& moves = r.moves;
-  const rrr_msgs::controller_status_t& final_status = r.final_status;
-  const int64_t rcvbuf_errors = r.rcvbuf_errors;
-  auto& rt = r.rt;
-  auto& late_hist = r.late_hist;
+void memory_figures(const LoadRun& r) {
   // --- Memory: flat after the warm-up.
   std::printf("memory (VmRSS / VmHWM KiB, every %lld s):\n", static_cast<long long>(kSamplePeriodUs / 1000000));
   for (size_t i = 0; i < r.kids.size(); ++i) {
@@ -704,15 +697,24 @@ void take_figures(LoadRun& r) {
                 static_cast<long long>(g.rss_growth), static_cast<long long>(g.base->hwm_kib),
                 static_cast<long long>(v.back().hwm_kib), static_cast<long long>(g.hwm_growth));
   }
+}
 
+void stream_figures(const LoadRun& r) {
+  const Probe& probe = r.probe;
+  const int64_t rcvbuf_errors = r.rcvbuf_errors;
   // --- Streams as this process received them: no sequence gaps.
   for (const auto& [name, s] : streams(probe)) {
     std::printf("  %s\n", fmt_seq(name, *s).c_str());
   }
   std::printf("  UDP datagrams the kernel dropped for a full socket buffer (all sockets): %lld\n",
               static_cast<long long>(rcvbuf_errors));
+}
 
-
+void vision_figures(LoadRun& r) {
+  const Probe& probe = r.probe;
+  const std::vector<Child>& kids = r.kids;
+  auto& rt = r.rt;
+  auto& late_hist = r.late_hist;
   // --- The vision service measured every scene, except those a late tick explains: when more
   // than one scene waits at a tick it measures only the newest (a frame that old is of no use
   // to the controller). A tick late by L leaves at most floor((L + period) / camera period)
@@ -749,8 +751,11 @@ void take_figures(LoadRun& r) {
   r.proc_p99 = proc.empty() ? 0 : proc[std::min(proc.size() - 1, proc.size() * 99 / 100)];
   r.proc_max = proc.empty() ? 0 : proc.back();
   r.slower_than_a_frame = std::count_if(proc.begin(), proc.end(), [](int64_t p) { return p > kCameraPeriodUs; });
+}
 
-
+void controller_figures(LoadRun& r) {
+  const Probe& probe = r.probe;
+  const rrr_msgs::controller_status_t& final_status = r.final_status;
   // --- Every pose reached the controller: rejected only those flagged NO_POSE, none dropped, and
   // the last one accepted is the last one published.
   std::printf("  controller: boot ids %lld, measurements_rejected %d (NO_POSE poses published %lld), "
@@ -791,8 +796,10 @@ void take_figures(LoadRun& r) {
               static_cast<long long>(poses_used), static_cast<long long>(poses_superseded),
               static_cast<long long>(poses_lost), static_cast<long long>(lat_p50), static_cast<long long>(lat_p99),
               static_cast<long long>(lat.empty() ? 0 : lat.back()));
+}
 
-
+void move_figures(LoadRun& r) {
+  const std::vector<MoveRecord>& moves = r.moves;
   // --- Moves converge.
   int &converged = r.converged, &timed_out = r.timed_out, &adjustments = r.adjustments, &stalled = r.stalled,
       &failed = r.failed;
@@ -821,7 +828,14 @@ void take_figures(LoadRun& r) {
   // A move failed because a process did not run for longer than the controller's limits is the
   // limit working (reported); any other end but convergence is a failure: shorter stalls are
   // ridden out.
+}
 
+void take_figures(LoadRun& r) {
+  memory_figures(r);
+  stream_figures(r);
+  vision_figures(r);
+  controller_figures(r);
+  move_figures(r);
 }
 
 // What the stall monitor saw beside the streams' late ticks and the moves' watchdog stops, for
