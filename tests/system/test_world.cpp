@@ -122,7 +122,7 @@ TEST(Experiment, PapersProtocolWithEveryModelAndController) {
     const std::string what = key.first + " " + key.second;
     ASSERT_EQ(seen.count(key), 1u) << what;
     const Seen& s = seen.at(key);
-    std::printf("%-9s %-12s converged %d/%d, max adjustments %d (README %d), worst final %.2f um (README %.2f)\n",
+    std::printf("%-9s %-12s converged %d/%d, max adjustments %d (docs %d), worst final %.2f um (docs %.2f)\n",
                 key.first.c_str(), key.second.c_str(), s.converged, s.runs, s.max_adjustments,
                 claim.max_adjustments, s.worst_final_um, claim.worst_final_um);
     EXPECT_EQ(s.runs, 24) << what;
@@ -130,7 +130,7 @@ TEST(Experiment, PapersProtocolWithEveryModelAndController) {
     EXPECT_LE(s.max_adjustments, claim.max_adjustments) << what;
     EXPECT_LE(s.worst_final_um, claim.worst_final_um + 0.005) << what;
   }
-  std::printf("fuzzy-PI: %d of 120 runs within 2 adjustments (README: 108)\n", two);
+  std::printf("fuzzy-PI: %d of 120 runs within 2 adjustments (docs/experiment.md: 108)\n", two);
   EXPECT_GE(two, 108);
 }
 
