@@ -1,9 +1,10 @@
 # Footprint report of the Cortex-M4 image (cmake -P): flash, RAM and the largest stack frame
 # from -fstack-usage, for the whole image and for the core library alone.
-#   -DSIZE=arm-none-eabi-size -DIMAGE=image.elf -DCORE_LIB=librrr_core.a -DSU_DIR=build dir
+#   -DSIZE=arm-none-eabi-size -DIMAGE=image.elf -DCORE_LIB=librrr_core.a -DOBJECT_LIST=image.objects
+#   (the image's object files, a CMake list: each has its -fstack-usage file X.su beside X.o)
 #   [-DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=16384 -DMAX_FRAME=1024]
 cmake_minimum_required(VERSION 3.25)
-foreach(v SIZE IMAGE CORE_LIB SU_DIR)
+foreach(v SIZE IMAGE CORE_LIB OBJECT_LIST)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "RrrFootprint: ${v} not set")
   endif()
@@ -58,7 +59,16 @@ endif()
 math(EXPR core_flash "${core_text} + ${core_data}")
 math(EXPR core_ram "${core_data} + ${core_bss}")
 
-file(GLOB_RECURSE su_files ${SU_DIR}/*.su)
+file(READ ${OBJECT_LIST} objects)
+string(STRIP "${objects}" objects)
+set(su_files "")
+foreach(o IN LISTS objects)
+  string(REGEX REPLACE "\\.[^./]+$" ".su" su "${o}")
+  if(NOT EXISTS ${su})
+    message(FATAL_ERROR "RrrFootprint: no stack-usage file ${su} for ${o} (compiled without -fstack-usage?)")
+  endif()
+  list(APPEND su_files ${su})
+endforeach()
 set(max_frame 0)
 set(max_fn "")
 set(core_max_frame 0)

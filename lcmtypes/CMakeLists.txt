@@ -34,27 +34,23 @@ target_include_directories(rrr_lcmtypes SYSTEM INTERFACE ${gen_cpp})
 target_include_directories(rrr_lcmtypes SYSTEM INTERFACE ${LCM_INCLUDE_DIR})
 target_link_libraries(rrr_lcmtypes INTERFACE ${LCM_LIBRARY})
 
-# Java jar for lcm-spy and the log-decoding test.
-find_package(Java COMPONENTS Development)
-find_file(LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java)
-if(Java_FOUND AND LCM_JAR)
-  set(RRR_LCM_JAR ${CMAKE_CURRENT_BINARY_DIR}/rrr_msgs.jar CACHE INTERNAL "")
-  add_custom_command(
-    OUTPUT ${RRR_LCM_JAR}
-    COMMAND ${CMAKE_COMMAND} -E rm -rf ${gen_java} ${CMAKE_CURRENT_BINARY_DIR}/classes
-    COMMAND ${LCM_GEN} --java --jpath ${gen_java} ${RRR_LCM_FILES}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/classes
-    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d ${CMAKE_CURRENT_BINARY_DIR}/classes
-            ${java_sources}
-    COMMAND ${Java_JAR_EXECUTABLE} cf ${RRR_LCM_JAR} -C ${CMAKE_CURRENT_BINARY_DIR}/classes .
-    DEPENDS ${RRR_LCM_FILES}
-    COMMENT "lcm-gen + javac: rrr_msgs.jar for lcm-spy"
-    VERBATIM)
-  add_custom_target(rrr_lcmtypes_java ALL DEPENDS ${RRR_LCM_JAR})
-  set(RRR_LCM_JAR_FILE ${LCM_JAR} CACHE INTERNAL "")
-else()
-  message(WARNING "No JDK or lcm.jar: the Java message jar (for lcm-spy) is not built")
-endif()
+# Java jar for lcm-spy and the log-decoding test: lcm-spy must see every channel.
+find_package(Java COMPONENTS Development REQUIRED)
+find_file(LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java REQUIRED)
+set(RRR_LCM_JAR ${CMAKE_CURRENT_BINARY_DIR}/rrr_msgs.jar CACHE INTERNAL "")
+add_custom_command(
+  OUTPUT ${RRR_LCM_JAR}
+  COMMAND ${CMAKE_COMMAND} -E rm -rf ${gen_java} ${CMAKE_CURRENT_BINARY_DIR}/classes
+  COMMAND ${LCM_GEN} --java --jpath ${gen_java} ${RRR_LCM_FILES}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/classes
+  COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d ${CMAKE_CURRENT_BINARY_DIR}/classes
+          ${java_sources}
+  COMMAND ${Java_JAR_EXECUTABLE} cf ${RRR_LCM_JAR} -C ${CMAKE_CURRENT_BINARY_DIR}/classes .
+  DEPENDS ${RRR_LCM_FILES}
+  COMMENT "lcm-gen + javac: rrr_msgs.jar for lcm-spy"
+  VERBATIM)
+add_custom_target(rrr_lcmtypes_java ALL DEPENDS ${RRR_LCM_JAR})
+set(RRR_LCM_JAR_FILE ${LCM_JAR} CACHE INTERNAL "")
 
 # The core's message structs and field lists (core_messages.cmake, included by target/) come
 # from gen_core_messages.py; a .lcm it cannot turn into a fixed-size integer struct stops the

@@ -83,18 +83,27 @@ if(CMAKE_CROSSCOMPILING)
   target_link_libraries(rrr_mcu_image PRIVATE rrr_golden)
   target_link_options(rrr_mcu_image PRIVATE -T${_ld} -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_image.map)
   set_target_properties(rrr_mcu_image PROPERTIES LINK_DEPENDS ${_ld})
+  # An image's objects, as CMake lists them ($<TARGET_OBJECTS>), in IMAGE.objects: the
+  # footprint report reads the stack-usage file -fstack-usage writes beside each (X.su for X.o).
+  function(rrr_image_objects image)
+    set(_objs "")
+    foreach(t ${ARGN})
+      list(APPEND _objs "$<TARGET_OBJECTS:${t}>")
+    endforeach()
+    file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/${image}.objects CONTENT "${_objs}")
+  endfunction()
+  rrr_image_objects(rrr_mcu_image rrr_core rrr_wire rrr_golden rrr_mcu_image)
   # Printed by every build (not only on relink): flash, RAM, largest -fstack-usage frame.
   add_custom_target(rrr_mcu_footprint_report ALL
     COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DIMAGE=$<TARGET_FILE:rrr_mcu_image>
-            -DCORE_LIB=$<TARGET_FILE:rrr_core> -DSU_DIR=${CMAKE_CURRENT_BINARY_DIR}
+            -DCORE_LIB=$<TARGET_FILE:rrr_core> -DOBJECT_LIST=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_image.objects
             -P ${CMAKE_CURRENT_LIST_DIR}/../cmake/RrrFootprint.cmake
     DEPENDS rrr_mcu_image
     VERBATIM)
 
   # ---- the controller firmware: the shell and the core service behind USART1 (mcu/board.hpp) --
   # The built-in model comes from golden/builtin_models.cpp compiled in, not the golden library,
-  # so that the firmware's stack-usage files (copied to mcu_firmware_su/ beside this build
-  # directory, outside the golden report's) are exactly those of its own code. Beside the ELF:
+  # so that the firmware's objects (rrr_mcu_firmware.objects) are exactly its own code. Beside the ELF:
   # .bin (st-flash) and .hex, for flashing a board (scripts/flash-firmware.sh).
   add_executable(rrr_mcu_firmware mcu/startup_stm32f405.cpp mcu/board_stm32f405.cpp mcu/firmware_main.cpp
                  golden/builtin_models.cpp)
@@ -108,15 +117,10 @@ if(CMAKE_CROSSCOMPILING)
     COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:rrr_mcu_firmware> ${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_firmware.bin
     COMMAND ${CMAKE_OBJCOPY} -O ihex $<TARGET_FILE:rrr_mcu_firmware> ${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_firmware.hex
     VERBATIM)
-  set(_fw_su ${CMAKE_CURRENT_BINARY_DIR}_firmware_su)
+  rrr_image_objects(rrr_mcu_firmware rrr_core rrr_wire rrr_shell rrr_mcu_firmware)
   add_custom_target(rrr_mcu_firmware_footprint_report ALL
-    COMMAND ${CMAKE_COMMAND} -E rm -rf ${_fw_su}
-    COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_core.dir ${_fw_su}/rrr_core
-    COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_wire.dir ${_fw_su}/rrr_wire
-    COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_shell.dir ${_fw_su}/rrr_shell
-    COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/rrr_mcu_firmware.dir ${_fw_su}/rrr_mcu_firmware
     COMMAND ${CMAKE_COMMAND} -DSIZE=${CMAKE_SIZE} -DIMAGE=$<TARGET_FILE:rrr_mcu_firmware>
-            -DCORE_LIB=$<TARGET_FILE:rrr_core> -DSU_DIR=${_fw_su}
+            -DCORE_LIB=$<TARGET_FILE:rrr_core> -DOBJECT_LIST=${CMAKE_CURRENT_BINARY_DIR}/rrr_mcu_firmware.objects
             -P ${CMAKE_CURRENT_LIST_DIR}/../cmake/RrrFootprint.cmake
     DEPENDS rrr_mcu_firmware
     VERBATIM)

@@ -10,10 +10,14 @@ add_library(rrr_gtest_main STATIC support/gtest_main.cpp)
 add_library(rrr::gtest_main ALIAS rrr_gtest_main)
 target_link_libraries(rrr_gtest_main PUBLIC GTest::gtest)
 
+# A row that must run alone (the real clock, processes pinned to both cores): RUN_SERIAL, and a
+# high COST so that ctest starts all of them first, one after the other, instead of emptying both
+# slots before each; the rows that share the machine then fill both cores. Use
+# set_tests_properties(NAME PROPERTIES ${RRR_ALONE} ...).
+set(RRR_ALONE ${RRR_ALONE} COST 10000)
+
 foreach(sub common target firmware vision aravis sim calibration host controller system fuzz)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
+  add_subdirectory(${sub})
 endforeach()
 
 # Every relative link in README.md and docs/ resolves (tests/docs_links.py); its twin runs the

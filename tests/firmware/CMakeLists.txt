@@ -6,8 +6,7 @@ rrr_strict(rrr_test_serial_link)
 gtest_discover_tests(rrr_test_serial_link DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
 get_property(_fw GLOBAL PROPERTY RRR_MCU_FIRMWARE)
-find_program(RRR_QEMU_ARM qemu-system-arm)
-if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu)
+if(RRR_BUILD_MCU_IMAGE)
   add_executable(rrr_test_firmware_qemu test_firmware_qemu.cpp)
   target_link_libraries(rrr_test_firmware_qemu PRIVATE rrr::firmware_host rrr::shell rrr::core rrr::golden
                         rrr::host_convert rrr::common rrr::gtest_main)

@@ -4,7 +4,7 @@
 #  - inside the project (add_subdirectory from tests/): probes clang++ for -fsanitize=fuzzer and,
 #    when it works, builds this same directory as a clang sub-build (ExternalProject) and adds
 #    one ctest per target that fuzzes it for a bounded time over its seed corpus (corpus/<t>/);
-#    without clang or libFuzzer it says so and adds nothing;
+#    without clang or libFuzzer the configuration stops (RRR_BUILD_FUZZ=OFF leaves them out, loudly);
 #  - configured on its own with clang++ (the sub-build): the fuzz executables, compiled with
 #    -fsanitize=fuzzer,address,undefined from only the sources each one needs. Those sources are
 #    the real libraries' own lists (SOURCES of rrr_core, rrr_common, rrr_vision), written by the
@@ -92,19 +92,20 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 endif()
 
 # ---- inside the project: probe clang, add the sub-build and the tests -------------------------
-option(RRR_BUILD_FUZZ "Build the libFuzzer targets with clang when it is installed" ON)
+option(RRR_BUILD_FUZZ "Build the libFuzzer targets with clang and run each for a bounded time in ctest" ON)
 # Parallel jobs of the sub-build: it runs as one job of the outer build, so 1 keeps the total at
 # the outer -j.
 set(RRR_FUZZ_JOBS 1 CACHE STRING "Parallel compile jobs of the fuzz sub-build")
 set(RRR_FUZZ_SECONDS 10 CACHE STRING "Seconds each fuzz target runs under ctest")
 if(NOT RRR_BUILD_FUZZ)
+  message(WARNING "RRR_BUILD_FUZZ=OFF: the libFuzzer targets and their ctest rows (rrr_fuzz_*) are left out")
   return()
 endif()
 find_program(RRR_CLANGXX NAMES clang++-14 clang++)
 find_program(RRR_CLANG NAMES clang-14 clang)
 if(NOT RRR_CLANGXX OR NOT RRR_CLANG)
-  message(STATUS "fuzz: no clang/clang++: the libFuzzer targets are not built")
-  return()
+  message(FATAL_ERROR "fuzz: no clang/clang++ for the libFuzzer targets: install clang and libclang-rt-14-dev "
+                      "(bash scripts/install-deps.sh), or configure with -DRRR_BUILD_FUZZ=OFF")
 endif()
 set(_probe_dir ${CMAKE_CURRENT_BINARY_DIR}/probe)
 file(MAKE_DIRECTORY ${_probe_dir})
@@ -115,9 +116,9 @@ execute_process(
   COMMAND ${RRR_CLANGXX} -fsanitize=fuzzer,address,undefined ${_probe_dir}/probe.cpp -o ${_probe_dir}/probe
   RESULT_VARIABLE _probe_rc OUTPUT_QUIET ERROR_QUIET)
 if(NOT _probe_rc EQUAL 0)
-  message(STATUS "fuzz: ${RRR_CLANGXX} cannot link -fsanitize=fuzzer,address,undefined "
-                 "(libclang-rt-*-dev missing?): the libFuzzer targets are not built")
-  return()
+  message(FATAL_ERROR "fuzz: ${RRR_CLANGXX} cannot link -fsanitize=fuzzer,address,undefined "
+                      "(libclang-rt-14-dev missing? bash scripts/install-deps.sh installs it), or configure "
+                      "with -DRRR_BUILD_FUZZ=OFF")
 endif()
 message(STATUS "fuzz: libFuzzer targets built with ${RRR_CLANGXX}")
 

@@ -13,7 +13,7 @@ target_compile_definitions(rrr_test_loopback PRIVATE
   RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>")
 add_dependencies(rrr_test_loopback rrr-stage rrr-vision rrr-controller)
 rrr_strict(rrr_test_loopback)
-# ctest name -> gtest name. Each runs alone (RUN_SERIAL): the processes are pinned to both cores.
+# ctest name -> gtest name. Each runs alone (RRR_ALONE): the processes are pinned to both cores.
 set(loopback_tests
   lockstep_across_processes_equals_one_process Loopback.LockstepAcrossProcessesEqualsOneProcess
   real_clock_move_and_latency Loopback.RealClockMoveAndMeasurementLatency
@@ -32,36 +32,34 @@ while(loopback_tests)
   add_test(NAME loopback.${name}
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_loopback>
                    --gtest_filter=${gtest})
-  set_tests_properties(loopback.${name} PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+  set_tests_properties(loopback.${name} PROPERTIES TIMEOUT 120 ${RRR_ALONE})
 endwhile()
 
 # Logs: lcm-logger / lcm-logplayer and decoding every event with the Java types.
-find_package(Java COMPONENTS Development)
-find_program(LCM_LOGGER lcm-logger)
-if(Java_FOUND AND RRR_LCM_JAR AND LCM_LOGGER)
-  set(decoder_dir ${CMAKE_CURRENT_BINARY_DIR}/decoder)
-  add_custom_command(
-    OUTPUT ${decoder_dir}/DecodeLog.class
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${decoder_dir}
-    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${RRR_LCM_JAR_FILE}:${RRR_LCM_JAR} -d ${decoder_dir}
-            ${CMAKE_CURRENT_SOURCE_DIR}/DecodeLog.java
-    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/DecodeLog.java rrr_lcmtypes_java
-    VERBATIM)
-  add_custom_target(rrr_decode_log ALL DEPENDS ${decoder_dir}/DecodeLog.class)
-  add_test(NAME lcm_log.record_replay_decode
-           COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_log.sh
-                   $<TARGET_FILE_DIR:rrr-stage> $<TARGET_FILE:rrr> ${RRR_LCM_JAR} ${RRR_LCM_JAR_FILE}
-                   ${decoder_dir})
-  set_tests_properties(lcm_log.record_replay_decode PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
-endif()
+find_package(Java COMPONENTS Development REQUIRED)
+find_program(LCM_LOGGER lcm-logger REQUIRED)
+set(decoder_dir ${CMAKE_CURRENT_BINARY_DIR}/decoder)
+add_custom_command(
+  OUTPUT ${decoder_dir}/DecodeLog.class
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${decoder_dir}
+  COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${RRR_LCM_JAR_FILE}:${RRR_LCM_JAR} -d ${decoder_dir}
+          ${CMAKE_CURRENT_SOURCE_DIR}/DecodeLog.java
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/DecodeLog.java rrr_lcmtypes_java
+  VERBATIM)
+add_custom_target(rrr_decode_log ALL DEPENDS ${decoder_dir}/DecodeLog.class)
+add_test(NAME lcm_log.record_replay_decode
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_log.sh
+                 $<TARGET_FILE_DIR:rrr-stage> $<TARGET_FILE:rrr> ${RRR_LCM_JAR} ${RRR_LCM_JAR_FILE}
+                 ${decoder_dir})
+set_tests_properties(lcm_log.record_replay_decode PROPERTIES TIMEOUT 120 ${RRR_ALONE})
 
 # Further system tests, each in its own file: atomic records of the experiment and the demo,
 # the load test at twice the normal rates, and the stall probe.
-include(${CMAKE_CURRENT_SOURCE_DIR}/atomic_writes.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/load_test.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/firmware_loop.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/stall_probe.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/atomic_writes.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/load_test.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/firmware_loop.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/stall_probe.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/stalls.cmake)
-include(${CMAKE_CURRENT_SOURCE_DIR}/deployment.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/deployment.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/vision_gige.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/robustness.cmake)

@@ -8,12 +8,9 @@ add_test(NAME atomic.experiment_killed_keeps_previous_results
          COMMAND ${atomic_dir}/test_experiment_atomic.sh $<TARGET_FILE:rrr>)
 add_test(NAME atomic.plot_scripts_replace_figures_whole
          COMMAND ${atomic_dir}/test_plot_atomic.sh ${PROJECT_SOURCE_DIR}/scripts)
-set_tests_properties(atomic.experiment_killed_keeps_previous_results PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+set_tests_properties(atomic.experiment_killed_keeps_previous_results PROPERTIES TIMEOUT 120 ${RRR_ALONE})
 set_tests_properties(atomic.plot_scripts_replace_figures_whole PROPERTIES TIMEOUT 120)
-find_program(LCM_LOGGER lcm-logger)
-if(LCM_LOGGER)
-  add_test(NAME atomic.demo_killed_keeps_previous_logs
-           COMMAND ${atomic_dir}/test_demo_atomic.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-  # The demo's processes are pinned to both cores.
-  set_tests_properties(atomic.demo_killed_keeps_previous_logs PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
-endif()
+add_test(NAME atomic.demo_killed_keeps_previous_logs
+         COMMAND ${atomic_dir}/test_demo_atomic.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+# The demo's processes are pinned to both cores.
+set_tests_properties(atomic.demo_killed_keeps_previous_logs PROPERTIES TIMEOUT 120 ${RRR_ALONE})

@@ -1,11 +1,11 @@
 # The firmware in the loop: rrr_mcu_firmware.elf under QEMU as the controller (needs the MCU
 # sub-build and qemu-system-arm). Fault rows through its serial line, with rrr-stage and
 # rrr-vision as processes in a private network namespace; and the experiment's results.csv with
-# the firmware identical to the x86 controller's. Each runs alone (RUN_SERIAL): QEMU's UART takes
-# one byte per turn of its main loop, so a lockstep tick costs ~10 ms of wall time.
+# the firmware identical to the x86 controller's. All in lockstep, so a row shares the machine
+# with other rows (it only runs longer); QEMU's UART takes one byte per turn of its main loop, so
+# a lockstep tick costs ~10 ms of wall time.
 get_property(_fw GLOBAL PROPERTY RRR_MCU_FIRMWARE)
-find_program(RRR_QEMU_ARM qemu-system-arm)
-if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu AND TARGET rrr-vision)
+if(RRR_BUILD_MCU_IMAGE)
   add_executable(rrr_test_firmware_loop test_firmware_loop.cpp)
   target_link_libraries(rrr_test_firmware_loop PRIVATE rrr::system rrr::bridge rrr::firmware_host rrr::wire
                         rrr::host_convert rrr::gtest_main)
@@ -26,12 +26,12 @@ if(_fw AND RRR_QEMU_ARM AND TARGET rrr_mcu AND TARGET rrr-vision)
     add_test(NAME firmware_loop.${name}
              COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_firmware_loop>
                      --gtest_filter=${gtest})
-    set_tests_properties(firmware_loop.${name} PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+    set_tests_properties(firmware_loop.${name} PROPERTIES TIMEOUT 180 COST 20)
   endwhile()
 
   # rrr experiment with --firmware: results.csv byte for byte the x86 controller's (4 runs).
   add_test(NAME firmware_loop.experiment_results_identical_to_x86
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/firmware_experiment_same_csv.sh $<TARGET_FILE:rrr> ${_fw}
                    ${RRR_QEMU_ARM} ${CMAKE_CURRENT_BINARY_DIR}/firmware_experiment)
-  set_tests_properties(firmware_loop.experiment_results_identical_to_x86 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  set_tests_properties(firmware_loop.experiment_results_identical_to_x86 PROPERTIES TIMEOUT 300 COST 25)
 endif()

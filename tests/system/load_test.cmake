@@ -14,4 +14,4 @@ rrr_strict(rrr_test_load)
 add_test(NAME load.twice_normal_rates_nothing_dropped_memory_flat
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_load> --gtest_filter=Load.*)
 set_tests_properties(load.twice_normal_rates_nothing_dropped_memory_flat PROPERTIES
-  TIMEOUT 400 RUN_SERIAL TRUE SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  TIMEOUT 400 ${RRR_ALONE} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

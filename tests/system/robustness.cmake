@@ -10,9 +10,9 @@ foreach(case play_cases play_cases_before sibling map_short early_end tolerance)
   set_tests_properties(robustness.${case} PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED robustness_models)
 endforeach()
 get_property(_rb_fw GLOBAL PROPERTY RRR_MCU_FIRMWARE)
-if(_rb_fw AND RRR_QEMU_ARM)
+if(RRR_BUILD_MCU_IMAGE)
   add_test(NAME robustness.firmware_row_identical_to_x86
            COMMAND ${_rb} $<TARGET_FILE:rrr> firmware ${_rb_dir} ${_rb_fw} ${RRR_QEMU_ARM})
-  set_tests_properties(robustness.firmware_row_identical_to_x86 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+  set_tests_properties(robustness.firmware_row_identical_to_x86 PROPERTIES TIMEOUT 600 COST 40
                        FIXTURES_REQUIRED robustness_models)
 endif()

@@ -14,5 +14,5 @@ foreach(row controller_50ms controller_200ms controller_500ms controller_1500ms_
   add_test(NAME stall.${row}
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh $<TARGET_FILE:rrr_test_stalls>
                    --gtest_filter=Rows/Stalls.TheMoveGoesOnOrFailsWithItsReasonAndTheNextConverges/${row})
-  set_tests_properties(stall.${row} PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+  set_tests_properties(stall.${row} PROPERTIES TIMEOUT 120 ${RRR_ALONE})
 endforeach()

@@ -46,11 +46,8 @@ add_test(NAME rrr_wire_x86_no_alloc_symbols
 get_property(_image GLOBAL PROPERTY RRR_MCU_IMAGE)
 get_property(_mcu_core GLOBAL PROPERTY RRR_MCU_CORE_LIB)
 get_property(_mcu_dir GLOBAL PROPERTY RRR_MCU_BUILD_DIR)
-find_program(RRR_QEMU_ARM qemu-system-arm)
-find_program(RRR_ARM_NM arm-none-eabi-nm)
-find_program(RRR_ARM_SIZE arm-none-eabi-size)
-find_program(RRR_ARM_GCC arm-none-eabi-gcc)
-if(_image AND RRR_ARM_NM)
+# The tools (RRR_ARM_GCC, RRR_ARM_NM, RRR_ARM_SIZE, RRR_QEMU_ARM) are found, and required, in target/.
+if(RRR_BUILD_MCU_IMAGE)
   add_test(NAME rrr_mcu_image_no_alloc_symbols
     COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_image} "-DFORBID=${_forbidden}"
             -P ${_cmake_dir}/RrrSymbolCheck.cmake)
@@ -74,42 +71,38 @@ if(_image AND RRR_ARM_NM)
             "-DFORBID_PREFIX=__aeabi_d;__aeabi_f" -P ${_cmake_dir}/RrrSymbolCheck.cmake)
   add_test(NAME rrr_mcu_footprint
     COMMAND ${CMAKE_COMMAND} -DSIZE=${RRR_ARM_SIZE} -DIMAGE=${_image} -DCORE_LIB=${_mcu_core}
-            -DSU_DIR=${_mcu_dir} -DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=16384 -DMAX_FRAME=1024
+            -DOBJECT_LIST=${_mcu_dir}/rrr_mcu_image.objects -DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=16384 -DMAX_FRAME=1024
             -P ${_cmake_dir}/RrrFootprint.cmake)
   # The controller firmware (rrr_mcu_firmware.elf): the same proofs on the image that runs the
-  # controller, its stack frames those of its own objects (mcu_firmware_su/, from the sub-build).
+  # controller, its stack frames those of its own objects (rrr_mcu_firmware.objects, from the sub-build).
   get_property(_firmware GLOBAL PROPERTY RRR_MCU_FIRMWARE)
-  if(_firmware)
-    add_test(NAME rrr_mcu_firmware_no_alloc_symbols
-      COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=${_forbidden}"
-              -P ${_cmake_dir}/RrrSymbolCheck.cmake)
-    add_test(NAME rrr_mcu_firmware_no_soft_float
-      COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=" "-DFORBID_PREFIX=__aeabi_d;__aeabi_f"
-              -P ${_cmake_dir}/RrrSymbolCheck.cmake)
-    # ... and those checks read the firmware itself: its USART1 handler and service_tick, which
-    # the golden image does not have, are found when forbidden.
-    add_test(NAME rrr_mcu_firmware_symbol_check_reads_the_firmware
-      COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=USART1_IRQHandler"
-              "-DFORBID_PREFIX=_ZN3rrr4core12service_tick" -P ${_cmake_dir}/RrrSymbolCheck.cmake)
-    set_tests_properties(rrr_mcu_firmware_symbol_check_reads_the_firmware PROPERTIES WILL_FAIL TRUE)
-    add_test(NAME rrr_mcu_firmware_footprint
-      COMMAND ${CMAKE_COMMAND} -DSIZE=${RRR_ARM_SIZE} -DIMAGE=${_firmware} -DCORE_LIB=${_mcu_core}
-              -DSU_DIR=${_mcu_dir}_firmware_su -DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=16384
-              -DMAX_FRAME=1024 -P ${_cmake_dir}/RrrFootprint.cmake)
-    # ... and the footprint check can fail on it: its RAM (static + 4 KiB stack) is over 8 KiB.
-    add_test(NAME rrr_mcu_firmware_footprint_check_detects_excess
-      COMMAND ${CMAKE_COMMAND} -DSIZE=${RRR_ARM_SIZE} -DIMAGE=${_firmware} -DCORE_LIB=${_mcu_core}
-              -DSU_DIR=${_mcu_dir}_firmware_su -DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=8192
-              -DMAX_FRAME=1024 -P ${_cmake_dir}/RrrFootprint.cmake)
-    set_tests_properties(rrr_mcu_firmware_footprint_check_detects_excess PROPERTIES WILL_FAIL TRUE)
-  endif()
-  if(RRR_QEMU_ARM)
-    add_test(NAME rrr_golden_x86_vs_cortex_m4
-      COMMAND ${CMAKE_COMMAND} -DHOST=$<TARGET_FILE:rrr_golden_host> -DQEMU=${RRR_QEMU_ARM}
-              -DIMAGE=${_image} -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR} -DQEMU_TIMEOUT=60
-              -P ${_cmake_dir}/RrrGoldenCompare.cmake)
-    set_tests_properties(rrr_golden_x86_vs_cortex_m4 PROPERTIES TIMEOUT 90)
-  endif()
+  add_test(NAME rrr_mcu_firmware_no_alloc_symbols
+    COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=${_forbidden}"
+            -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+  add_test(NAME rrr_mcu_firmware_no_soft_float
+    COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=" "-DFORBID_PREFIX=__aeabi_d;__aeabi_f"
+            -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+  # ... and those checks read the firmware itself: its USART1 handler and service_tick, which
+  # the golden image does not have, are found when forbidden.
+  add_test(NAME rrr_mcu_firmware_symbol_check_reads_the_firmware
+    COMMAND ${CMAKE_COMMAND} -DNM=${RRR_ARM_NM} -DFILE=${_firmware} "-DFORBID=USART1_IRQHandler"
+            "-DFORBID_PREFIX=_ZN3rrr4core12service_tick" -P ${_cmake_dir}/RrrSymbolCheck.cmake)
+  set_tests_properties(rrr_mcu_firmware_symbol_check_reads_the_firmware PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME rrr_mcu_firmware_footprint
+    COMMAND ${CMAKE_COMMAND} -DSIZE=${RRR_ARM_SIZE} -DIMAGE=${_firmware} -DCORE_LIB=${_mcu_core}
+            -DOBJECT_LIST=${_mcu_dir}/rrr_mcu_firmware.objects -DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=16384
+            -DMAX_FRAME=1024 -P ${_cmake_dir}/RrrFootprint.cmake)
+  # ... and the footprint check can fail on it: its RAM (static + 4 KiB stack) is over 8 KiB.
+  add_test(NAME rrr_mcu_firmware_footprint_check_detects_excess
+    COMMAND ${CMAKE_COMMAND} -DSIZE=${RRR_ARM_SIZE} -DIMAGE=${_firmware} -DCORE_LIB=${_mcu_core}
+            -DOBJECT_LIST=${_mcu_dir}/rrr_mcu_firmware.objects -DENFORCE=ON -DMAX_CORE_FLASH=65536 -DMAX_RAM=8192
+            -DMAX_FRAME=1024 -P ${_cmake_dir}/RrrFootprint.cmake)
+  set_tests_properties(rrr_mcu_firmware_footprint_check_detects_excess PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME rrr_golden_x86_vs_cortex_m4
+    COMMAND ${CMAKE_COMMAND} -DHOST=$<TARGET_FILE:rrr_golden_host> -DQEMU=${RRR_QEMU_ARM}
+            -DIMAGE=${_image} -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR} -DQEMU_TIMEOUT=60
+            -P ${_cmake_dir}/RrrGoldenCompare.cmake)
+  set_tests_properties(rrr_golden_x86_vs_cortex_m4 PROPERTIES TIMEOUT 90)
 endif()
 
 # Benchmark: fixed point against the double reference, in one run (see bench_core.cpp).
@@ -157,28 +150,24 @@ if(RRR_CORE_SANITIZER_TESTS)
 endif()
 
 # The core's subcommands of the `rrr` binary (runner shared with tests/host).
-if(TARGET rrr AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../host/cli_runner.cpp)
-  add_executable(rrr_test_cli_core test_cli_core.cpp ../host/cli_runner.cpp)
-  target_include_directories(rrr_test_cli_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../host)
-  target_link_libraries(rrr_test_cli_core PRIVATE rrr::gtest_main)
-  target_compile_definitions(rrr_test_cli_core PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
-                                                       RRR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_dependencies(rrr_test_cli_core rrr)
-  rrr_strict(rrr_test_cli_core)
-  gtest_discover_tests(rrr_test_cli_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
-endif()
+add_executable(rrr_test_cli_core test_cli_core.cpp ../host/cli_runner.cpp)
+target_include_directories(rrr_test_cli_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../host)
+target_link_libraries(rrr_test_cli_core PRIVATE rrr::gtest_main)
+target_compile_definitions(rrr_test_cli_core PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
+                                                     RRR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(rrr_test_cli_core rrr)
+rrr_strict(rrr_test_cli_core)
+gtest_discover_tests(rrr_test_cli_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
 # The boot record on the build machine (rrr-boot-record, through the shell's own parser) and the
 # flashing script without a board (--dry-run and stand-in tools). Each script exits non-zero unless
 # every one of its checks ran.
-if(TARGET rrr-boot-record)
-  add_test(NAME rrr_boot_record_round_trip
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_boot_record.sh $<TARGET_FILE:rrr-boot-record>)
-  add_test(NAME rrr_flash_firmware_dry_run
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_flash_firmware.sh ${PROJECT_SOURCE_DIR}/scripts/flash-firmware.sh
-            $<TARGET_FILE:rrr-boot-record>)
-  set_tests_properties(rrr_boot_record_round_trip rrr_flash_firmware_dry_run PROPERTIES TIMEOUT 60)
-endif()
+add_test(NAME rrr_boot_record_round_trip
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_boot_record.sh $<TARGET_FILE:rrr-boot-record>)
+add_test(NAME rrr_flash_firmware_dry_run
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_flash_firmware.sh ${PROJECT_SOURCE_DIR}/scripts/flash-firmware.sh
+          $<TARGET_FILE:rrr-boot-record>)
+set_tests_properties(rrr_boot_record_round_trip rrr_flash_firmware_dry_run PROPERTIES TIMEOUT 60)
 
 # A test binary run with a filter that selects nothing fails (tests/support/gtest_main.cpp), so a
 # hand-listed ctest row cannot stay green after its test was renamed.

@@ -33,19 +33,17 @@ set_source_files_properties(bench_vision.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 rrr_strict(rrr_bench_vision)
 
 # The command line end to end (render -> files -> measure -> CSV).
-if(TARGET rrr)
-  add_test(NAME vision_cli_render_measure
-           COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_render_measure
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_measure.cmake)
-  set_tests_properties(vision_cli_render_measure PROPERTIES TIMEOUT 60)
-  # 12-bit frames through `rrr calibrate stage` (gain measured from the home frames) and measure.
-  add_test(NAME vision_cli_calibrate_stage_12bit
-           COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_stage_12bit
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_stage_12bit.cmake)
-  set_tests_properties(vision_cli_calibrate_stage_12bit PROPERTIES TIMEOUT 180)
-  # rrr calibrate camera: no OpenCV log lines, a missing view named, a view of another size named.
-  add_test(NAME vision_cli_calibrate_camera
-           COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_camera
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_camera.cmake)
-  set_tests_properties(vision_cli_calibrate_camera PROPERTIES TIMEOUT 120)
-endif()
+add_test(NAME vision_cli_render_measure
+         COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_render_measure
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_measure.cmake)
+set_tests_properties(vision_cli_render_measure PROPERTIES TIMEOUT 60)
+# 12-bit frames through `rrr calibrate stage` (gain measured from the home frames) and measure.
+add_test(NAME vision_cli_calibrate_stage_12bit
+         COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_stage_12bit
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_stage_12bit.cmake)
+set_tests_properties(vision_cli_calibrate_stage_12bit PROPERTIES TIMEOUT 180)
+# rrr calibrate camera: no OpenCV log lines, a missing view named, a view of another size named.
+add_test(NAME vision_cli_calibrate_camera
+         COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_camera
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_camera.cmake)
+set_tests_properties(vision_cli_calibrate_camera PROPERTIES TIMEOUT 120)
