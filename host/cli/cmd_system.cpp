@@ -1,6 +1,7 @@
-// rrr move | experiment: the running system from the host's side.
+// rrr move | stop | experiment | robustness: the running system from the host's side.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -22,7 +23,9 @@
 #include "rrr/runtime/inbox.hpp"
 #include "rrr/runtime/realtime.hpp"
 #include "rrr/sim/truth_options.hpp"
+#include "rrr/system/controller_commands.hpp"
 #include "rrr/system/experiment.hpp"
+#include "rrr/system/live_move.hpp"
 #include "rrr/system/records.hpp"
 #include "rrr/system/robustness.hpp"
 #include "rrr/system/world.hpp"
@@ -103,6 +106,18 @@ void add_tolerance_options(CLI::App& app, Tolerances& t) {
 // The request's tolerances in mm and rad.
 std::pair<double, double> tolerance_mm_rad(const Tolerances& t) { return {t.xy_um * 1e-3, t.phi_urad * 1e-6}; }
 
+// --timeout: seconds, more than none (a move without a time limit is not on offer: no status or
+// no drives end it within 2 s, anything else after the limit).
+const CLI::Validator kPositiveSeconds(
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      return end != text.c_str() && *end == '\0' && v > 0 && std::isfinite(v)
+                 ? ""
+                 : "'" + text + "' is not a positive number of seconds (0 is not 'no limit')";
+    },
+    "SECONDS > 0");
+
 struct MoveOpts {
   std::vector<double> xyz;
   std::string controller = "fuzzy-pi";
@@ -115,16 +130,30 @@ struct MoveOpts {
   int64_t camera_period_us = 33333;  // --sim: the simulated camera's frame period
 };
 
-void print_progress(const rrr_msgs::controller_status_t& s, bool final) {
-  std::fprintf(stderr, "\r  %-9s adjustment %2d  error x %+9.2f um  y %+9.2f um  phi %+8.2f urad%s",
-               state_name(s.state), s.adjustments, s.error_x_nm * 1e-3, s.error_y_nm * 1e-3,
-               s.error_phi_nrad * 1e-3, final ? "\n" : "   ");
-}
+// The progress line on stderr, redrawn in place: the state, the corrections so far and the last
+// measured error of this move (none before its first evaluation: the status's errors are then
+// the previous move's). finish() ends the line if one was drawn.
+class ProgressLine {
+ public:
+  void draw(const rrr_msgs::controller_status_t& s, bool measured) {
+    char e[128];
+    if (measured) {
+      std::snprintf(e, sizeof e, "error x %+9.2f um  y %+9.2f um  phi %+8.2f urad", s.error_x_nm * 1e-3,
+                    s.error_y_nm * 1e-3, s.error_phi_nrad * 1e-3);
+    } else {
+      std::snprintf(e, sizeof e, "no measurement yet");
+    }
+    std::fprintf(stderr, "\r  %-9s adjustment %2d  %-58s", state_name(s.state), s.adjustments, e);
+    drawn_ = true;
+  }
+  void finish() {
+    if (drawn_) std::fputc('\n', stderr);
+    drawn_ = false;
+  }
 
-// Refused before any motion: the controller names the bound, the chain and the value.
-bool refused(const rrr_msgs::controller_status_t& s, int32_t request_id) {
-  return s.refused_request_id == request_id && s.request_id != request_id;
-}
+ private:
+  bool drawn_ = false;
+};
 
 // "request refused by the controller: elbow (chain nearly stretched or folded), chain 2, elbow
 // sine 0.002": the one-line error of a refused move (refused_value's unit depends on the limit).
@@ -144,21 +173,43 @@ std::string refusal_line(const rrr_msgs::controller_status_t& s) {
   return t;
 }
 
-void report(const system::MoveResult& r, int32_t request_id, bool sim) {
+// The control model a move used, as the result names it: the one sent with --model (which the
+// controller keeps for the moves after), or the controller's own.
+std::string model_used(const system::MoveResult& r, const system::MoveJob& job, const std::string& name) {
+  const int32_t id = r.last_status.model_id;
+  if (job.model && id == job.model_id) return name + " (model_id " + std::to_string(id) + ")";
+  return "the controller's (model_id " + std::to_string(id) + (id == 0 ? ", its built-in one)" : ")");
+}
+
+// The result on stdout, one "key,value" a line; only what this move's end says (a refused move
+// has no adjustments or errors of its own).
+void report(const system::MoveResult& r, const system::MoveJob& job, const std::string& model_name, bool sim) {
+  using system::MoveEnd;
   const auto& s = r.last_status;
-  if (r.timed_out) return;  // nothing to report: end_of_move() says why
-  if (r.controller_restarted) std::cout << "result,controller restarted during the move\n";
-  std::cout << "result," << (r.converged ? "converged" : "not converged") << "\n"
-            << "reason," << reason_name(r.reason) << "\n";
-  if (refused(s, request_id)) {
-    std::cout << "refused_limit," << limit_name(s.refused_limit) << "\n"
-              << "refused_chain," << int(s.refused_chain) << "\n"
-              << "refused_value," << s.refused_value << "\n";
+  switch (r.end) {
+    case MoveEnd::refused:
+      std::cout << "result,refused\n"
+                << "reason," << reason_name(r.reason) << "\n"
+                << "refused_limit," << limit_name(s.refused_limit) << "\n";
+      if (s.refused_chain != 0) std::cout << "refused_chain," << int(s.refused_chain) << "\n";
+      if (s.refused_limit != rrr_msgs::controller_status_t::LIMIT_REACH) {
+        std::cout << "refused_value," << s.refused_value << "\n";
+      }
+      return;
+    case MoveEnd::controller_restarted: std::cout << "result,controller restarted during the move\n"; return;
+    case MoveEnd::superseded: std::cout << "result,superseded\nsuperseded_by," << r.superseded_by << "\n"; return;
+    case MoveEnd::ended: break;
+    default: return;  // nothing the controller said: end_of_move() says why
   }
-  std::cout << "adjustments," << r.adjustments << "\n"
-            << "measured_error_x_um," << r.measured_error_x_um << "\n"
-            << "measured_error_y_um," << r.measured_error_y_um << "\n"
-            << "measured_error_phi_urad," << s.error_phi_nrad * 1e-3 << "\n";
+  std::cout << "result," << (r.converged ? "converged" : "not converged") << "\n"
+            << "reason," << reason_name(r.reason) << "\n"
+            << "model," << model_used(r, job, model_name) << "\n"
+            << "adjustments," << r.adjustments << "\n";
+  if (r.measured) {
+    std::cout << "measured_error_x_um," << r.measured_error_x_um << "\n"
+              << "measured_error_y_um," << r.measured_error_y_um << "\n"
+              << "measured_error_phi_urad," << s.error_phi_nrad * 1e-3 << "\n";
+  }
   if (sim) {
     std::cout << "true_error_x_um," << r.final_error_x_um << "\n"
               << "true_error_y_um," << r.final_error_y_um << "\n"
@@ -166,50 +217,53 @@ void report(const system::MoveResult& r, int32_t request_id, bool sim) {
               << "first_move_error_um," << r.first_move_error_um << "\n"
               << "sim_time_s," << r.sim_time_s << "\n";
   }
-}
-
-// What the controller's statuses said while rrr waited, whatever move they served: whether any
-// controller answered, and whether it refused requests for want of drive feedback.
-struct ControllerSeen {
-  bool any = false;
-  int32_t without_feedback_first = 0, without_feedback_last = 0;
-  void note(const rrr_msgs::controller_status_t& s) {
-    if (!any) without_feedback_first = s.requests_without_feedback;
-    any = true;
-    without_feedback_last = s.requests_without_feedback;
+  if (job.model && s.model_id == job.model_id) {
+    std::fprintf(stderr, "move: with control model '%s', which the controller keeps for the moves after this one "
+                 "(until another is sent)\n", model_name.c_str());
+  } else if (job.model) {
+    std::fprintf(stderr, "move: the controller did not take '%s' (last model result %d): the move used model_id %d\n",
+                 model_name.c_str(), int(s.last_model_result), int(s.model_id));
   }
-};
+}
 
 // The end of `rrr move`: returns if the move converged, otherwise throws ExitError with the
 // code of exit_codes.hpp and one line naming the reason.
-void end_of_move(const system::MoveResult& r, int32_t request_id, double timeout_s, const std::string& url,
-                 const ControllerSeen* seen) {
+void end_of_move(const system::MoveResult& r, const system::MoveJob& job, const std::string& url) {
+  using system::MoveEnd;
   const auto& s = r.last_status;
+  // The decision came at the end of the answer window, or at the time-out if that was sooner.
+  const double waited_s = std::min(job.answer_window_us, job.timeout_us) * 1e-6;
   char t[256];
-  if (r.timed_out) {
-    if (seen != nullptr && seen->any && seen->without_feedback_last > seen->without_feedback_first) {
-      std::snprintf(t, sizeof t, "no end of the move within %g s: the controller has no drive feedback and "
-                    "refused the request %d times (is rrr-stage running?)", timeout_s,
-                    seen->without_feedback_last - seen->without_feedback_first);
+  switch (r.end) {
+    case MoveEnd::no_status:
+      throw ExitError(ExitCode::timed_out, "no controller status on " + url + " within " + fmt(waited_s) +
+                                               " s (is rrr-controller running?)");
+    case MoveEnd::no_drives:
+      std::snprintf(t, sizeof t, "no drives: the controller has no drive feedback and refused the request %d times "
+                    "within %g s (is rrr-stage running?)", r.requests_without_feedback, waited_s);
       throw ExitError(ExitCode::feedback_lost, t);
-    }
-    if (seen != nullptr && !seen->any) {
-      throw ExitError(ExitCode::timed_out, "no end of the move within " + fmt(timeout_s) +
-                                               " s: no controller status on " + url + " (is rrr-controller running?)");
-    }
-    throw ExitError(ExitCode::timed_out, "no end of the move reported within " + fmt(timeout_s) + " s");
-  }
-  if (refused(s, request_id)) throw ExitError(ExitCode::refused, refusal_line(s));
-  if (r.controller_restarted) {
-    throw ExitError(ExitCode::controller_restarted, "the controller restarted during the move (boot id now " +
-                                                        std::to_string(s.boot_id) + "): the move is lost");
+    case MoveEnd::timed_out:
+      throw ExitError(ExitCode::timed_out, "no end of the move reported within " + fmt(job.timeout_us * 1e-6) + " s");
+    case MoveEnd::refused: throw ExitError(ExitCode::refused, refusal_line(s));
+    case MoveEnd::superseded:
+      throw ExitError(ExitCode::superseded, "superseded by request " + std::to_string(r.superseded_by) +
+                                                ": another move request took the controller over");
+    case MoveEnd::controller_restarted:
+      throw ExitError(ExitCode::controller_restarted, "the controller restarted during the move (boot id now " +
+                                                          std::to_string(s.boot_id) + "): the move is lost");
+    case MoveEnd::running:
+    case MoveEnd::ended: break;
   }
   if (r.converged) return;
   const ExitCode code = exit_for_reason(r.reason);
-  std::snprintf(t, sizeof t, "move not converged: %s (reason %d) after %d adjustments, measured error x %.2f um, "
-                "y %.2f um", reason_name(r.reason), int(r.reason), r.adjustments, r.measured_error_x_um,
-                r.measured_error_y_um);
-  throw ExitError(code == ExitCode::converged ? ExitCode::unknown_reason : code, t);
+  std::snprintf(t, sizeof t, "move not converged: %s (reason %d) after %d adjustments", reason_name(r.reason),
+                int(r.reason), r.adjustments);
+  std::string line = t;
+  if (r.measured) {
+    std::snprintf(t, sizeof t, ", measured error x %.2f um, y %.2f um", r.measured_error_x_um, r.measured_error_y_um);
+    line += t;
+  }
+  throw ExitError(code == ExitCode::converged ? ExitCode::unknown_reason : code, line);
 }
 
 void run_move(const MoveOpts& o) {
@@ -220,15 +274,20 @@ void run_move(const MoveOpts& o) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
-  if (!o.model.empty()) job.model = load_model(o.model);
-  job.max_adjustments = static_cast<int16_t>(o.max_adjustments);
+  std::string model_name;
+  if (!o.model.empty()) {
+    job.model = load_model(o.model);
+    job.model_id = fresh_message_id();
+    model_name = job.model->name;
+  }
+  job.max_adjustments = static_cast<int16_t>(std::clamp(o.max_adjustments, -1, 32767));
   job.timeout_us = static_cast<int64_t>(o.timeout_s * 1e6);
   std::tie(job.tolerance_xy_mm, job.tolerance_phi_rad) = tolerance_mm_rad(o.tolerance);
   // A fresh id per request, so the status of an earlier move is never taken for this one.
   job.request_id = fresh_message_id();
   // The request's bounds (reach, elbows, conditioning, tolerances) are the controller's to check,
   // with the model it uses: a refusal comes back in its status and ends in refusal_line(). Only
-  // what the wire cannot carry (a NaN) is refused here.
+  // what the wire cannot carry (a NaN, fewer than one adjustment) is refused here.
   try {
     system::move_message(job);
   } catch (const std::invalid_argument& e) {
@@ -236,42 +295,74 @@ void run_move(const MoveOpts& o) {
   }
   std::fprintf(stderr, "move: to (%.3f mm, %.3f mm, %.6f rad) with %s\n", job.target.x_mm,
                job.target.y_mm, job.target.phi_rad, o.controller.c_str());
+  ProgressLine line;
   if (o.sim) {
     system::WorldParams wp;
     wp.stage.camera_period_us = o.camera_period_us;
     system::World w(wp);
     const system::MoveResult r = w.run(job);
-    if (!r.timed_out) print_progress(r.last_status, true);
-    report(r, job.request_id, true);
-    end_of_move(r, job.request_id, o.timeout_s, "memq://", nullptr);
+    if (r.end == system::MoveEnd::ended) line.draw(r.last_status, r.measured);
+    line.finish();
+    report(r, job, model_name, true);
+    end_of_move(r, job, "memq://");
     return;
   }
   // Against the running processes, on the wall clock.
   lcm::LCM lcm(o.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at " + o.lcm_url);
-  const int64_t t0 = runtime::wall_clock_us();
-  job.start_us = t0 + 100000;
-  job.timeout_us = static_cast<int64_t>(o.timeout_s * 1e6);
-  job.trajectory_period_us = 0;
-  system::MoveDriver driver(lcm, job);
-  runtime::Inbox<rrr_msgs::controller_status_t> statuses(lcm, channels::kStatus, 64);
-  ControllerSeen seen;
   runtime::install_stop_handlers();
-  int64_t last_print = 0;
-  while (!driver.done() && !runtime::stop_requested()) {
-    lcm.handleTimeout(10);
+  int64_t last_draw_us = 0;
+  rrr_msgs::controller_status_t last{};
+  bool last_measured = false;
+  const auto r = system::run_live_move(lcm, job, 100000, [&](const rrr_msgs::controller_status_t& s, bool measured) {
+    last = s;
+    last_measured = measured;
     const int64_t now = runtime::wall_clock_us();
-    driver.tick(now);
-    statuses.take_all([&](const rrr_msgs::controller_status_t& s) { seen.note(s); });
-    if (now - last_print > 100000 && driver.result().last_status.utime != 0) {
-      print_progress(driver.result().last_status, false);
-      last_print = now;
+    if (now - last_draw_us > 100000) {
+      line.draw(s, measured);
+      last_draw_us = now;
     }
+  }, runtime::stop_requested);
+  if (!r) {
+    line.finish();
+    throw ExitError(ExitCode::interrupted, "interrupted: the controller may still be moving (rrr stop stops it)");
   }
-  if (!driver.done()) throw ExitError(ExitCode::interrupted, "interrupted: the controller may still be moving");
-  if (driver.result().last_status.utime != 0) print_progress(driver.result().last_status, true);
-  report(driver.result(), job.request_id, false);
-  end_of_move(driver.result(), job.request_id, o.timeout_s, o.lcm_url, &seen);
+  if (r->end == system::MoveEnd::ended) line.draw(r->last_status, r->measured);
+  else if (last.utime != 0) line.draw(last, last_measured);
+  line.finish();
+  report(*r, job, model_name, false);
+  end_of_move(*r, job, o.lcm_url);
+}
+
+// rrr stop: the abort command, until the controller's status shows it out of a cycle.
+struct StopOpts {
+  std::string lcm_url = channels::kDefaultUrl;
+  double timeout_s = 2;
+};
+
+void run_stop(const StopOpts& o) {
+  lcm::LCM lcm(o.lcm_url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at " + o.lcm_url);
+  runtime::install_stop_handlers();
+  system::StopRequest stop(lcm, runtime::wall_clock_us(), static_cast<int64_t>(o.timeout_s * 1e6));
+  if (!system::run_on_wall_clock(lcm, {&stop}, [&] { return stop.done(); }, runtime::stop_requested)) {
+    throw ExitError(ExitCode::interrupted, "interrupted: the abort may not have reached the controller");
+  }
+  if (!stop.stopped()) {
+    if (!stop.seen_status()) {
+      throw ExitError(ExitCode::timed_out, "no controller status on " + o.lcm_url + " within " + fmt(o.timeout_s) +
+                                               " s (is rrr-controller running?)");
+    }
+    throw ExitError(ExitCode::timed_out, "the controller still shows request " +
+                                             std::to_string(stop.before().request_id) + " " +
+                                             state_name(stop.before().state) + " after " + fmt(o.timeout_s) + " s");
+  }
+  const auto& s = stop.after();
+  std::cout << "request," << s.request_id << "\n"
+            << "state," << state_name(s.state) << "\n"
+            << "reason," << reason_name(s.stop_reason) << "\n";
+  std::fprintf(stderr, "stop: the controller is %s (request %d, %s)\n", state_name(s.state), int(s.request_id),
+               reason_name(s.stop_reason));
 }
 
 struct ExperimentOpts {
@@ -356,7 +447,7 @@ system::ExperimentParams experiment_params(const ExperimentOpts& o, std::vector<
   p.world.qemu = o.qemu;
   p.world.firmware_log = "/dev/null";  // QEMU's diagnostics of each run are not the experiment's record
   p.threads = o.threads;
-  p.max_adjustments = static_cast<int16_t>(o.max_adjustments);
+  p.max_adjustments = static_cast<int16_t>(std::clamp(o.max_adjustments, -1, 32767));
   if (o.correction_form == "positional") {
     p.world.correction_form = core::CorrectionForm::positional;
   } else if (o.correction_form == "incremental") {
@@ -382,6 +473,11 @@ system::ExperimentParams experiment_params(const ExperimentOpts& o, std::vector<
   p.world.stage.camera_period_us = o.camera_period_us;
   try {
     std::tie(p.tolerance_xy_mm, p.tolerance_phi_rad) = tolerance_mm_rad(o.tolerance);
+    system::MoveJob probe;  // what every run's request will carry, refused now rather than in a run
+    probe.max_adjustments = p.max_adjustments;
+    probe.tolerance_xy_mm = p.tolerance_xy_mm;
+    probe.tolerance_phi_rad = p.tolerance_phi_rad;
+    system::move_message(probe);
     p.world.stage.plant = sim::plant_params(o.truth);
     plan = system::plan_runs(p);
     for (const auto& m : p.models) load_model(m);
@@ -660,7 +756,8 @@ void add_run_options(CLI::App& c, ExperimentOpts& o) {
   c.add_option("--points", o.points, "Point set")->capture_default_str();
   c.add_option("--out", o.out, "Output directory")->capture_default_str();
   c.add_option("--threads", o.threads, "Runs in parallel")->capture_default_str();
-  c.add_option("--max-adjustments", o.max_adjustments, "Give up after this many corrections")->capture_default_str();
+  c.add_option("--max-adjustments", o.max_adjustments, "Give up after this many corrections (at least 1)")
+      ->capture_default_str();
   c.add_flag("!--no-plots", o.plots, "Skip the pictures");
   c.add_option("--point-ids", o.point_ids, "Only these points of the set, e.g. 4,17")->delimiter(',');
   c.add_option("--firmware", o.firmware,
@@ -687,15 +784,30 @@ void register_system_commands(CLI::App& app) {
   c_mv->add_option("--model", mv->model, "Send this control model to the controller first");
   c_mv->add_flag("--sim", mv->sim, "Run the whole system in this process (lockstep, memq://)");
   c_mv->add_option("--lcm-url", mv->lcm_url, "LCM URL of the running processes")->capture_default_str();
-  c_mv->add_option("--max-adjustments", mv->max_adjustments, "Give up after this many corrections")
+  c_mv->add_option("--max-adjustments", mv->max_adjustments, "Give up after this many corrections (at least 1)")
       ->capture_default_str();
-  c_mv->add_option("--timeout", mv->timeout_s, "Seconds to wait for the end of the move")->capture_default_str();
+  c_mv->add_option("--timeout", mv->timeout_s,
+                   "Seconds to wait for the end of the move (> 0; no status within 2 s, or a controller without "
+                   "drives, ends it sooner)")
+      ->capture_default_str()
+      ->check(kPositiveSeconds);
   add_tolerance_options(*c_mv, mv->tolerance);
   c_mv->add_option("--camera-period-us", mv->camera_period_us, "With --sim: the simulated camera's frame period")
       ->capture_default_str()
       ->check(CLI::Range(int64_t{1000}, int64_t{2000000}));
   c_mv->footer(exit_code_table());
   c_mv->callback([mv] { run_move(*mv); });
+
+  auto st = std::make_shared<StopOpts>();
+  auto* c_st = app.add_subcommand("stop", "Stop the move the controller serves (the abort command): its rrr move "
+                                  "exits 9, stopped");
+  c_st->add_option("--lcm-url", st->lcm_url, "LCM URL of the running processes")->capture_default_str();
+  c_st->add_option("--timeout", st->timeout_s, "Seconds to wait for the controller to show it stopped")
+      ->capture_default_str()
+      ->check(kPositiveSeconds);
+  c_st->footer("Exit status: 0 when the controller's status shows it out of a cycle (stopped, or it was not\n"
+               "moving); 11 when no status shows that within --timeout; 130 when interrupted.");
+  c_st->callback([st] { run_stop(*st); });
 
   auto ex = std::make_shared<ExperimentOpts>();
   auto* c_ex = app.add_subcommand("experiment", "The paper's experiment: every point, model and controller");

@@ -25,10 +25,11 @@ enum class ExitCode : int {
   drive_fault = 8,           // a drive did not follow its setpoint, or did not settle in time
   stopped = 9,               // the move was stopped (an abort command)
   controller_restarted = 10, // the controller restarted during the move: the move is lost
-  timed_out = 11,            // no end of the move reported before --timeout: no controller?
+  timed_out = 11,            // no controller status within 2 s, or no end of the move before --timeout
   controller_fault = 12,     // the controller could not run it: parameters, model, or it stalled
   unknown_reason = 13,       // ended not converged for a reason this rrr does not know
   no_progress = 14,          // the corrections stopped reducing the error: ended early
+  superseded = 15,           // another move request took the controller over before this one ended
   interrupted = 130,         // rrr was interrupted (SIGINT, SIGTERM); the move may go on
 };
 
@@ -50,16 +51,20 @@ inline constexpr ExitCodeRow kExitCodes[] = {
     {ExitCode::measurements_lost, "measurements-lost",
      "no pose, stale poses, or an implausible measured error (REASON_NO_POSE, _MEASUREMENT_STALE, _IMPLAUSIBLE_ERROR)"},
     {ExitCode::feedback_lost, "feedback-lost",
-     "drive feedback lost during the move, or none at all (REASON_FEEDBACK_LOST; requests_without_feedback)"},
+     "drive feedback lost during the move, or none at all: the request refused for it within 2 s "
+     "(REASON_FEEDBACK_LOST; requests_without_feedback)"},
     {ExitCode::drive_fault, "drive-fault", "a following error or a settle time-out (REASON_FOLLOWING_ERROR, _SETTLE_TIMEOUT)"},
-    {ExitCode::stopped, "stopped", "the move was stopped by an abort command (REASON_ABORTED)"},
+    {ExitCode::stopped, "stopped", "the move was stopped by an abort command, `rrr stop` (REASON_ABORTED)"},
     {ExitCode::controller_restarted, "controller-restarted", "the controller restarted during the move (its boot_id changed)"},
-    {ExitCode::timed_out, "timed-out", "no end of the move reported before --timeout (no controller answering)"},
+    {ExitCode::timed_out, "timed-out",
+     "no controller status within 2 s (no controller answering), or no end of the move reported before --timeout"},
     {ExitCode::controller_fault, "controller-fault",
      "parameters invalid, no usable model, or the controller stalled (REASON_INVALID_PARAMS, _NO_MODEL, _CONTROLLER_STALLED)"},
     {ExitCode::unknown_reason, "unknown-reason", "not converged for a reason code this rrr does not know"},
     {ExitCode::no_progress, "no-progress",
      "the corrections stopped reducing the error (the same error back, or alternating): ended early (REASON_NO_PROGRESS)"},
+    {ExitCode::superseded, "superseded",
+     "another move request took the controller over before this one ended (its id in the line)"},
     {ExitCode::interrupted, "interrupted", "rrr was interrupted (SIGINT, SIGTERM); the controller may still be moving"},
 };
 

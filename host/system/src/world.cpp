@@ -46,17 +46,25 @@ controller::ControllerNode& World::controller() {
   return *controller_;
 }
 
-MoveResult World::run(const MoveJob& job) {
+MoveResult World::run(const MoveJob& job, const std::vector<runtime::Node*>& also,
+                      const MoveClient::Progress& progress) {
   MoveJob j = job;
   j.start_us += t_us_;
-  MoveDriver driver(lcm_, j);
+  MoveDriver driver(lcm_, j, progress);
+  std::vector<runtime::Node*> nodes = {&driver};
+  nodes.insert(nodes.end(), also.begin(), also.end());
+  run_until(nodes, j.start_us + j.timeout_us + 1000000, [&] { return driver.done(); });
+  return driver.result();
+}
+
+void World::run_until(const std::vector<runtime::Node*>& added, int64_t duration_us,
+                      const std::function<bool()>& until) {
   // Fixed order every tick; each node sees only what was published at earlier ticks, so the
   // order does not change the result (and the multi-process run gives the same one).
   runtime::Node* controller = controller_ ? static_cast<runtime::Node*>(controller_.get()) : firmware_.get();
-  const std::vector<runtime::Node*> nodes = {stage_.get(), vision_.get(), controller, &driver};
-  t_us_ = runtime::run_lockstep(lcm_, nodes, t_us_, t_us_ + j.start_us + j.timeout_us + 1000000,
-                                [&](int64_t) { return driver.done(); });
-  return driver.result();
+  std::vector<runtime::Node*> nodes = {stage_.get(), vision_.get(), controller};
+  nodes.insert(nodes.end(), added.begin(), added.end());
+  t_us_ = runtime::run_lockstep(lcm_, nodes, t_us_, t_us_ + duration_us, [&](int64_t) { return until(); });
 }
 
 }  // namespace rrr::system

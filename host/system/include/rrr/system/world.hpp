@@ -6,9 +6,11 @@
 // same results either way.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -48,7 +50,13 @@ class World {
  public:
   explicit World(const WorldParams& p);
   // Runs one move to completion (or its time-out) in lockstep; returns the driver's result.
-  MoveResult run(const MoveJob& job);
+  // `also` tick after the driver (another sender on the bus, a recorder); `progress` as the
+  // move client's.
+  MoveResult run(const MoveJob& job, const std::vector<runtime::Node*>& also = {},
+                 const MoveClient::Progress& progress = {});
+  // Runs the world with `nodes` added until `until()` or for at most duration_us; the clock
+  // goes on from where the last run left it.
+  void run_until(const std::vector<runtime::Node*>& nodes, int64_t duration_us, const std::function<bool()>& until);
 
   lcm::LCM& lcm() { return lcm_; }
   sim::StageNode& stage() { return *stage_; }
