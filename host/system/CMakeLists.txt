@@ -2,10 +2,12 @@
 # model upload and the stop request, the wall-clock loop that runs them), the in-process world,
 # the paper's experiment and the robustness map built on them, and the calibration's stage.
 add_library(rrr_system src/move_client.cpp src/truth_recorder.cpp src/move_driver.cpp src/controller_commands.cpp
-                       src/live_move.cpp src/world.cpp src/experiment.cpp src/robustness.cpp)
+                       src/live_move.cpp src/world.cpp src/experiment.cpp src/robustness.cpp
+                       src/calibration_stage.cpp)
 add_library(rrr::system ALIAS rrr_system)
 target_include_directories(rrr_system PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rrr_system PUBLIC rrr::controller_node rrr::bridge rrr::sim_node rrr::vision_node rrr::common
+                      rrr::calibration
                       PRIVATE rrr::host_convert)
 rrr_strict(rrr_system)
 

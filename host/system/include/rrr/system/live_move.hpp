@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <vector>
 
 #include <lcm/lcm-cpp.hpp>
@@ -14,6 +15,12 @@
 #include "rrr/system/move_client.hpp"
 
 namespace rrr::system {
+
+// A wall-clock procedure stopped by interrupted() (SIGINT, SIGTERM) before its end.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 // Ticks `nodes` on the wall clock until `done()` or `interrupted()` (checked every 10 ms or so);
 // returns false when interrupted first.
