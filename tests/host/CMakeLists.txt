@@ -40,3 +40,14 @@ if(TARGET rrr::vision_node)
   rrr_strict(rrr_test_vision_status)
   gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 endif()
+
+# The host's procedures without a process spawned: the move client's rules and the controller
+# commands in lockstep (the simulated world, a controller alone, nothing), and the
+# self-calibration procedure on the simulated world.
+if(TARGET rrr::system AND TARGET rrr::calibration)
+  add_executable(rrr_test_host_procedures test_move_client.cpp test_calibration_procedure.cpp)
+  target_link_libraries(rrr_test_host_procedures PRIVATE rrr::system rrr::calibration rrr::sim_options
+                                                         rrr::host_convert rrr::gtest_main)
+  rrr_strict(rrr_test_host_procedures)
+  gtest_discover_tests(rrr_test_host_procedures DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+endif()

@@ -104,6 +104,7 @@ class SimCalibrationStage final : private SimWorldHolder, public StageSession {
  public:
   SimCalibrationStage(WorldParams wp, const CalibrationStageOptions& o, const SceneEvents& events = {});
   int64_t now_us() override { return world->now_us(); }
+  World& simulated_world() { return *world; }
 
  private:
   MoveResult move(const MoveJob& job, int64_t lead_us) override;
