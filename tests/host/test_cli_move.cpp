@@ -26,7 +26,14 @@ TEST(CliMove, AnUnreachableTargetIsRefusedByTheControllerWithTheChain) {
   EXPECT_EQ(r.status, 3) << r.err;
   EXPECT_EQ(last_line(r.err),
             "rrr: error: request refused by the controller (target or correction unreachable): reach limit, chain 1");
-  EXPECT_NE(r.out.find("refused_limit,reach\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("result,refused\nreason,target or correction unreachable\nrefused_limit,reach\n"
+                       "refused_chain,1\n"), std::string::npos) << r.out;
+  // Its own refusal and nothing else: no value (a reach has none), no adjustments, no errors, no
+  // progress line.
+  EXPECT_EQ(r.out.find("refused_value"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("adjustments,"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("error"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err.find("adjustment"), std::string::npos) << r.err;
 }
 
 TEST(CliMove, ABoundOnTheRequestIsTheControllersAndNamesTheValue) {
@@ -45,6 +52,36 @@ TEST(CliMove, AMoveThatConvergesExitsZero) {
   const RunResult r = run_rrr({"move", "30", "60", "0", "--sim", "--model", "modified-1"});
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("result,converged\n"), std::string::npos) << r.out;
+  // The model it used, and that the controller keeps it.
+  EXPECT_NE(r.out.find("\nmodel,modified-1 (model_id "), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("with control model 'modified-1', which the controller keeps for the moves after this one"),
+            std::string::npos) << r.err;
+  const RunResult own = run_rrr({"move", "30", "60", "0", "--sim"});
+  EXPECT_EQ(own.status, 0) << own.err;
+  EXPECT_NE(own.out.find("\nmodel,the controller's (model_id 0, its built-in one)\n"), std::string::npos) << own.out;
+}
+
+TEST(CliMove, ZeroAdjustmentsAndATimeOutOfZeroAreUsageErrors) {
+  const RunResult adj = run_rrr({"move", "30", "60", "0", "--sim", "--max-adjustments", "0"});
+  EXPECT_EQ(adj.status, 2) << adj.err;
+  EXPECT_EQ(last_line(adj.err), "rrr: error: max adjustments 0: at least 1 (0 would be the controller's default)");
+  const RunResult t = run_rrr({"move", "30", "60", "0", "--sim", "--timeout", "0"});
+  EXPECT_EQ(t.status, 2) << t.err;
+  EXPECT_NE(last_line(t.err).find("'0' is not a positive number of seconds (0 is not 'no limit')"), std::string::npos)
+      << t.err;
+  const RunResult ex = run_rrr({"experiment", "--max-adjustments", "0", "--no-plots", "--out", "/nonexistent/x"});
+  EXPECT_EQ(ex.status, 2) << ex.err;
+}
+
+// Nothing on the bus (memq:// is this process's own): known in 2 s, not at the 60 s time-out.
+TEST(CliMove, NoControllerIsKnownInTwoSecondsAndSaysWhere) {
+  const RunResult r = run_rrr({"move", "30", "60", "0", "--lcm-url", "memq://"});
+  EXPECT_EQ(r.status, 11) << r.err;
+  EXPECT_EQ(last_line(r.err), "rrr: error: no controller status on memq:// within 2 s (is rrr-controller running?)");
+  const RunResult stop = run_rrr({"stop", "--lcm-url", "memq://", "--timeout", "0.5"});
+  EXPECT_EQ(stop.status, 11) << stop.err;
+  EXPECT_EQ(last_line(stop.err),
+            "rrr: error: no controller status on memq:// within 0.5 s (is rrr-controller running?)");
 }
 
 // The PI controller with the modified model needs a dozen corrections or more (README: "The
