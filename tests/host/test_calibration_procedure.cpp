@@ -58,7 +58,7 @@ TEST(CalibrationProcedure, TwelvePosesOnTheSimulatedStageMakeTheFirstMoveLandWit
 }
 
 // A stage that measures nothing usable at the poses in `blind`, never ends move `stuck` and
-// refuses every model.
+// refuses every model. It stands where the visit before sent it.
 class ScriptedStage : public CalibrationStage {
  public:
   std::vector<size_t> blind;
@@ -70,13 +70,15 @@ class ScriptedStage : public CalibrationStage {
     t_us_ += 1000000;
     Visit v;
     v.ended = rq.number != stuck;
+    const Pose here = at_;
+    at_ = rq.goal;
     if (rq.pose == 0) return v;
     for (size_t b : blind) {
       if (b == rq.pose) return v;
     }
     v.measured.frames = 10;
     v.measured.readings = 100;
-    v.measured.observation.pose_stage = rq.goal;
+    v.measured.observation.pose_stage = here;
     return v;
   }
   std::string upload(const StageModel& m) override {
@@ -87,6 +89,7 @@ class ScriptedStage : public CalibrationStage {
 
  private:
   int64_t t_us_ = 0;
+  Pose at_{};
 };
 
 TEST(CalibrationProcedure, AMoveThatDoesNotEndStopsItNamingTheMove) {
@@ -100,9 +103,10 @@ TEST(CalibrationProcedure, AMoveThatDoesNotEndStopsItNamingTheMove) {
   } catch (const MoveNotEnded& e) {
     EXPECT_EQ(std::string(e.what()).rfind("move 3 to (", 0), 0u) << e.what();
   }
+  // Move 3 measured pose 2 first; pose 3 was never reached.
   ASSERT_EQ(stage.visits.size(), 3u);
-  EXPECT_EQ(stage.visits[0].pose, 1u);
-  EXPECT_EQ(stage.visits[2].pose, 3u);
+  EXPECT_EQ(stage.visits[0].pose, 0u);
+  EXPECT_EQ(stage.visits[2].pose, 2u);
 }
 
 TEST(CalibrationProcedure, PosesWithoutAMeasurementAreLeftOutAndTooFewStopIt) {
@@ -117,9 +121,10 @@ TEST(CalibrationProcedure, PosesWithoutAMeasurementAreLeftOutAndTooFewStopIt) {
   };
   EXPECT_THROW(calibrate_kinematics(load_model("theoretical"), po, stage, ev), std::runtime_error);
   EXPECT_EQ(usable, (std::vector<size_t>{4, 5, 6, 7, 8, 9}));
-  // Nine poses and the move home, the last not measured.
+  // Nine poses and the move home, in whose lead-in the last is measured.
   ASSERT_EQ(stage.visits.size(), 10u);
-  EXPECT_EQ(stage.visits.back().pose, 0u);
+  EXPECT_EQ(stage.visits.front().pose, 0u);
+  EXPECT_EQ(stage.visits.back().pose, 9u);
   EXPECT_EQ(stage.visits.back().goal.x_mm, 0.0);
   EXPECT_THROW(calibrate_kinematics(load_model("theoretical"), ProcedureOptions{6, 12}, stage), std::invalid_argument);
 }

@@ -25,7 +25,8 @@ struct Visits {
   CalibrationRun& run;
   double sigma_xy_mm = 0, sigma_phi_rad = 0;  // sums of each measured pose's frame sigma
 
-  // Visits `poses` in order with `with` as the controller's model, measuring each, then home.
+  // Visits `poses` in order with `with` as the controller's model, then home; each pose is
+  // measured in the lead-in of the move after it.
   void round(const std::vector<Pose>& poses, const StageModel& with) {
     const size_t base = run.targets.size();
     run.targets.insert(run.targets.end(), poses.begin(), poses.end());
@@ -34,15 +35,15 @@ struct Visits {
       rq.goal = k < poses.size() ? poses[k] : Pose{};
       rq.model = &with;
       rq.number = static_cast<int32_t>(base + k + 1);
-      rq.pose = k < poses.size() ? base + k + 1 : 0;
+      rq.pose = k > 0 ? base + k : 0;
       const Visit v = stage.visit(rq);
+      if (rq.pose != 0) take(rq.pose, v.measured);
       if (!v.ended) {
         char t[160];
         std::snprintf(t, sizeof t, "move %d to (%.4f, %.4f mm, %.4f deg) did not end", int(rq.number), rq.goal.x_mm,
                       rq.goal.y_mm, rq.goal.phi_rad * 180.0 / kPi);
         throw MoveNotEnded(t);
       }
-      if (rq.pose != 0) take(rq.pose, v.measured);
     }
   }
 

@@ -20,8 +20,6 @@ constexpr int64_t kDirectionCounts = 4;
 
 constexpr int64_t kSettleUs = 100000;      // after a move's end, before its frames count
 constexpr int64_t kFrameUs = 34000;        // a frame of the 30 Hz vision, and some
-constexpr int64_t kSimMoveLeadUs = 20000;  // the model goes out first, the request after it
-constexpr int64_t kLiveMoveLeadUs = 100000;
 constexpr int64_t kUploadTimeoutUs = 3000000;
 
 }  // namespace
@@ -99,8 +97,8 @@ void PoseRecorder::track_direction(const int32_t (&counts)[3]) {
   tracking_ = true;
 }
 
-StageSession::StageSession(lcm::LCM& lcm, const CalibrationStageOptions& o, int64_t move_lead_us)
-    : options_(o), recorder_(lcm), lcm_(lcm), move_lead_us_(move_lead_us) {}
+StageSession::StageSession(lcm::LCM& lcm, const CalibrationStageOptions& o)
+    : options_(o), recorder_(lcm), lcm_(lcm) {}
 
 calibration::Visit StageSession::visit(const calibration::VisitRequest& rq) {
   MoveJob job;
@@ -111,16 +109,13 @@ calibration::Visit StageSession::visit(const calibration::VisitRequest& rq) {
   job.tolerance_xy_mm = 1.0;
   job.timeout_us = options_.move_timeout_us;
   job.trajectory_period_us = 0;
-  const MoveResult r = move(job, move_lead_us_);
-  calibration::Visit v;
-  v.ended = r.finished;
-  if (!v.ended || rq.pose == 0) return v;
   const int64_t t0 = now_us(), hold_us = kSettleUs + (options_.frames + 3) * kFrameUs;
   recorder_.open(t0 + kSettleUs, t0 + hold_us, options_.frames);
   measuring(rq.pose, t0 + kSettleUs, t0 + hold_us);
-  run_for({}, hold_us, [] { return false; });
-  measuring(0, 0, 0);
-  v.measured = recorder_.means();
+  const MoveResult r = move(job, hold_us);
+  calibration::Visit v;
+  v.ended = r.finished;
+  if (rq.pose != 0) v.measured = recorder_.means();
   return v;
 }
 
@@ -150,7 +145,7 @@ SimWorldHolder::SimWorldHolder(WorldParams wp, const SceneEvents& events) : wind
 }
 
 SimCalibrationStage::SimCalibrationStage(WorldParams wp, const CalibrationStageOptions& o, const SceneEvents& events)
-    : SimWorldHolder(std::move(wp), events), StageSession(world->lcm(), o, kSimMoveLeadUs) {}
+    : SimWorldHolder(std::move(wp), events), StageSession(world->lcm(), o) {}
 
 MoveResult SimCalibrationStage::move(const MoveJob& job, int64_t lead_us) {
   MoveJob j = job;
@@ -171,7 +166,7 @@ void SimCalibrationStage::measuring(size_t pose, int64_t from_us, int64_t to_us)
 
 LiveCalibrationStage::LiveCalibrationStage(lcm::LCM& lcm, const std::string& url, const CalibrationStageOptions& o,
                                            std::function<bool()> interrupted, std::function<int32_t()> next_id)
-    : StageSession(lcm, o, kLiveMoveLeadUs),
+    : StageSession(lcm, o),
       lcm_(lcm),
       url_(url),
       interrupted_(std::move(interrupted)),

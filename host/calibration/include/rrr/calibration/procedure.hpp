@@ -34,20 +34,22 @@ struct VisitRequest {
   Pose goal;
   const StageModel* model = nullptr;  // the controller's model for the move
   int32_t number = 0;                 // the move's number in the procedure, 1-based
-  size_t pose = 0;                    // the pose number to measure it as, 1-based (0: not measured)
+  size_t pose = 0;                    // the pose it stands at before the move, to measure (1-based; 0: none)
 };
 
 struct Visit {
   bool ended = false;                 // the controller reported an end of the move
-  PoseMeans measured;                 // where it stood after the move (with VisitRequest::pose)
+  PoseMeans measured;                 // where it stood before the move (with VisitRequest::pose)
 };
 
 // The stage as the procedure needs it.
 class CalibrationStage {
  public:
   virtual ~CalibrationStage() = default;
-  // Moves to the goal with the model (near it is enough: where it stands is measured), then,
-  // with a pose number, holds there and measures it.
+  // With a pose number, measures where the stage stands (the goal of the visit before) while it
+  // holds; then moves to the goal with the model (near it is enough: where it stands is what
+  // the next visit measures). Each pose is measured in the lead-in of the move after it, the
+  // last in that of the move home.
   virtual Visit visit(const VisitRequest& request) = 0;
   // Gives the controller `model`: "" when it took it, else why not.
   virtual std::string upload(const StageModel& model) = 0;

@@ -51,17 +51,17 @@ struct CalibrationStageOptions {
   int64_t move_timeout_us = 20000000;
 };
 
-// The rules both clocks share: each visit is a move (one correction at most: only to get near
-// the pose) and, for a pose to measure, a hold from 100 ms after the move ended (settled) until
-// the frames are in (the vision runs at 30 Hz).
+// The rules both clocks share: each visit is a hold and a move (one correction at most: only to
+// get near the pose). The move's request goes out after the hold, in which the pose the stage
+// stands at is measured from 100 ms after the move before ended (settled) until the frames are
+// in (the vision runs at 30 Hz).
 class StageSession : public calibration::CalibrationStage {
  public:
   calibration::Visit visit(const calibration::VisitRequest& request) override;
   std::string upload(const StageModel& model) override;
 
  protected:
-  // Each move's request goes out move_lead_us after the visit begins (after the model).
-  StageSession(lcm::LCM& lcm, const CalibrationStageOptions& o, int64_t move_lead_us);
+  StageSession(lcm::LCM& lcm, const CalibrationStageOptions& o);
   // Runs one move to its end for the host; its request goes out lead_us from now.
   virtual MoveResult move(const MoveJob& job, int64_t lead_us) = 0;
   // Runs the stage's clock with `nodes` until until() or for duration_us.
@@ -76,7 +76,6 @@ class StageSession : public calibration::CalibrationStage {
  private:
   PoseRecorder recorder_;
   lcm::LCM& lcm_;
-  int64_t move_lead_us_;
 };
 
 // The simulated stage in lockstep. Events in front of its camera while the stage holds a pose:
