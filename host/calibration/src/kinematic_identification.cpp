@@ -193,46 +193,33 @@ Identifiability analyse_identifiability(const Eigen::MatrixXd& jacobian, double 
   return id;
 }
 
-IdentificationResult identify_kinematics(const StageModel& start,
-                                         const std::vector<Observation>& observations,
-                                         const IdentificationOptions& options) {
-  IdentificationResult res;
-  res.model = start;
-  const std::array<double, kParams> p0 = model_parameters(start);
-  for (int k = 0; k < kParams; ++k) res.parameters[k].start = res.parameters[k].value = p0[k];
+namespace {
+
+// Why the input cannot be fitted ("" if it can): a start model validate_model() refuses, no
+// observations, a number that is not finite, an approach direction other than -1, 0, +1.
+std::string input_problem(const StageModel& start, const std::vector<Observation>& observations) {
   try {
     validate_model(start, "start model");
   } catch (const ModelError& e) {
-    res.message = e.what();
-    return res;
+    return e.what();
   }
-  if (observations.empty()) {
-    res.message = "no observations";
-    return res;
-  }
+  if (observations.empty()) return "no observations";
   for (size_t n = 0; n < observations.size(); ++n) {
-    if (!finite(observations[n])) {
-      res.message = "observation " + std::to_string(n) + " is not finite";
-      return res;
-    }
+    if (!finite(observations[n])) return "observation " + std::to_string(n) + " is not finite";
     for (int a : observations[n].approach) {
-      if (a < -1 || a > 1) {
-        res.message = "observation " + std::to_string(n) + ": an approach direction is not -1, 0 or +1";
-        return res;
-      }
+      if (a < -1 || a > 1) return "observation " + std::to_string(n) + ": an approach direction is not -1, 0 or +1";
     }
   }
+  return "";
+}
 
-  // The weights are the start model's: constant over the fit, so the cost never moves because
-  // the sigmas did.
-  const std::vector<std::array<double, 3>> sigma = sigmas(start, observations, options.noise);
-  res.at_start = analyse_identifiability(jacobian_with_sigmas(start, observations, sigma),
-                                         options.unidentifiable_threshold);
-
-  // Hold the parameters most aligned with the unidentifiable directions: a column-pivoted QR
-  // of the null-space basis (transposed) picks as many parameters as there are directions, each
-  // the one the remaining directions move most, so the free ones span the identifiable space.
-  const size_t k_null = res.at_start.unidentifiable.size();
+// The parameters held at the start, sorted: those most aligned with the unidentifiable
+// directions (a column-pivoted QR of the null-space basis, transposed, picks as many parameters
+// as there are directions, each the one the remaining directions move most, so the free ones
+// span the identifiable space), and those not observed at all.
+std::vector<int> held_parameters(const Identifiability& at_start) {
+  std::vector<int> held;
+  const size_t k_null = at_start.unidentifiable.size();
   if (k_null > 0) {
     // A drive's play is held before any geometric parameter it is confounded with (poses all
     // approached from one side make it one with the encoder zero): weighted up, it is picked first.
@@ -240,86 +227,148 @@ IdentificationResult identify_kinematics(const StageModel& start,
     for (size_t r = 0; r < k_null; ++r) {
       for (int j = 0; j < kParams; ++j) {
         const double w = j % kParamsPerChain == kBacklash ? 4.0 : 1.0;
-        N(static_cast<Eigen::Index>(r), j) = w * res.at_start.unidentifiable[r].components[j];
+        N(static_cast<Eigen::Index>(r), j) = w * at_start.unidentifiable[r].components[j];
       }
     }
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(N);
-    for (size_t r = 0; r < k_null; ++r) res.held.push_back(qr.colsPermutation().indices()(static_cast<Eigen::Index>(r)));
-    std::sort(res.held.begin(), res.held.end());
+    for (size_t r = 0; r < k_null; ++r) held.push_back(qr.colsPermutation().indices()(static_cast<Eigen::Index>(r)));
+    std::sort(held.begin(), held.end());
   }
-  // Not observed: held at the start, as the unidentifiable ones are.
-  res.held.insert(res.held.end(), res.at_start.not_observed.begin(), res.at_start.not_observed.end());
-  std::sort(res.held.begin(), res.held.end());
-  for (int k : res.held) res.parameters[k].held = true;
-  const int n_free = kParams - static_cast<int>(res.held.size());
+  held.insert(held.end(), at_start.not_observed.begin(), at_start.not_observed.end());
+  std::sort(held.begin(), held.end());
+  return held;
+}
 
-  std::array<double, kParams> p = p0;
-  auto loss = std::make_unique<ceres::LossFunctionWrapper>(nullptr, ceres::TAKE_OWNERSHIP);
-  ceres::Problem::Options popt;
-  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(popt);
-  for (size_t n = 0; n < observations.size(); ++n) {
-    problem.AddResidualBlock(detail::LoopClosureCost::create(observations[n], sigma[n]), loss.get(),
-                             p.data(), p.data() + kParamsPerChain, p.data() + 2 * kParamsPerChain);
-  }
-  for (int i = 0; i < 3; ++i) {
-    std::vector<int> held_here;
-    for (int k : res.held) {
-      if (k / kParamsPerChain == i) held_here.push_back(k % kParamsPerChain);
+// The least-squares problem over the loop-closure residuals, the held parameters fixed, and its
+// solves at a sequence of loss scales.
+class LoopClosureFit {
+ public:
+  LoopClosureFit(const std::array<double, kParams>& p0, const std::vector<Observation>& observations,
+                 const std::vector<std::array<double, 3>>& sigma, const std::vector<int>& held,
+                 const IdentificationOptions& options)
+      : p(p0), loss_(std::make_unique<ceres::LossFunctionWrapper>(nullptr, ceres::TAKE_OWNERSHIP)),
+        problem_(problem_options()), options_(options) {
+    for (size_t n = 0; n < observations.size(); ++n) {
+      problem_.AddResidualBlock(detail::LoopClosureCost::create(observations[n], sigma[n]), loss_.get(), p.data(),
+                                p.data() + kParamsPerChain, p.data() + 2 * kParamsPerChain);
     }
-    double* block = p.data() + kParamsPerChain * i;
-    if (static_cast<int>(held_here.size()) == kParamsPerChain) {
-      problem.SetParameterBlockConstant(block);
-    } else if (!held_here.empty()) {
-      problem.SetManifold(block, new ceres::SubsetManifold(kParamsPerChain, held_here));
+    for (int i = 0; i < 3; ++i) {
+      std::vector<int> held_here;
+      for (int k : held) {
+        if (k / kParamsPerChain == i) held_here.push_back(k % kParamsPerChain);
+      }
+      double* block = p.data() + kParamsPerChain * i;
+      if (static_cast<int>(held_here.size()) == kParamsPerChain) {
+        problem_.SetParameterBlockConstant(block);
+      } else if (!held_here.empty()) {
+        problem_.SetManifold(block, new ceres::SubsetManifold(kParamsPerChain, held_here));
+      }
     }
+    solver_.linear_solver_type = ceres::DENSE_QR;
+    solver_.max_num_iterations = options.max_iterations_per_stage;
+    solver_.function_tolerance = 1e-15;
+    solver_.gradient_tolerance = 1e-15;
+    solver_.parameter_tolerance = 1e-14;
+    solver_.logging_type = ceres::SILENT;
+    solver_.minimizer_progress_to_stdout = false;
+    solver_.num_threads = 1;
   }
 
-  ceres::Solver::Options sopt;
-  sopt.linear_solver_type = ceres::DENSE_QR;
-  sopt.max_num_iterations = options.max_iterations_per_stage;
-  sopt.function_tolerance = 1e-15;
-  sopt.gradient_tolerance = 1e-15;
-  sopt.parameter_tolerance = 1e-14;
-  sopt.logging_type = ceres::SILENT;
-  sopt.minimizer_progress_to_stdout = false;
-  sopt.num_threads = 1;
+  // One solve with the loss at scale c (0: plain least squares); false if the solution is
+  // unusable (message says why).
+  bool solve_at(double c) {
+    if (c == 0.0) {
+      loss_->Reset(nullptr, ceres::TAKE_OWNERSHIP);
+    } else if (options_.loss == RobustLoss::cauchy) {
+      loss_->Reset(new ceres::CauchyLoss(c), ceres::TAKE_OWNERSHIP);
+    } else {
+      loss_->Reset(new ceres::HuberLoss(c), ceres::TAKE_OWNERSHIP);
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_, &problem_, &summary);
+    iterations += static_cast<int>(summary.iterations.size());
+    if (!summary.IsSolutionUsable()) message = "solver: " + summary.message;
+    return summary.IsSolutionUsable();
+  }
 
-  // Stages of decreasing loss scale: plain least squares first (the start model may be a
-  // millimetre off, so every pose would look like an outlier to the final scale), then the
-  // robust loss from 1e4 sigma down to the final scale, a decade at a time.
+  // The loss's weight of a pose whose standardised residual norm squared is s2.
+  double weight(double s2) const {
+    double rho[3];
+    loss_->Evaluate(s2, rho);
+    return rho[1];
+  }
+
+  // The free parameters' 1-sigma from the covariance (held ones are outside the manifold's
+  // tangent space and come back with zero variance), scaled by `scale`; false when the
+  // covariance could not be computed.
+  bool sigmas_into(std::array<ParameterEstimate, kParams>& parameters, double scale) {
+    ceres::Covariance::Options copt;
+    copt.algorithm_type = ceres::DENSE_SVD;
+    copt.null_space_rank = -1;  // a direction the held parameters left nearly free gets no
+                                // finite variance rather than failing the whole estimate
+    ceres::Covariance covariance(copt);
+    std::vector<std::pair<const double*, const double*>> blocks;
+    for (int i = 0; i < 3; ++i) {
+      const double* b = p.data() + kParamsPerChain * i;
+      if (!problem_.IsParameterBlockConstant(b)) blocks.emplace_back(b, b);
+    }
+    if (!covariance.Compute(blocks, &problem_)) return false;
+    for (int i = 0; i < 3; ++i) {
+      const double* b = p.data() + kParamsPerChain * i;
+      if (problem_.IsParameterBlockConstant(b)) continue;
+      double cov[kParamsPerChain * kParamsPerChain];
+      if (!covariance.GetCovarianceBlock(b, b, cov)) return false;
+      for (int j = 0; j < kParamsPerChain; ++j) {
+        const int k = kParamsPerChain * i + j;
+        if (parameters[k].held) continue;
+        parameters[k].sigma = std::sqrt(std::max(0.0, cov[j * kParamsPerChain + j])) * scale;
+      }
+    }
+    return true;
+  }
+
+  std::array<double, kParams> p;
+  int iterations = 0;
+  std::string message;
+
+ private:
+  static ceres::Problem::Options problem_options() {
+    ceres::Problem::Options o;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    return o;
+  }
+  std::unique_ptr<ceres::LossFunctionWrapper> loss_;
+  ceres::Problem problem_;
+  ceres::Solver::Options solver_;
+  const IdentificationOptions& options_;
+};
+
+// Stages of decreasing loss scale: plain least squares first (the start model may be a
+// millimetre off, so every pose would look like an outlier to the final scale), then the robust
+// loss from 1e4 sigma down to the final scale, a decade at a time.
+bool solve_in_stages(LoopClosureFit& fit, const IdentificationOptions& options) {
   std::vector<double> scales = {0.0};
   if (options.loss != RobustLoss::none) {
     for (double c = 1e4; c > options.loss_scale_sigma; c /= 10.0) scales.push_back(c);
     scales.push_back(options.loss_scale_sigma);
   }
-  // One solve with the loss at scale c (0: plain least squares); false if the solution is unusable.
-  ceres::Solver::Summary summary;
-  auto solve_at = [&](double c) {
-    if (c == 0.0) {
-      loss->Reset(nullptr, ceres::TAKE_OWNERSHIP);
-    } else if (options.loss == RobustLoss::cauchy) {
-      loss->Reset(new ceres::CauchyLoss(c), ceres::TAKE_OWNERSHIP);
-    } else {
-      loss->Reset(new ceres::HuberLoss(c), ceres::TAKE_OWNERSHIP);
-    }
-    ceres::Solve(sopt, &problem, &summary);
-    res.iterations += static_cast<int>(summary.iterations.size());
-    if (!summary.IsSolutionUsable()) res.message = "solver: " + summary.message;
-    return summary.IsSolutionUsable();
-  };
   for (double c : scales) {
-    if (!solve_at(c)) return res;
+    if (!fit.solve_at(c)) return false;
   }
+  return true;
+}
 
-  // If the noise model is optimistic (the residuals of the good poses are larger than their
-  // sigmas say), a loss at 5 sigma would down-weight good poses: the scale follows the
-  // residuals' robust spread (the median of a good pose's chi-square with 3 degrees of freedom
-  // is 2.366), never below the noise model's, re-solved until it settles (at most 3 times).
+// If the noise model is optimistic (the residuals of the good poses are larger than their
+// sigmas say), a loss at 5 sigma would down-weight good poses: the scale follows the residuals'
+// robust spread (the median of a good pose's chi-square with 3 degrees of freedom is 2.366),
+// never below the noise model's, re-solved until it settles (at most 3 times). Returns the final
+// scale (0: no robust loss), or a negative number when a solve failed.
+double settle_loss_scale(LoopClosureFit& fit, const StageModel& start, const std::vector<Observation>& observations,
+                         const std::vector<std::array<double, 3>>& sigma, const IdentificationOptions& options) {
   double c_final = options.loss == RobustLoss::none ? 0.0 : options.loss_scale_sigma;
   for (int pass = 0; pass < 3 && c_final > 0; ++pass) {
     std::vector<double> s2(observations.size());
-    const StageModel m = with_parameters(start, p);
+    const StageModel m = with_parameters(start, fit.p);
     for (size_t n = 0; n < observations.size(); ++n) {
       const auto r = loop_closure_residual_mm(m, observations[n]);
       s2[n] = 0;
@@ -330,12 +379,16 @@ IdentificationResult identify_kinematics(const StageModel& start,
     const double c = options.loss_scale_sigma * std::max(1.0, spread);
     if (std::abs(c - c_final) <= 0.05 * c_final) break;
     c_final = c;
-    if (!solve_at(c)) return res;
+    if (!fit.solve_at(c)) return -1;
   }
-  res.loss_scale_sigma = c_final;
+  return c_final;
+}
 
-  // Per pose: residuals, standardised norm, the loss's weight.
-  const StageModel fitted = with_parameters(start, p);
+// Per pose at the fitted model: residuals, standardised norm, the loss's weight; and over the
+// poses not down-weighted, the rms residual and the sigma scale (n_free parameters fitted).
+void pose_residuals(IdentificationResult& res, const LoopClosureFit& fit, const StageModel& fitted,
+                    const std::vector<Observation>& observations, const std::vector<std::array<double, 3>>& sigma,
+                    double c_final, int n_free, const IdentificationOptions& options) {
   double sum_sq_mm = 0, sum_sq_std = 0;
   int inliers = 0;
   for (size_t n = 0; n < observations.size(); ++n) {
@@ -347,11 +400,7 @@ IdentificationResult identify_kinematics(const StageModel& start,
       m2 += pr.residual_mm[i] * pr.residual_mm[i];
     }
     pr.norm_sigma = std::sqrt(s2);
-    if (c_final > 0) {
-      double rho[3];
-      loss->Evaluate(s2, rho);
-      pr.weight = rho[1];
-    }
+    if (c_final > 0) pr.weight = fit.weight(s2);
     pr.down_weighted = pr.weight < options.down_weight_threshold;
     if (pr.down_weighted) {
       ++res.outliers;
@@ -365,42 +414,14 @@ IdentificationResult identify_kinematics(const StageModel& start,
   const int dof = 3 * inliers - n_free;
   res.residual_rms_mm = inliers > 0 ? std::sqrt(sum_sq_mm / (3.0 * inliers)) : 0.0;
   res.sigma_scale = dof > 0 ? std::sqrt(sum_sq_std / dof) : std::numeric_limits<double>::quiet_NaN();
+}
 
-  // Covariance of the free parameters (held ones are outside the manifold's tangent space and
-  // come back with zero variance), scaled by the residual variance.
-  ceres::Covariance::Options copt;
-  copt.algorithm_type = ceres::DENSE_SVD;
-  copt.null_space_rank = -1;  // a direction the held parameters left nearly free gets no
-                              // finite variance rather than failing the whole estimate
-  ceres::Covariance covariance(copt);
-  std::vector<std::pair<const double*, const double*>> blocks;
-  for (int i = 0; i < 3; ++i) {
-    const double* b = p.data() + kParamsPerChain * i;
-    if (!problem.IsParameterBlockConstant(b)) blocks.emplace_back(b, b);
-  }
-  bool have_covariance = covariance.Compute(blocks, &problem);
-  for (int i = 0; i < 3 && have_covariance; ++i) {
-    const double* b = p.data() + kParamsPerChain * i;
-    if (problem.IsParameterBlockConstant(b)) continue;
-    double cov[kParamsPerChain * kParamsPerChain];
-    if (!covariance.GetCovarianceBlock(b, b, cov)) {
-      have_covariance = false;
-      break;
-    }
-    for (int j = 0; j < kParamsPerChain; ++j) {
-      const int k = kParamsPerChain * i + j;
-      if (res.parameters[k].held) continue;
-      const double scale = std::isfinite(res.sigma_scale) ? res.sigma_scale : 1.0;
-      res.parameters[k].sigma = std::sqrt(std::max(0.0, cov[j * kParamsPerChain + j])) * scale;
-    }
-  }
-  for (int k = 0; k < kParams; ++k) res.parameters[k].value = p[k];
-  res.at_solution = analyse_identifiability(jacobian_with_sigmas(fitted, observations, sigma),
-                                            options.unidentifiable_threshold);
-
+// The identified model from the fitted parameters: no negative play (an estimate below zero,
+// within its sigma of it unless the data are bad, means none measurable), its name and
+// description. Returns what was clamped, in words.
+std::string name_model(IdentificationResult& res, const StageModel& start, const StageModel& fitted,
+                       size_t observations, const IdentificationOptions& options) {
   res.model = fitted;
-  // A drive's play cannot be negative: an estimate below zero (within its sigma of it, unless
-  // the data are bad) means none measurable, and the model gets none.
   std::string clamped;
   for (int i = 0; i < 3; ++i) {
     Chain& c = res.model.chains[i];
@@ -416,10 +437,50 @@ IdentificationResult identify_kinematics(const StageModel& start,
   std::snprintf(desc, sizeof desc,
                 "Identified from %zu poses (%d down-weighted), rms loop residual %.3f um, "
                 "%zu parameters held at '%s'.",
-                observations.size(), res.outliers, res.residual_rms_mm * 1e3, res.held.size(),
-                start.name.c_str());
+                observations, res.outliers, res.residual_rms_mm * 1e3, res.held.size(), start.name.c_str());
   res.model.description = desc;
-  for (double v : p) {
+  return clamped;
+}
+
+}  // namespace
+
+IdentificationResult identify_kinematics(const StageModel& start,
+                                         const std::vector<Observation>& observations,
+                                         const IdentificationOptions& options) {
+  IdentificationResult res;
+  res.model = start;
+  const std::array<double, kParams> p0 = model_parameters(start);
+  for (int k = 0; k < kParams; ++k) res.parameters[k].start = res.parameters[k].value = p0[k];
+  res.message = input_problem(start, observations);
+  if (!res.message.empty()) return res;
+
+  // The weights are the start model's: constant over the fit, so the cost never moves because
+  // the sigmas did.
+  const std::vector<std::array<double, 3>> sigma = sigmas(start, observations, options.noise);
+  res.at_start = analyse_identifiability(jacobian_with_sigmas(start, observations, sigma),
+                                         options.unidentifiable_threshold);
+  res.held = held_parameters(res.at_start);
+  for (int k : res.held) res.parameters[k].held = true;
+  const int n_free = kParams - static_cast<int>(res.held.size());
+
+  LoopClosureFit fit(p0, observations, sigma, res.held, options);
+  const bool solved = solve_in_stages(fit, options);
+  const double c_final = solved ? settle_loss_scale(fit, start, observations, sigma, options) : -1;
+  res.iterations = fit.iterations;
+  if (c_final < 0) {
+    res.message = fit.message;
+    return res;
+  }
+  res.loss_scale_sigma = c_final;
+
+  const StageModel fitted = with_parameters(start, fit.p);
+  pose_residuals(res, fit, fitted, observations, sigma, c_final, n_free, options);
+  const bool have_covariance = fit.sigmas_into(res.parameters, std::isfinite(res.sigma_scale) ? res.sigma_scale : 1.0);
+  for (int k = 0; k < kParams; ++k) res.parameters[k].value = fit.p[k];
+  res.at_solution = analyse_identifiability(jacobian_with_sigmas(fitted, observations, sigma),
+                                            options.unidentifiable_threshold);
+  const std::string clamped = name_model(res, start, fitted, observations.size(), options);
+  for (double v : fit.p) {
     if (!std::isfinite(v)) {
       res.message = "solution is not finite";
       res.model = start;
