@@ -12,9 +12,11 @@ void MoveDriver::tick(int64_t t_us) {
   // The truth first: at the tick the end arrives, the pose it records is the one the end saw.
   truth_.tick(t_us);
   client_.tick(t_us);
+  if (!done()) return;
+  // Once, at the end: the trajectory may hold thousands of samples.
+  truth_.stop();
   result_ = client_.result();
-  if (done()) truth_.stop();
-  truth_.fill(result_);
+  static_cast<TruthOfMove&>(result_) = truth_.record();
 }
 
 }  // namespace rrr::system

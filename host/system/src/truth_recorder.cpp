@@ -48,13 +48,4 @@ void TruthRecorder::tick(int64_t t_us) {
   }
 }
 
-void TruthRecorder::fill(MoveResult& r) const {
-  r.first_move_error_um = record_.first_move_error_um;
-  r.final_error_x_um = record_.final_error_x_um;
-  r.final_error_y_um = record_.final_error_y_um;
-  r.final_error_phi_urad = record_.final_error_phi_urad;
-  r.trajectory = record_.trajectory;
-  r.evaluations = record_.evaluations;
-}
-
 }  // namespace rrr::system

@@ -59,7 +59,16 @@ struct TruthSample {
   double x_mm, y_mm, phi_rad;
 };
 
-struct MoveResult {
+// The simulator's truth over a move, filled by a TruthRecorder where there is one (MoveDriver,
+// World); zero elsewhere.
+struct TruthOfMove {
+  double first_move_error_um = 0;        // |truth - target| at the first evaluation
+  double final_error_x_um = 0, final_error_y_um = 0, final_error_phi_urad = 0;
+  std::vector<TruthSample> trajectory;
+  std::vector<TruthSample> evaluations;  // truth at every evaluation (first move, corrections)
+};
+
+struct MoveResult : TruthOfMove {
   MoveEnd end = MoveEnd::running;
   bool finished = false;                 // the controller answered with an end: ended, refused, restarted
   bool timed_out = false;                // no answer that ends the move: no_status, no_drives, timed_out
@@ -74,11 +83,6 @@ struct MoveResult {
   double measured_error_x_um = 0, measured_error_y_um = 0;  // the controller's last evaluation
   double sim_time_s = 0;                 // from the request to the end
   rrr_msgs::controller_status_t last_status{};
-  // The simulator's truth, filled by a TruthRecorder where there is one (MoveDriver, World).
-  double first_move_error_um = 0;        // |truth - target| at the first evaluation
-  double final_error_x_um = 0, final_error_y_um = 0, final_error_phi_urad = 0;
-  std::vector<TruthSample> trajectory;
-  std::vector<TruthSample> evaluations;  // truth at every evaluation (first move, corrections)
 };
 
 // A stage model as the controller's RRR_MODEL message (lengths in nm, angles in nrad), and a

@@ -21,7 +21,8 @@ class MoveDriver : public runtime::Node {
   void tick(int64_t t_us) override;
   bool busy() const override { return !done(); }
   bool done() const { return client_.done(); }
-  const MoveResult& result() const { return result_; }
+  // The client's result as it stands; with the truth once the move is done.
+  const MoveResult& result() const { return done() ? result_ : client_.result(); }
 
  private:
   TruthRecorder truth_;

@@ -25,8 +25,7 @@ class TruthRecorder : public runtime::Node {
   void tick(int64_t t_us) override;
   // No more samples: the move ended for the host (a refusal, a time-out) or its clock stops.
   void stop() { stopped_ = true; }
-  // Its truth fields into `r`: first-move and final errors, trajectory, evaluations.
-  void fill(MoveResult& r) const;
+  const TruthOfMove& record() const { return record_; }
 
  private:
   void take_status(const rrr_msgs::controller_status_t& s);
@@ -39,7 +38,7 @@ class TruthRecorder : public runtime::Node {
   bool started_ = false, stopped_ = false, ended_ = false, have_truth_ = false;
   int64_t started_us_ = 0, last_sample_us_ = INT64_MIN / 2;
   rrr_msgs::stage_truth_t last_truth_{};
-  MoveResult record_;
+  TruthOfMove record_;
 };
 
 }  // namespace rrr::system
