@@ -198,6 +198,21 @@ void print_truth_check(const calibration::CalibrationRun& run, const sim::PlantP
               "sigma, worst %.2f sigma\n", c.within_3_sigma, c.free, c.worst_sigma);
 }
 
+// The stage the poses are visited on: the simulated one in this process, or the running
+// processes through `lcm` (opened here).
+std::unique_ptr<system::StageSession> make_stage(const CalKinematicsArgs& a, const system::WorldParams& wp,
+                                                 const system::SceneEvents& events, std::optional<lcm::LCM>& lcm) {
+  system::CalibrationStageOptions so;
+  so.frames = a.frames;
+  so.move_timeout_us = static_cast<int64_t>(a.move_timeout_s * 1e6);
+  if (a.sim) return std::make_unique<system::SimCalibrationStage>(wp, so, events);
+  lcm.emplace(a.lcm_url);
+  if (!lcm->good()) throw std::runtime_error("cannot open LCM at " + a.lcm_url);
+  runtime::install_stop_handlers();
+  return std::make_unique<system::LiveCalibrationStage>(*lcm, a.lcm_url, so, runtime::stop_requested,
+                                                        fresh_message_id);
+}
+
 void run_calibrate_kinematics(const CalKinematicsArgs& a) {
   check_args(a);
   const system::SceneEvents events = scene_events(a);
@@ -208,20 +223,8 @@ void run_calibrate_kinematics(const CalKinematicsArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
-  system::CalibrationStageOptions so;
-  so.frames = a.frames;
-  so.move_timeout_us = static_cast<int64_t>(a.move_timeout_s * 1e6);
   std::optional<lcm::LCM> lcm;
-  std::unique_ptr<system::StageSession> stage;
-  if (a.sim) {
-    stage = std::make_unique<system::SimCalibrationStage>(wp, so, events);
-  } else {
-    lcm.emplace(a.lcm_url);
-    if (!lcm->good()) throw std::runtime_error("cannot open LCM at " + a.lcm_url);
-    runtime::install_stop_handlers();
-    stage = std::make_unique<system::LiveCalibrationStage>(*lcm, a.lcm_url, so, runtime::stop_requested,
-                                                           fresh_message_id);
-  }
+  const std::unique_ptr<system::StageSession> stage = make_stage(a, wp, events, lcm);
   calibration::ProcedureOptions po;
   po.poses = a.poses;
   po.approach_poses = a.approach_poses;

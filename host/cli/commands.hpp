@@ -16,14 +16,14 @@ void register_core_commands(CLI::App& app);
 // angles converted back to rad for output. cmd_core.cpp.
 IkResult fixed_point_ik(const StageModel& model, const Pose& pose);
 
-// move, experiment: the running system (host/system). cmd_system.cpp.
+// move, stop, experiment, robustness: the running system (host/system). cmd_system.cpp.
 void register_system_commands(CLI::App& app);
 
 // render, measure, calibrate: host/vision. cmd_vision.cpp.
 void register_vision_commands(CLI::App& app);
 
-// calibrate kinematics (under `calibrate`): host/calibration on the simulated stage.
-// cmd_calibrate_kinematics.cpp.
+// calibrate kinematics (under `calibrate`): host/calibration's procedure on the simulated stage or
+// the running processes (host/system's calibration stage). cmd_calibrate_kinematics.cpp.
 void register_calibrate_kinematics(CLI::App& calibrate);
 
 }  // namespace rrr::cli
