@@ -266,7 +266,8 @@ void end_of_move(const system::MoveResult& r, const system::MoveJob& job, const 
   throw ExitError(code == ExitCode::converged ? ExitCode::unknown_reason : code, line);
 }
 
-void run_move(const MoveOpts& o) {
+// The request `rrr move` sends, from its options; what the wire cannot carry is a usage error.
+system::MoveJob move_job(const MoveOpts& o, std::string& model_name) {
   system::MoveJob job;
   job.target = Pose{o.xyz[0], o.xyz[1], o.xyz[2]};
   try {
@@ -274,7 +275,6 @@ void run_move(const MoveOpts& o) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
-  std::string model_name;
   if (!o.model.empty()) {
     job.model = load_model(o.model);
     job.model_id = fresh_message_id();
@@ -293,6 +293,12 @@ void run_move(const MoveOpts& o) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+  return job;
+}
+
+void run_move(const MoveOpts& o) {
+  std::string model_name;
+  const system::MoveJob job = move_job(o, model_name);
   std::fprintf(stderr, "move: to (%.3f mm, %.3f mm, %.6f rad) with %s\n", job.target.x_mm,
                job.target.y_mm, job.target.phi_rad, o.controller.c_str());
   ProgressLine line;
