@@ -6,14 +6,12 @@ gtest_discover_tests(rrr_test_host_convert DISCOVERY_TIMEOUT 30)
 
 # Integration tests of the `rrr` command line: the real binary, run as a user would.
 add_executable(rrr_test_cli test_cli_kinematics.cpp cli_runner.cpp)
-if(TARGET rrr::system)
-  target_sources(rrr_test_cli PRIVATE test_cli_move.cpp test_exit_codes.cpp)  # `rrr move` needs the system layer
-  target_sources(rrr_test_cli PRIVATE test_cli_truth.cpp)  # rrr experiment's stage truth options
-  target_sources(rrr_test_cli PRIVATE test_cli_correction_form.cpp)  # its simulation study switches
-  target_sources(rrr_test_cli PRIVATE test_cli_experiment_plots.cpp)  # its pictures, per model run
-  target_include_directories(rrr_test_cli PRIVATE ${PROJECT_SOURCE_DIR}/host/cli)  # exit_codes.hpp
-  target_link_libraries(rrr_test_cli PRIVATE rrr::lcmtypes)
-endif()
+target_sources(rrr_test_cli PRIVATE test_cli_move.cpp test_exit_codes.cpp)  # `rrr move` needs the system layer
+target_sources(rrr_test_cli PRIVATE test_cli_truth.cpp)  # rrr experiment's stage truth options
+target_sources(rrr_test_cli PRIVATE test_cli_correction_form.cpp)  # its simulation study switches
+target_sources(rrr_test_cli PRIVATE test_cli_experiment_plots.cpp)  # its pictures, per model run
+target_include_directories(rrr_test_cli PRIVATE ${PROJECT_SOURCE_DIR}/host/cli)  # exit_codes.hpp
+target_link_libraries(rrr_test_cli PRIVATE rrr::lcmtypes)
 target_link_libraries(rrr_test_cli PRIVATE rrr::gtest_main)
 target_compile_definitions(rrr_test_cli PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
                                                 RRR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -38,32 +36,26 @@ set_tests_properties(cli_plot_scripts_use_rrrs_python_twin PROPERTIES
 
 # The processes refuse bad model and calibration files at start-up (exit non-zero, the file and
 # the field named): rrr-controller, rrr-vision and the `rrr` commands that read these files.
-if(TARGET rrr-controller AND TARGET rrr-vision)
-  add_executable(rrr_test_bad_files test_bad_files.cpp)
-  target_link_libraries(rrr_test_bad_files PRIVATE rrr::gtest_main)
-  target_compile_definitions(rrr_test_bad_files PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
-                                                        RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>"
-                                                        RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>")
-  add_dependencies(rrr_test_bad_files rrr rrr-controller rrr-vision)
-  rrr_strict(rrr_test_bad_files)
-  gtest_discover_tests(rrr_test_bad_files TEST_PREFIX bad_files. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180)
-endif()
+add_executable(rrr_test_bad_files test_bad_files.cpp)
+target_link_libraries(rrr_test_bad_files PRIVATE rrr::gtest_main)
+target_compile_definitions(rrr_test_bad_files PRIVATE RRR_BIN="$<TARGET_FILE:rrr>"
+                                                      RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>"
+                                                      RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>")
+add_dependencies(rrr_test_bad_files rrr rrr-controller rrr-vision)
+rrr_strict(rrr_test_bad_files)
+gtest_discover_tests(rrr_test_bad_files TEST_PREFIX bad_files. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180)
 
 # The vision service's status message: a scripted source's counters, loss and return at once.
-if(TARGET rrr::vision_node)
-  add_executable(rrr_test_vision_status test_vision_status.cpp)
-  target_link_libraries(rrr_test_vision_status PRIVATE rrr::vision_node rrr::gtest_main)
-  rrr_strict(rrr_test_vision_status)
-  gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
-endif()
+add_executable(rrr_test_vision_status test_vision_status.cpp)
+target_link_libraries(rrr_test_vision_status PRIVATE rrr::vision_node rrr::gtest_main)
+rrr_strict(rrr_test_vision_status)
+gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
 # The host's procedures without a process spawned: the move client's rules and the controller
 # commands in lockstep (the simulated world, a controller alone, nothing), and the
 # self-calibration procedure on the simulated world.
-if(TARGET rrr::system AND TARGET rrr::calibration)
-  add_executable(rrr_test_host_procedures test_move_client.cpp test_calibration_procedure.cpp)
-  target_link_libraries(rrr_test_host_procedures PRIVATE rrr::system rrr::calibration rrr::sim_options
-                                                         rrr::host_convert rrr::gtest_main)
-  rrr_strict(rrr_test_host_procedures)
-  gtest_discover_tests(rrr_test_host_procedures DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
-endif()
+add_executable(rrr_test_host_procedures test_move_client.cpp test_calibration_procedure.cpp)
+target_link_libraries(rrr_test_host_procedures PRIVATE rrr::system rrr::calibration rrr::sim_options
+                                                       rrr::host_convert rrr::gtest_main)
+rrr_strict(rrr_test_host_procedures)
+gtest_discover_tests(rrr_test_host_procedures DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
