@@ -13,6 +13,9 @@ core::ControllerParams golden_params(const core::PreparedModel& model) noexcept 
   core::ControllerParams p = core::default_params(model);
   p.joint_speed_bam_per_s = 715827883;     // 60 deg/s
   p.joint_accel_bam_per_s2 = 3579139413;   // 300 deg/s^2
+  // The scenarios' own measurement time-out, longer than the controller's 90 ms: the blackout,
+  // stale and camera_lost lines were recorded with it, and the image must reproduce them.
+  p.meas_timeout_us = 250000;
   return p;
 }
 

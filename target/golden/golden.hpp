@@ -36,7 +36,8 @@ struct CycleResult {
   bool prepared = false;               // the control model passed prepare_model
 };
 
-// The golden parameter set: defaults for the model, joints at 60 deg/s and 300 deg/s^2.
+// The golden parameter set: defaults for the model, joints at 60 deg/s and 300 deg/s^2, and a
+// measurement time-out of 250 ms.
 core::ControllerParams golden_params(const core::PreparedModel& model) noexcept;
 
 // One whole cycle from home to setup.target. `state` is caller-owned scratch.

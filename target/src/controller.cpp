@@ -82,6 +82,11 @@ uint32_t frame_scaled_us(uint32_t configured_us, uint32_t tenth_frames, uint32_t
   return scaled > configured_us ? (scaled > UINT32_MAX ? UINT32_MAX : static_cast<uint32_t>(scaled)) : configured_us;
 }
 
+bool measurement_too_old(uint32_t max_age_us, uint64_t age_us, uint32_t frame_period_us) noexcept {
+  const uint32_t limit_us = frame_scaled_us(max_age_us, kMaxAgeTenthFrames, frame_period_us);
+  return limit_us != 0 && age_us > limit_us;
+}
+
 namespace {
 
 // A length in nm seen at the platform radius h, as a rotation in bam: len / h rad.
@@ -452,9 +457,8 @@ bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexce
   bool fresh = false;
   if (in.has_measurement) {
     const bool future = in.measurement.t_capture_us > t;
-    const uint64_t age = elapsed(t, in.measurement.t_capture_us);
-    const uint32_t max_age = frame_scaled_us(P.meas_max_age_us, kMaxAgeTenthFrames, in.frame_period_us);
-    fresh = !future && (max_age == 0 || age <= max_age);
+    fresh = !future && !measurement_too_old(P.meas_max_age_us, elapsed(t, in.measurement.t_capture_us),
+                                            in.frame_period_us);
     if (fresh) {
       s.t_last_fresh_us = t;
     } else if (cycle_active(s.phase) && !s.halted) {

@@ -30,7 +30,8 @@ PoseFx request_target(const msg::MoveRequest& m) noexcept {
 
 Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const msg::MoveRequest& m,
                       IkFx* ik_out) noexcept {
-  if (m.command != M::COMMAND_MOVE || (m.controller != M::CONTROLLER_FUZZY_PI && m.controller != M::CONTROLLER_PI)) {
+  if (m.command != M::COMMAND_MOVE ||
+      (m.controller != M::CONTROLLER_FUZZY_PI && m.controller != M::CONTROLLER_PI)) {
     return refusal(S::REASON_BAD_REQUEST, S::LIMIT_COMMAND, 0, m.command);
   }
   // Zero asks for the default; anything else must be a sane tolerance or limit.
@@ -46,7 +47,9 @@ Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const
   // Reach, in the core's own IK: what the cycle would compute.
   const PoseFx target = request_target(m);
   const IkFx ik = inverse_kinematics(model, target);
-  if (ik.status != IkStatus::ok) return refusal(S::REASON_UNREACHABLE, S::LIMIT_REACH, ik.chain, 0);
+  if (ik.status != IkStatus::ok) {
+    return refusal(S::REASON_UNREACHABLE, S::LIMIT_REACH, ik.chain, 0);
+  }
   if (ik_out != nullptr) *ik_out = ik;
   // A chain nearly stretched or folded (serial singularity): elbow sine = elbow height / a.
   // Compared as |e| * 1000 < min * a, exact in int64 (|e| <= a <= 2^29).
@@ -67,12 +70,14 @@ Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const
   }
   // The homogeneous Jacobian's condition number (a parallel singularity, or either kind).
   const int32_t cond = condition_milli(model, target, ik);
-  if (cond > lim.max_condition_milli) return refusal(S::REASON_SINGULAR, S::LIMIT_CONDITION, 0, cond);
+  if (cond > lim.max_condition_milli) {
+    return refusal(S::REASON_SINGULAR, S::LIMIT_CONDITION, 0, cond);
+  }
   return Refusal{};
 }
 
 PoseVerdict gate_pose(const IntakeLimits& lim, int64_t last_capture_us, const msg::PoseMeasurement& m,
-                      int64_t now_us, uint32_t frame_period_us) noexcept {
+                      int64_t now_us, uint32_t max_age_us, uint32_t frame_period_us) noexcept {
   // Absurd values are not a stage error but a bad or forged message: a pose outside any
   // workspace, a negative uncertainty, a 3-marker pose from fewer markers.
   const bool absurd = abs_i64(m.x_nm) > lim.max_pose_nm || abs_i64(m.y_nm) > lim.max_pose_nm ||
@@ -85,11 +90,7 @@ PoseVerdict gate_pose(const IntakeLimits& lim, int64_t last_capture_us, const ms
   // again, but its frames are newer.
   if (m.utime <= last_capture_us) return PoseVerdict::not_newer;
   if (m.utime > now_us) return PoseVerdict::future;
-  const uint32_t configured = lim.meas_max_age_us <= 0 ? 0
-                              : lim.meas_max_age_us >= int64_t{UINT32_MAX} ? UINT32_MAX
-                                                                            : static_cast<uint32_t>(lim.meas_max_age_us);
-  const uint32_t max_age = frame_scaled_us(configured, kMaxAgeTenthFrames, frame_period_us);
-  if (units::age_us(now_us, m.utime) > uint64_t{max_age}) return PoseVerdict::stale;
+  if (measurement_too_old(max_age_us, units::age_us(now_us, m.utime), frame_period_us)) return PoseVerdict::stale;
   return PoseVerdict::take;
 }
 

@@ -88,7 +88,8 @@ void take_poses(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
                 Inputs& step_in) noexcept {
   for (size_t k = 0; k < in.n_poses; ++k) {
     const msg::PoseMeasurement& m = in.poses[k];
-    const PoseVerdict v = gate_pose(cfg.limits, s.last_capture_us, m, t_us, s.cadence.period_us);
+    const PoseVerdict v =
+        gate_pose(cfg.limits, s.last_capture_us, m, t_us, s.core.params.meas_max_age_us, s.cadence.period_us);
     if (v == PoseVerdict::take || v == PoseVerdict::stale) note_capture(s.cadence, m.utime);
     switch (v) {
       case PoseVerdict::take:
@@ -146,10 +147,6 @@ ServiceConfig default_service_config(const ModelFx& model) noexcept {
     a.kp0 = Q16::from_int(1);
     a.ki0 = Q16::from_int(1);
   }
-  // Motion stops within three camera periods (30 fps) of the last fresh measurement: 90 ms
-  // after it arrived, i.e. two missed frames plus the capture-to-arrival latency.
-  c.fuzzy_params.meas_timeout_us = 90000;
-  c.pi_params.meas_timeout_us = 90000;
   return c;
 }
 

@@ -51,7 +51,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 
   # Shared kinematics and the model loader.
   add_library(fz_common STATIC ${RRR_FUZZ_SOURCES_rrr_common})
-  target_include_directories(fz_common PUBLIC ${RRR_ROOT}/common/include)
+  # (the core's headers: its bounds are the reference's too)
+  target_include_directories(fz_common PUBLIC ${RRR_ROOT}/common/include ${RRR_ROOT}/target/include)
   target_link_libraries(fz_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
   target_compile_definitions(fz_common PRIVATE RRR_MODELS_DIR="${RRR_ROOT}/common/models")
 

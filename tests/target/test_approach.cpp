@@ -53,7 +53,7 @@ struct Bench {
     core::ControllerParams params = rrr::golden::golden_params(pm);
     params.max_adjustments = static_cast<uint16_t>(max_adjustments);
     params.no_progress_limit = no_progress_limit;
-    params.meas_timeout_us = 90000;  // the service's
+    params.meas_timeout_us = core::ControllerParams{}.meas_timeout_us;  // the service's, not the golden 250 ms
     if (overtravel_bam >= 0) params.approach_overtravel_bam = overtravel_bam;
     ASSERT_EQ(core::validate_params(params, core::kDefaultServoPeriodUs), core::ParamStatus::ok);
     core::ControllerState st;

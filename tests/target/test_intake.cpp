@@ -72,11 +72,13 @@ TEST(Intake, CommandControllerToleranceAndAdjustmentBoundsAtTheirEdges) {
   add("unknown command", [](msg::MoveRequest& m) { m.command = 7; }, S::LIMIT_COMMAND, 7);
   add("unknown controller", [](msg::MoveRequest& m) { m.controller = 2; }, S::LIMIT_COMMAND, 1);
   add("tolerance 1 mm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = 1000000; }, S::LIMIT_NONE, 0);
-  add("tolerance 1 mm + 1 nm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = 1000001; }, S::LIMIT_TOLERANCE, 1000001);
+  add("tolerance 1 mm + 1 nm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = 1000001; }, S::LIMIT_TOLERANCE,
+      1000001);
   add("tolerance -1 nm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = -1; }, S::LIMIT_TOLERANCE, -1);
-  add("phi tolerance 10 mrad", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = 10000000; }, S::LIMIT_NONE, 0);
-  add("phi tolerance 10 mrad + 1", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = 10000001; }, S::LIMIT_TOLERANCE,
-      10000001);
+  add("phi tolerance 10 mrad", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = 10000000; }, S::LIMIT_NONE,
+      0);
+  add("phi tolerance 10 mrad + 1", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = 10000001; },
+      S::LIMIT_TOLERANCE, 10000001);
   add("phi tolerance -1", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = -1; }, S::LIMIT_TOLERANCE, -1);
   add("100 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = 100; }, S::LIMIT_NONE, 0);
   add("101 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = 101; }, S::LIMIT_ADJUSTMENTS, 101);
@@ -162,46 +164,73 @@ msg::PoseMeasurement pose_at(int64_t capture_us) {
 
 TEST(Intake, MeasurementsGatedByRangeOrderAndAge) {
   const core::IntakeLimits lim;
+  const uint32_t max_age_us = core::ControllerParams{}.meas_max_age_us;
   using V = core::PoseVerdict;
   const int64_t now = 10000000;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now), now), V::take);
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now - lim.meas_max_age_us), now), V::take);
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now - lim.meas_max_age_us - 1), now), V::stale);
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now + 1), now), V::future);
-  EXPECT_EQ(core::gate_pose(lim, now - 5, pose_at(now - 5), now), V::not_newer);
-  EXPECT_EQ(core::gate_pose(lim, now - 5, pose_at(now - 6), now), V::not_newer);
-  EXPECT_EQ(core::gate_pose(lim, now - 5, pose_at(now - 4), now), V::take);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now), now, max_age_us), V::take);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now - max_age_us), now, max_age_us), V::take);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now - max_age_us - 1), now, max_age_us), V::stale);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now + 1), now, max_age_us), V::future);
+  EXPECT_EQ(core::gate_pose(lim, now - 5, pose_at(now - 5), now, max_age_us), V::not_newer);
+  EXPECT_EQ(core::gate_pose(lim, now - 5, pose_at(now - 6), now, max_age_us), V::not_newer);
+  EXPECT_EQ(core::gate_pose(lim, now - 5, pose_at(now - 4), now, max_age_us), V::take);
   // Forged stamps at the ends of int64: defined, refused (UBSan runs this test too).
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(INT64_MIN + 1), now), V::stale);
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(INT64_MAX), now), V::future);
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(INT64_MIN + 1), INT64_MAX), V::stale);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(INT64_MIN + 1), now, max_age_us), V::stale);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(INT64_MAX), now, max_age_us), V::future);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(INT64_MIN + 1), INT64_MAX, max_age_us), V::stale);
   msg::PoseMeasurement p = pose_at(now);
   p.x_nm = lim.max_pose_nm;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::take);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::take);
   p.x_nm = lim.max_pose_nm + 1;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::absurd);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::absurd);
   p = pose_at(now);
   p.y_nm = INT32_MIN;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::absurd);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::absurd);
   p = pose_at(now);
   p.phi_nrad = -lim.max_pose_phi_nrad - 1;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::absurd);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::absurd);
   p = pose_at(now);
   p.sigma_y_nm = -1;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::absurd);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::absurd);
   p = pose_at(now);
   p.markers = 2;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::absurd);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::absurd);
   p.status = msg::PoseMeasurement::STATUS_TWO_MARKERS;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::take);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::take);
   p.markers = 1;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::absurd);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::absurd);
   p = pose_at(now);
   p.status = msg::PoseMeasurement::STATUS_NO_POSE;
   p.markers = 0;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::no_pose);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::no_pose);
   p.status = 9;
-  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now), V::no_pose);
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, p, now, max_age_us), V::no_pose);
+}
+
+// One age rule for the gate and the watchdog (measurement_too_old): 70 ms, or two frame periods
+// of a slower camera; the gate refuses exactly what the core would find too old.
+TEST(Intake, TheGateRefusesByTheControllersAgeRule) {
+  const core::IntakeLimits lim;
+  const uint32_t max_age_us = core::ControllerParams{}.meas_max_age_us;
+  EXPECT_EQ(max_age_us, 70000u);
+  const int64_t now = 10000000;
+  struct Case {
+    uint32_t frame_period_us;
+    int64_t limit_us;
+  };
+  // 30 fps: two periods (66.7 ms) are below 70 ms, which governs; 20 fps: 100 ms.
+  for (const Case c : {Case{0, 70000}, Case{33333, 70000}, Case{50000, 100000}}) {
+    for (const int64_t age : {c.limit_us - 1, c.limit_us, c.limit_us + 1}) {
+      const bool too_old = core::measurement_too_old(max_age_us, static_cast<uint64_t>(age), c.frame_period_us);
+      EXPECT_EQ(too_old, age > c.limit_us) << c.frame_period_us << " us period, age " << age;
+      EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now - age), now, max_age_us, c.frame_period_us),
+                too_old ? core::PoseVerdict::stale : core::PoseVerdict::take)
+          << c.frame_period_us << " us period, age " << age;
+    }
+  }
+  // Zero is no limit, as for the core's watchdog.
+  EXPECT_FALSE(core::measurement_too_old(0, 10000000, 0));
+  EXPECT_EQ(core::gate_pose(lim, INT64_MIN, pose_at(now - 10000000), now, 0), core::PoseVerdict::take);
 }
 
 TEST(Intake, PosePublicationStampSaturates) {

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "rrr/core/kinematics.hpp"
 #include "rrr/stage_model.hpp"
 
 namespace rrr {
@@ -26,11 +27,10 @@ using Joints = std::array<double, 3>;
 enum class IkStatus { ok, unreachable, singular };
 const char* to_string(IkStatus s);
 
-// A pose whose homogeneous Jacobian has a condition number above this is `singular`. The
-// theoretical and modified stages stay below 2.7 over the test square at |phi| <= 10 deg; the bound leaves
-// room for the workspace away from the square while refusing poses where a micrometre at the
-// platform needs a large or unbounded joint motion.
-inline constexpr double kSingularConditionBound = 100.0;
+// A pose whose homogeneous Jacobian has a condition number above this is `singular`: the
+// controller's bound (core::kMaxConditionMilli, where the reason for it is), which refuses a move
+// there.
+inline constexpr double kSingularConditionBound = core::kMaxConditionMilli / 1000.0;
 
 struct IkResult {
   Joints theta_rad{};            // valid when status != unreachable (0 otherwise)

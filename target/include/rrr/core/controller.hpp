@@ -93,11 +93,14 @@ struct ControllerParams {
   uint32_t settle_timeout_us = 2000000;
   int32_t settle_tolerance_bam = 1024;           // 4 encoder counts
   int32_t max_following_error_bam = 23860929;    // 2 deg: beyond, the drive is not following
-  // Watchdog: a measurement captured longer ago than max_age is stale; none fresh for timeout
-  // while a cycle is active stops motion. Zero disables the respective check. Both stretch with
-  // a slow camera: see frame_scaled_us().
-  uint32_t meas_max_age_us = 100000;
-  uint32_t meas_timeout_us = 250000;
+  // Watchdog: a measurement captured longer ago than max_age when it arrives is stale (the rule
+  // measurement_too_old(), which the intake's gate applies too); none fresh for timeout while a
+  // cycle is active stops motion. Zero disables the respective check. Both stretch with a slow
+  // camera: see frame_scaled_us(). Motion stops within three camera periods (30 fps) of the last
+  // fresh measurement: 90 ms after it arrived, i.e. two missed frames plus the capture-to-arrival
+  // latency.
+  uint32_t meas_max_age_us = 70000;
+  uint32_t meas_timeout_us = 90000;
   // Halted this long without a fresh measurement: give up the cycle (failed, with the halt's
   // reason) instead of holding for ever. Zero: hold until a measurement or a command. The same
   // bound (stretched to 8 frame periods for a slow camera) limits the whole wait for a
@@ -279,11 +282,20 @@ struct ControllerState {
 // the nominal 30 fps) or `frames` periods, whichever is longer; zero (the check off) stays
 // zero. Saturates at UINT32_MAX. The one rule for every such wait, the intake's included.
 // In tenths of a frame period, so that at 30 fps every configured value still governs: 2.5
-// periods are 83 ms (the time-out 90 ms), 2 are 67 ms (the ages 70 and 100 ms).
+// periods are 83 ms (the time-out 90 ms), 2 are 67 ms (the age 70 ms).
 inline constexpr uint32_t kTimeoutTenthFrames = 25;      // no fresh measurement: halt
 inline constexpr uint32_t kMaxAgeTenthFrames = 20;       // captured longer ago: stale
 inline constexpr uint32_t kMeasureWaitTenthFrames = 80;  // no evaluation after a movement: fail
 uint32_t frame_scaled_us(uint32_t configured_us, uint32_t tenth_frames, uint32_t frame_period_us) noexcept;
+
+// A measurement `age_us` old when it arrives is too old beyond `max_age_us`
+// (ControllerParams::meas_max_age_us; 0: no limit), stretched to two frame periods of a slower
+// camera. The one age rule: the intake's gate refuses by it (gate_pose), and the watchdog halts by
+// it for a caller that steps the core directly. Through the service the gate has refused those
+// already, with the camera's period as it stood before the pose; the step is given the period
+// after it, so only a pose that shortened the measured period of a camera slower than 28 fps
+// (two periods above 70 ms) can still be found stale there.
+bool measurement_too_old(uint32_t max_age_us, uint64_t age_us, uint32_t frame_period_us) noexcept;
 
 // A state ready for step(): the model (already prepared) and the parameters copied in.
 void init(ControllerState& s, const PreparedModel& model, const ControllerParams& params) noexcept;

@@ -30,15 +30,12 @@ struct IntakeLimits {
   // stamped within this (plus 1/64 of the gap, for the two clocks' rates) of the stall's end,
   // so that no re-plan and no re-enable starts from where the drives were then.
   int64_t stall_catch_up_margin_us = 2000;
-  // A measurement captured longer ago than this when it arrives is stale and refused (or two
-  // frame periods of a slower camera, frame_scaled_us()).
-  int64_t meas_max_age_us = 70000;
   // A pose outside these is not a stage error but a bad or forged message: dropped.
   int32_t max_pose_nm = 500000000;         // 0.5 m
   int32_t max_pose_phi_nrad = 1600000000;  // 1.6 rad
   // Request bounds: outside them a request is refused with the limit, never clipped.
   int32_t min_elbow_sine_milli = 50;       // sin of each chain's elbow angle at the target, x 1000
-  int32_t max_condition_milli = 100000;    // homogeneous Jacobian's condition number, x 1000
+  int32_t max_condition_milli = kMaxConditionMilli;  // the Jacobian's condition number, x 1000
   int32_t max_tolerance_xy_nm = 1000000;   // 1 mm
   int32_t max_tolerance_phi_nrad = 10000000;  // 10 mrad
   int16_t max_adjustments_limit = 100;
@@ -82,12 +79,13 @@ enum class PoseVerdict : uint8_t {
   no_pose,     // STATUS_NO_POSE or an unknown status: refused
   not_newer,   // capture stamp not newer than the last taken (repeated or reordered): refused
   future,      // captured after now: refused
-  stale,       // older than meas_max_age when it arrives: refused
+  stale,       // too old when it arrives (measurement_too_old): refused
 };
 // `last_capture_us`: capture stamp of the last measurement taken (INT64_MIN: none yet);
-// `frame_period_us`: the camera's (CameraCadence; 0 unknown), which stretches the age limit.
+// `max_age_us`: the controller's (ControllerParams::meas_max_age_us); `frame_period_us`: the
+// camera's (CameraCadence; 0 unknown), which stretches the age limit.
 PoseVerdict gate_pose(const IntakeLimits& lim, int64_t last_capture_us, const msg::PoseMeasurement& m,
-                      int64_t now_us, uint32_t frame_period_us = 0) noexcept;
+                      int64_t now_us, uint32_t max_age_us, uint32_t frame_period_us = 0) noexcept;
 
 // The camera's frame period, from the capture stamps of the poses themselves: every pose that
 // is a pose and newer than the last one seen counts, stale ones too (a slow camera's poses may

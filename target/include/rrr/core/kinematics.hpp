@@ -43,6 +43,14 @@ struct ModelFx {
 inline constexpr int32_t kMaxLengthNm = int32_t{1} << 29;
 // A drive's play is at most 1 degree (2^32 / 360 bam): more is not a precision drive.
 inline constexpr int32_t kMaxBacklashBam = 11930465;
+// A pose whose homogeneous Jacobian has a condition number above 100 (x 1000 here, as
+// condition_milli() computes it) is singular: a move there is refused
+// (IntakeLimits::max_condition_milli), and the double kinematics in common/ call its IK singular
+// by the same bound (rrr::kSingularConditionBound). The theoretical and modified stages stay
+// below 2.7 over the test square at |phi| <= 10 deg; the bound leaves room for the workspace away
+// from the square while refusing poses where a micrometre at the platform needs a large or
+// unbounded joint motion.
+inline constexpr int32_t kMaxConditionMilli = 100000;
 
 enum class ModelStatus : uint8_t {
   ok,
