@@ -266,7 +266,7 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   static msg::PoseMeasurement bad[6];
   for (msg::PoseMeasurement& b : bad) b = p;
   bad[0].utime = t - 150000;                      // stale
-  bad[1].utime = r.st.last_capture_us;            // not newer
+  bad[1].utime = r.st.poses.last_capture_us;      // not newer
   bad[2].utime = t + 50000;                       // from the future
   bad[3].utime = t - 1000;
   bad[3].x_nm = 600000000;                        // 0.6 m: absurd

@@ -1,7 +1,5 @@
 #include "rrr/core/service.hpp"
 
-#include <new>
-
 #include "rrr/core/units.hpp"
 
 namespace rrr::core {
@@ -18,24 +16,24 @@ int32_t link_count(uint32_t n) noexcept { return sat_i32(static_cast<int64_t>(n)
 bool busy(const ServiceState& s) noexcept { return cycle_active(s.out.phase); }
 
 void note_refusal(ServiceState& s, const msg::MoveRequest& m, const Refusal& r) noexcept {
-  s.refused_request_id = m.request_id;
-  s.refusal = r;
-  s.requests_refused = add_count(s.requests_refused, 1);
-  s.force_status = true;
+  s.move.refused_request_id = m.request_id;
+  s.move.refusal = r;
+  s.counters.requests_refused = add_count(s.counters.requests_refused, 1);
+  s.status.forced = true;
 }
 
 // A new control model (after a calibration): converted here, checked by the core at the step.
 void take_models(ServiceState& s, const ServiceConfig& cfg, const TickMessages& in) noexcept {
   for (size_t k = 0; k < in.n_models; ++k) {
     const msg::ControlModel& m = in.models[k];
-    s.last_model_id = m.model_id;
-    s.force_status = true;
-    if (model_from_msg(cfg.limits, m, s.pending_model)) {
-      s.model_waiting = true;
-      s.pending_model_id = m.model_id;
+    s.models.last_received_id = m.model_id;
+    s.status.forced = true;
+    if (model_from_msg(cfg.limits, m, s.pending.model)) {
+      s.pending.model_waiting = true;
+      s.pending.model_id = m.model_id;
     } else {
-      s.last_model_result = S::MODEL_OUT_OF_RANGE;
-      s.messages_dropped = add_count(s.messages_dropped, 1);
+      s.models.last_result = S::MODEL_OUT_OF_RANGE;
+      s.counters.messages_dropped = add_count(s.counters.messages_dropped, 1);
     }
   }
 }
@@ -50,36 +48,37 @@ void take_moves(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
       continue;
     }
     // A repeat of the request being served (the sender retries over UDP) changes nothing.
-    if (m.request_id != 0 && m.request_id == s.request_id && busy(s)) continue;
-    const Refusal r = check_request(cfg.limits, s.core.model, m, &s.request_ik);
+    if (m.request_id != 0 && m.request_id == s.move.request_id && busy(s)) continue;
+    const Refusal r = check_request(cfg.limits, s.core.model, m, &s.move.request_ik);
     if (r.refused()) {
       note_refusal(s, m, r);
       continue;
     }
-    s.pending_params = m.controller == M::CONTROLLER_PI ? cfg.pi_params : cfg.fuzzy_params;
+    ControllerParams& params = s.pending.params;
+    params = m.controller == M::CONTROLLER_PI ? cfg.pi_params : cfg.fuzzy_params;
     if (m.tolerance_xy_nm > 0) {
-      s.pending_params.threshold_x_nm = m.tolerance_xy_nm;
-      s.pending_params.threshold_y_nm = m.tolerance_xy_nm;
+      params.threshold_x_nm = m.tolerance_xy_nm;
+      params.threshold_y_nm = m.tolerance_xy_nm;
       // Without a phi tolerance of its own, the xy one seen at the platform radius.
-      s.pending_params.threshold_phi_bam = phi_bam_for_length(m.tolerance_xy_nm, s.core.model);
+      params.threshold_phi_bam = phi_bam_for_length(m.tolerance_xy_nm, s.core.model);
     }
     if (m.tolerance_phi_nrad > 0) {
-      s.pending_params.threshold_phi_bam = units::bam_from_nrad_wrapping(m.tolerance_phi_nrad).signed_raw();
+      params.threshold_phi_bam = units::bam_from_nrad_wrapping(m.tolerance_phi_nrad).signed_raw();
     }
-    if (m.max_adjustments > 0) s.pending_params.max_adjustments = static_cast<uint16_t>(m.max_adjustments);
+    if (m.max_adjustments > 0) params.max_adjustments = static_cast<uint16_t>(m.max_adjustments);
     if (busy(s)) {
       Inputs stop = step_in;
       stop.command.kind = CommandKind::stop;
       stop.new_model = nullptr;
       s.out = step(s.core, stop);
     }
-    step_in.new_params = &s.pending_params;
+    step_in.new_params = &s.pending.params;
     step_in.command.kind = CommandKind::move_to;
     step_in.command.target = request_target(m);
     // The check's IK is the cycle's unless a new model enters this step before the command.
-    step_in.command.target_ik = step_in.new_model == nullptr ? &s.request_ik : nullptr;
-    s.request_id = m.request_id;
-    s.have_first_error = false;
+    step_in.command.target_ik = step_in.new_model == nullptr ? &s.move.request_ik : nullptr;
+    s.move.request_id = m.request_id;
+    s.move.have_first_error = false;
   }
 }
 
@@ -88,23 +87,25 @@ void take_poses(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
                 Inputs& step_in) noexcept {
   for (size_t k = 0; k < in.n_poses; ++k) {
     const msg::PoseMeasurement& m = in.poses[k];
-    const PoseVerdict v =
-        gate_pose(cfg.limits, s.last_capture_us, m, t_us, s.core.params.meas_max_age_us, s.cadence.period_us);
-    if (v == PoseVerdict::take || v == PoseVerdict::stale) note_capture(s.cadence, m.utime);
+    const PoseVerdict v = gate_pose(cfg.limits, s.poses.last_capture_us, m, t_us, s.core.params.meas_max_age_us,
+                                    s.poses.cadence.period_us);
+    if (v == PoseVerdict::take || v == PoseVerdict::stale) note_capture(s.poses.cadence, m.utime);
     switch (v) {
       case PoseVerdict::take:
-        s.last_capture_us = m.utime;
+        s.poses.last_capture_us = m.utime;
         step_in.has_measurement = true;
         step_in.measurement = measurement_from(m);
         break;
-      case PoseVerdict::absurd: s.messages_dropped = add_count(s.messages_dropped, 1); break;
+      case PoseVerdict::absurd: s.counters.messages_dropped = add_count(s.counters.messages_dropped, 1); break;
       case PoseVerdict::no_pose:
       case PoseVerdict::not_newer:
       case PoseVerdict::future:
-      case PoseVerdict::stale: s.measurements_rejected = add_count(s.measurements_rejected, 1); break;
+      case PoseVerdict::stale:
+        s.counters.measurements_rejected = add_count(s.counters.measurements_rejected, 1);
+        break;
     }
   }
-  step_in.frame_period_us = s.cadence.period_us;
+  step_in.frame_period_us = s.poses.cadence.period_us;
 }
 
 msg::ServoSetpoint servo_message(ServiceState& s, int64_t t_us, bool enabled) noexcept {
@@ -113,12 +114,25 @@ msg::ServoSetpoint servo_message(ServiceState& s, int64_t t_us, bool enabled) no
   sp.seq = ++s.servo_seq;
   for (size_t i = 0; i < 3; ++i) sp.theta_counts[i] = units::counts_from_bam(s.out.setpoint[i]);
   sp.enabled = enabled ? 1 : 0;
-  sp.measurement_utime = s.last_used_capture_us;
+  sp.measurement_utime = s.poses.last_used_capture_us;
   return sp;
 }
 
 int8_t current_reason(const ServiceState& s) noexcept {
   return reason_code(s.out.halted ? s.out.halt_reason : s.out.reason);
+}
+
+// The status is due on a change the caller saw (`changed`), when forced (a refusal, a model) or
+// when its period has passed since the last one; sent, it counts and the next is a period away.
+void report_status_if_due(ServiceState& s, const ServiceConfig& cfg, int64_t t_us, const LinkCounters& link,
+                          bool changed, ServiceOutputs& o) noexcept {
+  if (changed || s.status.forced || t_us >= s.status.next_due_us) {
+    ++s.status.seq;
+    o.status = service_status(s, cfg, t_us, link);
+    o.has_status = true;
+    s.status.next_due_us = units::add_us_sat(t_us, cfg.status_period_us);
+  }
+  s.status.forced = false;
 }
 
 }  // namespace
@@ -156,9 +170,7 @@ ParamStatus validate_config(const ServiceConfig& cfg) noexcept {
 }
 
 void service_init(ServiceState& s, const ServiceConfig& cfg) noexcept {
-  // Re-initialised in place: an assigned ServiceState{} temporary would be a ~1 KiB stack frame.
-  s.~ServiceState();
-  new (&s) ServiceState{};
+  s = ServiceState{};
   PreparedModel pm;
   prepare_model(cfg.initial_model, pm);
   init(s.core, pm, cfg.fuzzy_params);
@@ -170,8 +182,8 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
   const uint64_t gap_us = s.t_last_us == INT64_MIN ? 0 : units::age_us(t_us, s.t_last_us);
   s.t_last_us = t_us;
   ServiceOutputs o;
-  s.messages_dropped = add_count(s.messages_dropped, in.undecodable);
-  s.inbox_overflows = add_count(s.inbox_overflows, in.overflowed);
+  s.counters.messages_dropped = add_count(s.counters.messages_dropped, in.undecodable);
+  s.counters.inbox_overflows = add_count(s.counters.inbox_overflows, in.overflowed);
 
   // Encoder feedback: the newest reading, in sequence within one boot of the drives; the wait
   // for it counts the time this controller ran, not a stall of its own.
@@ -179,22 +191,18 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
   if (gap_us > s.core.params.drive_hold_us) feedback_after_stall(cfg.limits, s.feedback, gap_us);
   for (size_t k = 0; k < in.n_encoders; ++k) {
     if (!take_feedback(s.feedback, in.encoders[k], t_us)) {
-      s.encoder_readings_rejected = add_count(s.encoder_readings_rejected, 1);
+      s.counters.encoder_readings_rejected = add_count(s.counters.encoder_readings_rejected, 1);
     }
   }
   if (!s.feedback.have) {
     // Nothing to act on: without encoders the controller neither moves nor claims a position.
     // A model waits for the first step; requests and measurements are refused.
-    s.requests_without_feedback = add_count(s.requests_without_feedback, static_cast<uint32_t>(in.n_moves));
-    s.measurements_rejected = add_count(s.measurements_rejected, static_cast<uint32_t>(in.n_poses));
+    ServiceCounters& counts = s.counters;
+    const uint32_t moves = static_cast<uint32_t>(in.n_moves), poses = static_cast<uint32_t>(in.n_poses);
+    counts.requests_without_feedback = add_count(counts.requests_without_feedback, moves);
+    counts.measurements_rejected = add_count(counts.measurements_rejected, poses);
     take_models(s, cfg, in);
-    if (t_us >= s.next_status_us || s.force_status) {
-      ++s.status_seq;
-      o.status = service_status(s, cfg, t_us, link);
-      o.has_status = true;
-      s.next_status_us = units::add_us_sat(t_us, cfg.status_period_us);
-      s.force_status = false;
-    }
+    report_status_if_due(s, cfg, t_us, link, false, o);
     return o;
   }
 
@@ -204,9 +212,9 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
   step_in.encoder = s.feedback.encoder;
   const bool fresh = feedback_fresh(cfg.limits, s.feedback);
   take_models(s, cfg, in);
-  if (s.model_waiting) {   // this tick's, or one that came before the first feedback
-    step_in.new_model = &s.pending_model;
-    s.model_waiting = false;
+  if (s.pending.model_waiting) {   // this tick's, or one that came before the first feedback
+    step_in.new_model = &s.pending.model;
+    s.pending.model_waiting = false;
   }
   take_moves(s, cfg, in, step_in);
   take_poses(s, cfg, in, t_us, step_in);
@@ -220,17 +228,19 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
   switch (s.out.model_update) {
     case ReplaceStatus::none: break;
     case ReplaceStatus::accepted:
-      s.model_id = s.pending_model_id;
-      s.last_model_result = S::MODEL_ACCEPTED;
+      s.models.in_use_id = s.pending.model_id;
+      s.models.last_result = S::MODEL_ACCEPTED;
       break;
-    case ReplaceStatus::rejected_busy: s.last_model_result = S::MODEL_BUSY; break;
-    case ReplaceStatus::rejected_invalid: s.last_model_result = S::MODEL_INVALID; break;
+    case ReplaceStatus::rejected_busy: s.models.last_result = S::MODEL_BUSY; break;
+    case ReplaceStatus::rejected_invalid: s.models.last_result = S::MODEL_INVALID; break;
   }
   // Every accepted measurement enters the step: this setpoint is the first computed with it.
-  if (step_in.has_measurement) s.last_used_capture_us = static_cast<int64_t>(step_in.measurement.t_capture_us);
-  if (s.out.evaluated && adj_before == 0 && s.out.adjustments <= 1 && !s.have_first_error) {
-    s.first_error = s.out.last_error;
-    s.have_first_error = true;
+  if (step_in.has_measurement) {
+    s.poses.last_used_capture_us = static_cast<int64_t>(step_in.measurement.t_capture_us);
+  }
+  if (s.out.evaluated && adj_before == 0 && s.out.adjustments <= 1 && !s.move.have_first_error) {
+    s.move.first_error = s.out.last_error;
+    s.move.have_first_error = true;
   }
 
   o.servo = servo_message(s, t_us, s.out.enabled);
@@ -238,18 +248,12 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
   o.busy = busy(s);
 
   const int8_t reason = current_reason(s);
-  const bool changed = s.out.phase != s.last_phase || s.out.adjustments != s.last_adjustments ||
-                       reason != s.last_reason;
-  if (changed || s.force_status || t_us >= s.next_status_us) {
-    ++s.status_seq;
-    o.status = service_status(s, cfg, t_us, link);
-    o.has_status = true;
-    s.next_status_us = units::add_us_sat(t_us, cfg.status_period_us);
-  }
-  s.force_status = false;
-  s.last_phase = s.out.phase;
-  s.last_adjustments = s.out.adjustments;
-  s.last_reason = reason;
+  const bool changed = s.out.phase != s.status.last_phase || s.out.adjustments != s.status.last_adjustments ||
+                       reason != s.status.last_reason;
+  report_status_if_due(s, cfg, t_us, link, changed, o);
+  s.status.last_phase = s.out.phase;
+  s.status.last_adjustments = s.out.adjustments;
+  s.status.last_reason = reason;
   return o;
 }
 
@@ -257,39 +261,40 @@ msg::ControllerStatus service_status(const ServiceState& s, const ServiceConfig&
                                      const LinkCounters& link) noexcept {
   msg::ControllerStatus st;
   st.utime = t_us;
-  st.seq = s.status_seq;
+  st.seq = s.status.seq;
   st.boot_id = cfg.boot_id;
-  st.request_id = s.request_id;
+  st.request_id = s.move.request_id;
   st.state = s.feedback.have ? state_code(s.out.phase, s.out.halted) : S::STATE_HOLD;
   // A failed cycle keeps the reason it failed for (a stall's end, say, also finds the feedback
   // not yet current); otherwise lost feedback is what the drives are waiting for.
-  st.stop_reason = s.feedback_lost && s.out.phase != Phase::failed ? S::REASON_FEEDBACK_LOST : current_reason(s);
+  st.stop_reason =
+      s.feedback_lost && s.out.phase != Phase::failed ? S::REASON_FEEDBACK_LOST : current_reason(s);
   st.adjustments = static_cast<int16_t>(s.out.adjustments);
   st.error_x_nm = s.out.last_error.x_nm;
   st.error_y_nm = s.out.last_error.y_nm;
   st.error_phi_nrad = units::nrad_from_bam_sat(s.out.last_error.phi_bam);
-  st.first_move_error_x_nm = s.first_error.x_nm;
-  st.first_move_error_y_nm = s.first_error.y_nm;
+  st.first_move_error_x_nm = s.move.first_error.x_nm;
+  st.first_move_error_y_nm = s.move.first_error.y_nm;
   for (size_t i = 0; i < 3; ++i) {
     st.kp_q16[i] = s.core.axis[i].kp.raw();
     st.ki_q16[i] = s.core.axis[i].ki.raw();
     st.theta_cmd_counts[i] = units::counts_from_bam(s.out.setpoint[i]);
   }
-  st.last_measurement_utime = s.last_capture_us == INT64_MIN ? 0 : s.last_capture_us;
-  st.measurements_rejected = s.measurements_rejected;
-  st.messages_dropped = s.messages_dropped;
-  st.refused_request_id = s.refused_request_id;
-  st.refused_reason = s.refusal.reason;
-  st.refused_chain = s.refusal.chain;
-  st.refused_limit = s.refusal.limit;
-  st.refused_value = s.refusal.value;
-  st.model_id = s.model_id;
-  st.last_model_id = s.last_model_id;
-  st.last_model_result = s.last_model_result;
-  st.requests_refused = s.requests_refused;
-  st.requests_without_feedback = s.requests_without_feedback;
-  st.encoder_readings_rejected = s.encoder_readings_rejected;
-  st.inbox_overflows = s.inbox_overflows;
+  st.last_measurement_utime = s.poses.last_capture_us == INT64_MIN ? 0 : s.poses.last_capture_us;
+  st.measurements_rejected = s.counters.measurements_rejected;
+  st.messages_dropped = s.counters.messages_dropped;
+  st.refused_request_id = s.move.refused_request_id;
+  st.refused_reason = s.move.refusal.reason;
+  st.refused_chain = s.move.refusal.chain;
+  st.refused_limit = s.move.refusal.limit;
+  st.refused_value = s.move.refusal.value;
+  st.model_id = s.models.in_use_id;
+  st.last_model_id = s.models.last_received_id;
+  st.last_model_result = s.models.last_result;
+  st.requests_refused = s.counters.requests_refused;
+  st.requests_without_feedback = s.counters.requests_without_feedback;
+  st.encoder_readings_rejected = s.counters.encoder_readings_rejected;
+  st.inbox_overflows = s.counters.inbox_overflows;
   st.link_crc_errors = link_count(link.crc_errors);
   st.link_framing_errors = link_count(link.framing_errors);
   st.link_overruns = link_count(link.overruns);

@@ -246,7 +246,7 @@ TEST(Service, ARefusedRequestLeavesTheCycleInFlightAlone) {
   b.moves.push_back(move(3, -30, 30));
   b.tick();
   EXPECT_EQ(b.state().out.target.x_nm, -30000000);
-  EXPECT_EQ(b.state().request_id, 3);
+  EXPECT_EQ(b.state().move.request_id, 3);
   b.run_until_done();
   EXPECT_EQ(b.state().out.phase, core::Phase::converged);
 }

@@ -177,8 +177,8 @@ TEST(Shell, LockstepDispatchesByChannelAndAnswersEachTick) {
   bytes.insert(bytes.end(), tick.begin(), tick.end());
   EXPECT_EQ(rrr::shell::receive(*sh, bytes.data(), bytes.size(), 100, 0), 1u);
   EXPECT_EQ(board.channels(), (std::vector<std::string>{msg::kChannelServo, msg::kChannelStatus, msg::kChannelSimAck}));
-  EXPECT_EQ(sh->svc.inbox_overflows, 2);
-  EXPECT_EQ(sh->svc.messages_dropped, 2);
+  EXPECT_EQ(sh->svc.counters.inbox_overflows, 2);
+  EXPECT_EQ(sh->svc.counters.messages_dropped, 2);
   // The tick's cost: the interrupt's 100 units, and every counter read from its first byte to
   // its last byte handed over (the fake counter advances 7 a read).
   ASSERT_FALSE(board.lines.empty());
@@ -203,7 +203,7 @@ TEST(Shell, RealClockStepsOnlyOnceSyncedAndCountsLateTicks) {
   EXPECT_EQ(sh->late_ticks, 2u);
   EXPECT_EQ(sh->svc.t_last_us, 5000000 + 1000);
   EXPECT_EQ(board.channels(), (std::vector<std::string>{msg::kChannelStatus}));  // no feedback: no servo
-  EXPECT_EQ(sh->svc.messages_dropped, 1);
+  EXPECT_EQ(sh->svc.counters.messages_dropped, 1);
 }
 
 }  // namespace

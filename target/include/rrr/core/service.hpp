@@ -60,41 +60,70 @@ struct LinkCounters {
   uint32_t overruns = 0;
 };
 
-struct ServiceState {
-  int64_t t_last_us = INT64_MIN;         // the time of the last tick: time never moves backwards
-  ControllerState core{};
-  Outputs out{};
-  FeedbackState feedback{};
-  bool feedback_lost = false;
+// The service's state, grouped by what it is for. Every member starts at its reset value, so a
+// ServiceState{} is a service that has seen nothing (service_init). No allocation, trivially
+// copyable.
+//
+// Measurements: what the gate orders them by, and the camera's cadence.
+struct PoseTracking {
   int64_t last_capture_us = INT64_MIN;   // capture stamp of the last measurement taken
   CameraCadence cadence{};               // the camera's frame period, from the poses' stamps
-  int64_t last_used_capture_us = 0;      // ... that entered a step (servo_setpoint_t)
+  int64_t last_used_capture_us = 0;      // ... of the last that entered a step (servo_setpoint_t)
+};
+// The move request being served, and the last one refused.
+struct MoveState {
   int32_t request_id = 0;
-  int64_t servo_seq = 0, status_seq = 0;
-  int64_t next_status_us = 0;
-  bool force_status = false;
+  IkFx request_ik{};                     // the accepted request's IK, as its check computed it
+  PoseFx first_error{};                  // the cycle's first evaluated error (status)
+  bool have_first_error = false;
+  int32_t refused_request_id = 0;
+  Refusal refusal{};
+};
+// What waits for the next step: a control model received, the accepted request's parameters.
+struct PendingChanges {
+  ModelFx model{};
+  int32_t model_id = 0;
+  bool model_waiting = false;            // `model` is to be offered at the next step
+  ControllerParams params{};
+};
+// Control models, for the status: the one in use, the last received and what became of it.
+struct ModelTracking {
+  int32_t in_use_id = 0;
+  int32_t last_received_id = 0;
+  int8_t last_result = 0;                // MODEL_* of controller_status_t
+};
+// When the status is next due, and what the last one said (a change is reported at once).
+struct StatusTracking {
+  int64_t seq = 0;
+  int64_t next_due_us = 0;
+  bool forced = false;                   // due at this tick whatever the time (a refusal, a model)
   Phase last_phase = Phase::idle;
   uint16_t last_adjustments = 0;
   int8_t last_reason = 0;
-  ModelFx pending_model{};
-  int32_t pending_model_id = 0;
-  bool model_waiting = false;            // pending_model is to be offered at the next step
-  ControllerParams pending_params{};
-  IkFx request_ik{};                     // the accepted request's IK, as its check computed it
-  PoseFx first_error{};
-  bool have_first_error = false;
-  // The last refusal, for the status.
-  int32_t refused_request_id = 0;
-  Refusal refusal{};
-  int32_t model_id = 0, last_model_id = 0;
-  int8_t last_model_result = 0;
-  // Counters, each named for what it counts (controller_status_t).
+};
+// Counters, each named for what it counts (controller_status_t).
+struct ServiceCounters {
   int32_t measurements_rejected = 0;
   int32_t messages_dropped = 0;
   int32_t requests_refused = 0;
   int32_t requests_without_feedback = 0;
   int32_t encoder_readings_rejected = 0;
   int32_t inbox_overflows = 0;
+};
+
+struct ServiceState {
+  int64_t t_last_us = INT64_MIN;         // the time of the last tick: time never moves backwards
+  ControllerState core{};
+  Outputs out{};                         // the last step's
+  int64_t servo_seq = 0;                 // of the last servo_setpoint_t
+  FeedbackState feedback{};
+  bool feedback_lost = false;
+  PoseTracking poses{};
+  MoveState move{};
+  PendingChanges pending{};
+  ModelTracking models{};
+  StatusTracking status{};
+  ServiceCounters counters{};
 };
 
 struct ServiceOutputs {
@@ -105,6 +134,7 @@ struct ServiceOutputs {
   bool busy = false;               // a cycle is active (lockstep: the clock must keep running)
 };
 
+// s = ServiceState{}, then the core initialised with the configuration's model and fuzzy-PI set.
 void service_init(ServiceState& s, const ServiceConfig& cfg) noexcept;
 // t_us earlier than the last tick's is taken as the last tick's (a shell's clock that steps back,
 // e.g. an extra tick on a measurement's arrival followed by a scheduled one, must not make a
