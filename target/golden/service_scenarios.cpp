@@ -18,7 +18,7 @@ namespace {
 
 namespace core = rrr::core;
 namespace msg = rrr::core::msg;
-using S = msg::ControllerStatus;
+using StatusMsg = msg::ControllerStatus;
 
 // An ideal drive and a camera that sees the pose the controller commands plus a constant
 // model error: what a flawed control model looks like to the correction loop.
@@ -204,7 +204,7 @@ __attribute__((noinline)) int scenario_bounds_and_move(const Sink& sink) noexcep
   tick(r, sc, t, sink, name, &go, nullptr, nullptr, nullptr);
   for (t += 1000; t < 20000000; t += 1000) {
     tick(r, sc, t, sink, name, nullptr, nullptr, nullptr, nullptr);
-    if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
+    if (r.last.state == StatusMsg::STATE_CONVERGED || r.last.state == StatusMsg::STATE_FAILED) break;
   }
   return finish(sink, name, r, t);
 }
@@ -281,7 +281,7 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   }
   for (t += 1000; t < 20000000; t += 1000) {
     tick(r, sc, t, sink, name, nullptr, nullptr, nullptr, nullptr);
-    if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
+    if (r.last.state == StatusMsg::STATE_CONVERGED || r.last.state == StatusMsg::STATE_FAILED) break;
   }
   // Between moves the model is taken.
   model.model_id = 8;
@@ -297,7 +297,7 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   const int64_t t_stop = t + 1000000;
   for (t += 1000; t < t_stop; t += 1000) {
     tick(r, gap, t, sink, name, nullptr, nullptr, nullptr, nullptr);
-    if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
+    if (r.last.state == StatusMsg::STATE_CONVERGED || r.last.state == StatusMsg::STATE_FAILED) break;
   }
   return finish(sink, name, r, t);
 }

@@ -237,9 +237,9 @@ void start_correction(ControllerState& s, const Joints& rod, uint64_t t) noexcep
 
 // Max over the axes of |e| / threshold, x 1024: below 1024 on every axis is converged.
 // |e| < 2^31 and thresholds >= 1 (validate_params): < 2^41, no overflow.
-int64_t normalised_error_q10(const PoseFx& e, const ControllerParams& P) noexcept {
+int64_t normalised_error_q10(const PoseFx& e, const ControllerParams& params) noexcept {
   const int32_t ev[3] = {e.x_nm, e.y_nm, e.phi_bam};
-  const int32_t th[3] = {P.threshold_x_nm, P.threshold_y_nm, P.threshold_phi_bam};
+  const int32_t th[3] = {params.threshold_x_nm, params.threshold_y_nm, params.threshold_phi_bam};
   int64_t r = 0;
   for (unsigned i = 0; i < 3; ++i) {
     const int64_t q = (int64_t{abs_sat_i32(ev[i])} << 10) / th[i];
@@ -270,22 +270,22 @@ bool below(int32_t e, int32_t threshold) noexcept { return abs_sat_i32(e) < thre
 
 // Steps 3-5: evaluate a measurement taken after settling; converge, give up, or correct.
 void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out) noexcept {
-  const ControllerParams& P = s.params;
+  const ControllerParams& params = s.params;
   out.evaluated = true;
   const PoseFx e{sub_sat_i32(s.target.x_nm, m.pose.x_nm), sub_sat_i32(s.target.y_nm, m.pose.y_nm),
                  sub_sat_i32(s.target.phi_bam, m.pose.phi_bam)};
   s.last_error = e;
-  if (!below(e.x_nm, P.max_error_nm) || !below(e.y_nm, P.max_error_nm) ||
-      !below(e.phi_bam, P.max_error_bam)) {
+  if (!below(e.x_nm, params.max_error_nm) || !below(e.y_nm, params.max_error_nm) ||
+      !below(e.phi_bam, params.max_error_bam)) {
     finish(s, Phase::failed, Reason::implausible_error);
     return;
   }
-  if (below(e.x_nm, P.threshold_x_nm) && below(e.y_nm, P.threshold_y_nm) &&
-      below(e.phi_bam, P.threshold_phi_bam)) {
+  if (below(e.x_nm, params.threshold_x_nm) && below(e.y_nm, params.threshold_y_nm) &&
+      below(e.phi_bam, params.threshold_phi_bam)) {
     finish(s, Phase::converged, Reason::converged);
     return;
   }
-  if (s.adjustments >= P.max_adjustments) {
+  if (s.adjustments >= params.max_adjustments) {
     finish(s, Phase::failed, Reason::max_adjustments);
     return;
   }
@@ -295,13 +295,15 @@ void evaluate(ControllerState& s, const Measurement& m, uint64_t t, Outputs& out
   }
   const int32_t ev[3] = {e.x_nm, e.y_nm, e.phi_bam};
   int32_t u[3] = {};
-  for (unsigned i = 0; i < 3; ++i) u[i] = pi_update(s.axis[i], P.axis[i], P.mode, ev[i], P.pi_period_ms);
-  const PoseFx base = P.form == CorrectionForm::incremental ? s.commanded : s.target;
+  for (unsigned i = 0; i < 3; ++i) {
+    u[i] = pi_update(s.axis[i], params.axis[i], params.mode, ev[i], params.pi_period_ms);
+  }
+  const PoseFx base = params.form == CorrectionForm::incremental ? s.commanded : s.target;
   PoseFx c{add_sat_i32(base.x_nm, u[0]), add_sat_i32(base.y_nm, u[1]),
            add_sat_i32(base.phi_bam, u[2])};
-  c.x_nm = clamp_offset(c.x_nm, s.target.x_nm, P.max_offset_nm);
-  c.y_nm = clamp_offset(c.y_nm, s.target.y_nm, P.max_offset_nm);
-  c.phi_bam = clamp_offset(c.phi_bam, s.target.phi_bam, P.max_offset_bam);
+  c.x_nm = clamp_offset(c.x_nm, s.target.x_nm, params.max_offset_nm);
+  c.y_nm = clamp_offset(c.y_nm, s.target.y_nm, params.max_offset_nm);
+  c.phi_bam = clamp_offset(c.phi_bam, s.target.phi_bam, params.max_offset_bam);
   const IkFx ik = inverse_kinematics(s.model, c);
   if (ik.status != IkStatus::ok) {
     finish(s, Phase::failed, Reason::correction_unreachable);
@@ -371,8 +373,8 @@ void resume(ControllerState& s, const Joints& encoder, uint64_t t) noexcept {
 // The controller did not run for `gap` (more than two servo periods): see ControllerParams.
 void ride_out_stall(ControllerState& s, const Joints& encoder, uint64_t gap, uint32_t servo_period_us,
                     uint64_t t) noexcept {
-  const ControllerParams& P = s.params;
-  if (gap > P.stall_limit_us) {
+  const ControllerParams& params = s.params;
+  if (gap > params.stall_limit_us) {
     s.setpoint = encoder;  // the drives held on their own, where they stood
     finish(s, Phase::failed, Reason::controller_stalled);
     return;
@@ -385,7 +387,7 @@ void ride_out_stall(ControllerState& s, const Joints& encoder, uint64_t gap, uin
   if (s.waiting_for_measurement) s.t_wait_start_us += missed;
   if (s.halted) s.t_halted_us += missed;
   if (s.feedback_held) s.t_feedback_held_us += missed;
-  if (gap <= P.drive_hold_us) {
+  if (gap <= params.drive_hold_us) {
     // The drives went on following the last setpoint: the profile goes on from it.
     if (s.phase == Phase::moving) s.t_move_start_us += missed;
   } else if (!s.halted && !s.feedback_held) {
@@ -400,12 +402,12 @@ void watch_feedback(ControllerState& s, const Inputs& in, uint64_t t) noexcept {
     s.feedback_held = false;
     return;
   }
-  const ControllerParams& P = s.params;
+  const ControllerParams& params = s.params;
   if (!in.feedback_fresh) {
     if (!s.feedback_held) {
       s.feedback_held = true;
       s.t_feedback_held_us = t;
-    } else if (P.hold_give_up_us != 0 && elapsed(t, s.t_feedback_held_us) > P.hold_give_up_us) {
+    } else if (params.hold_give_up_us != 0 && elapsed(t, s.t_feedback_held_us) > params.hold_give_up_us) {
       finish(s, Phase::failed, Reason::feedback_lost);
     }
   } else if (s.feedback_held) {
@@ -453,11 +455,11 @@ void take_command(ControllerState& s, const Command& c, uint32_t servo_period_us
 // missing measurement, resumes on a fresh one, gives up after hold_give_up. Returns whether
 // this step's measurement is fresh.
 bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexcept {
-  const ControllerParams& P = s.params;
+  const ControllerParams& params = s.params;
   bool fresh = false;
   if (in.has_measurement) {
     const bool future = in.measurement.t_capture_us > t;
-    fresh = !future && !measurement_too_old(P.meas_max_age_us, elapsed(t, in.measurement.t_capture_us),
+    fresh = !future && !measurement_too_old(params.meas_max_age_us, elapsed(t, in.measurement.t_capture_us),
                                             in.frame_period_us);
     if (fresh) {
       s.t_last_fresh_us = t;
@@ -466,19 +468,20 @@ bool watch_measurements(ControllerState& s, const Inputs& in, uint64_t t) noexce
     }
   }
   if (cycle_active(s.phase)) {
-    const uint32_t timeout = frame_scaled_us(P.meas_timeout_us, kTimeoutTenthFrames, in.frame_period_us);
+    const uint32_t timeout = frame_scaled_us(params.meas_timeout_us, kTimeoutTenthFrames, in.frame_period_us);
     if (s.halted && fresh) {
       resume(s, in.encoder, t);
     } else if (!s.halted && timeout != 0 && elapsed(t, s.t_last_fresh_us) > timeout) {
       halt(s, Reason::no_measurement, t);
-    } else if (s.halted && P.hold_give_up_us != 0 && elapsed(t, s.t_halted_us) > P.hold_give_up_us) {
+    } else if (s.halted && params.hold_give_up_us != 0 && elapsed(t, s.t_halted_us) > params.hold_give_up_us) {
       // No measurement came back: the cycle ends where the stage stands, saying why.
       finish(s, Phase::failed, s.halt_reason);
     }
   }
   // The wait for an evaluation after a movement, however often halts and re-plans came between:
   // bounded, so a camera whose measurements never serve ends the cycle with the reason.
-  const uint32_t wait_limit = frame_scaled_us(P.hold_give_up_us, kMeasureWaitTenthFrames, in.frame_period_us);
+  const uint32_t wait_limit =
+      frame_scaled_us(params.hold_give_up_us, kMeasureWaitTenthFrames, in.frame_period_us);
   if (cycle_active(s.phase) && s.waiting_for_measurement && wait_limit != 0 &&
       elapsed(t, s.t_wait_start_us) > wait_limit) {
     finish(s, Phase::failed, s.halted ? s.halt_reason : Reason::no_measurement);
@@ -516,20 +519,20 @@ void advance_move(ControllerState& s, uint64_t t) noexcept {
 
 // Settled when every encoder is within tolerance of its setpoint for settle_time.
 void advance_settling(ControllerState& s, const Joints& encoder, uint64_t t) noexcept {
-  const ControllerParams& P = s.params;
+  const ControllerParams& params = s.params;
   bool close = true;
   for (unsigned i = 0; i < 3; ++i) {
-    close = close && abs_sat_i32(bam_diff(encoder[i], s.setpoint[i])) <= P.settle_tolerance_bam;
+    close = close && abs_sat_i32(bam_diff(encoder[i], s.setpoint[i])) <= params.settle_tolerance_bam;
   }
   const uint64_t waited = elapsed(t, s.t_settle_start_us);
-  if (close && waited >= P.settle_time_us) {
+  if (close && waited >= params.settle_time_us) {
     s.phase = Phase::measuring;
     s.t_settled_us = t;
     if (!s.waiting_for_measurement) {
       s.waiting_for_measurement = true;
       s.t_wait_start_us = t;
     }
-  } else if (waited > P.settle_timeout_us) {
+  } else if (waited > params.settle_timeout_us) {
     finish(s, Phase::failed, Reason::settle_timeout);
   }
 }

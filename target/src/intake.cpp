@@ -7,9 +7,9 @@
 namespace rrr::core {
 namespace {
 
-using S = msg::ControllerStatus;
-using M = msg::MoveRequest;
-using P = msg::PoseMeasurement;
+using StatusMsg = msg::ControllerStatus;
+using MoveMsg = msg::MoveRequest;
+using PoseMsg = msg::PoseMeasurement;
 
 constexpr int64_t abs_i64(int64_t v) noexcept { return abs_sat_i64(v); }
 
@@ -30,25 +30,25 @@ PoseFx request_target(const msg::MoveRequest& m) noexcept {
 
 Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const msg::MoveRequest& m,
                       IkFx* ik_out) noexcept {
-  if (m.command != M::COMMAND_MOVE ||
-      (m.controller != M::CONTROLLER_FUZZY_PI && m.controller != M::CONTROLLER_PI)) {
-    return refusal(S::REASON_BAD_REQUEST, S::LIMIT_COMMAND, 0, m.command);
+  if (m.command != MoveMsg::COMMAND_MOVE ||
+      (m.controller != MoveMsg::CONTROLLER_FUZZY_PI && m.controller != MoveMsg::CONTROLLER_PI)) {
+    return refusal(StatusMsg::REASON_BAD_REQUEST, StatusMsg::LIMIT_COMMAND, 0, m.command);
   }
   // Zero asks for the default; anything else must be a sane tolerance or limit.
   if (m.tolerance_xy_nm < 0 || m.tolerance_xy_nm > lim.max_tolerance_xy_nm) {
-    return refusal(S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE, 0, m.tolerance_xy_nm);
+    return refusal(StatusMsg::REASON_BAD_REQUEST, StatusMsg::LIMIT_TOLERANCE, 0, m.tolerance_xy_nm);
   }
   if (m.tolerance_phi_nrad < 0 || m.tolerance_phi_nrad > lim.max_tolerance_phi_nrad) {
-    return refusal(S::REASON_BAD_REQUEST, S::LIMIT_TOLERANCE, 0, m.tolerance_phi_nrad);
+    return refusal(StatusMsg::REASON_BAD_REQUEST, StatusMsg::LIMIT_TOLERANCE, 0, m.tolerance_phi_nrad);
   }
   if (m.max_adjustments < 0 || m.max_adjustments > lim.max_adjustments_limit) {
-    return refusal(S::REASON_BAD_REQUEST, S::LIMIT_ADJUSTMENTS, 0, m.max_adjustments);
+    return refusal(StatusMsg::REASON_BAD_REQUEST, StatusMsg::LIMIT_ADJUSTMENTS, 0, m.max_adjustments);
   }
   // Reach, in the core's own IK: what the cycle would compute.
   const PoseFx target = request_target(m);
   const IkFx ik = inverse_kinematics(model, target);
   if (ik.status != IkStatus::ok) {
-    return refusal(S::REASON_UNREACHABLE, S::LIMIT_REACH, ik.chain, 0);
+    return refusal(StatusMsg::REASON_UNREACHABLE, StatusMsg::LIMIT_REACH, ik.chain, 0);
   }
   if (ik_out != nullptr) *ik_out = ik;
   // A chain nearly stretched or folded (serial singularity): elbow sine = elbow height / a.
@@ -65,13 +65,13 @@ Refusal check_request(const IntakeLimits& lim, const PreparedModel& model, const
     }
   }
   if (worst_num * 1000 < static_cast<int64_t>(lim.min_elbow_sine_milli) * worst_den) {
-    return refusal(S::REASON_SINGULAR, S::LIMIT_ELBOW, worst,
+    return refusal(StatusMsg::REASON_SINGULAR, StatusMsg::LIMIT_ELBOW, worst,
                    static_cast<int32_t>(div_round(worst_num * 1000, worst_den)));
   }
   // The homogeneous Jacobian's condition number (a parallel singularity, or either kind).
   const int32_t cond = condition_milli(model, target, ik);
   if (cond > lim.max_condition_milli) {
-    return refusal(S::REASON_SINGULAR, S::LIMIT_CONDITION, 0, cond);
+    return refusal(StatusMsg::REASON_SINGULAR, StatusMsg::LIMIT_CONDITION, 0, cond);
   }
   return Refusal{};
 }
@@ -82,10 +82,10 @@ PoseVerdict gate_pose(const IntakeLimits& lim, int64_t last_capture_us, const ms
   // workspace, a negative uncertainty, a 3-marker pose from fewer markers.
   const bool absurd = abs_i64(m.x_nm) > lim.max_pose_nm || abs_i64(m.y_nm) > lim.max_pose_nm ||
                       abs_i64(m.phi_nrad) > lim.max_pose_phi_nrad || m.sigma_x_nm < 0 || m.sigma_y_nm < 0 ||
-                      m.sigma_phi_nrad < 0 || (m.status == P::STATUS_OK && m.markers < 3) ||
-                      (m.status == P::STATUS_TWO_MARKERS && m.markers < 2);
+                      m.sigma_phi_nrad < 0 || (m.status == PoseMsg::STATUS_OK && m.markers < 3) ||
+                      (m.status == PoseMsg::STATUS_TWO_MARKERS && m.markers < 2);
   if (absurd) return PoseVerdict::absurd;
-  if (m.status != P::STATUS_OK && m.status != P::STATUS_TWO_MARKERS) return PoseVerdict::no_pose;
+  if (m.status != PoseMsg::STATUS_OK && m.status != PoseMsg::STATUS_TWO_MARKERS) return PoseVerdict::no_pose;
   // Order by capture stamp, not by sequence number: a restarted vision service counts from 1
   // again, but its frames are newer.
   if (m.utime <= last_capture_us) return PoseVerdict::not_newer;
@@ -179,39 +179,39 @@ bool model_from_msg(const IntakeLimits& lim, const msg::ControlModel& m, ModelFx
 }
 
 int8_t state_code(Phase p, bool halted) noexcept {
-  if (halted) return S::STATE_HOLD;
+  if (halted) return StatusMsg::STATE_HOLD;
   switch (p) {
-    case Phase::idle: return S::STATE_IDLE;
-    case Phase::moving: return S::STATE_MOVING;
-    case Phase::settling: return S::STATE_SETTLING;
-    case Phase::measuring: return S::STATE_MEASURING;
-    case Phase::converged: return S::STATE_CONVERGED;
-    case Phase::failed: return S::STATE_FAILED;
+    case Phase::idle: return StatusMsg::STATE_IDLE;
+    case Phase::moving: return StatusMsg::STATE_MOVING;
+    case Phase::settling: return StatusMsg::STATE_SETTLING;
+    case Phase::measuring: return StatusMsg::STATE_MEASURING;
+    case Phase::converged: return StatusMsg::STATE_CONVERGED;
+    case Phase::failed: return StatusMsg::STATE_FAILED;
   }
-  return S::STATE_FAILED;
+  return StatusMsg::STATE_FAILED;
 }
 
 int8_t reason_code(Reason r) noexcept {
   switch (r) {
-    case Reason::none: return S::REASON_NONE;
-    case Reason::converged: return S::REASON_CONVERGED;
-    case Reason::max_adjustments: return S::REASON_MAX_ADJUSTMENTS;
+    case Reason::none: return StatusMsg::REASON_NONE;
+    case Reason::converged: return StatusMsg::REASON_CONVERGED;
+    case Reason::max_adjustments: return StatusMsg::REASON_MAX_ADJUSTMENTS;
     case Reason::target_unreachable:
-    case Reason::correction_unreachable: return S::REASON_UNREACHABLE;
-    case Reason::stale_measurement: return S::REASON_MEASUREMENT_STALE;
-    case Reason::no_measurement: return S::REASON_NO_POSE;
-    case Reason::stopped: return S::REASON_ABORTED;
-    case Reason::implausible_error: return S::REASON_IMPLAUSIBLE_ERROR;
-    case Reason::move_too_long: return S::REASON_PROFILE_REFUSED;
-    case Reason::invalid_params: return S::REASON_INVALID_PARAMS;
-    case Reason::no_model: return S::REASON_NO_MODEL;
-    case Reason::settle_timeout: return S::REASON_SETTLE_TIMEOUT;
-    case Reason::following_error: return S::REASON_FOLLOWING_ERROR;
-    case Reason::feedback_lost: return S::REASON_FEEDBACK_LOST;
-    case Reason::controller_stalled: return S::REASON_CONTROLLER_STALLED;
-    case Reason::no_progress: return S::REASON_NO_PROGRESS;
+    case Reason::correction_unreachable: return StatusMsg::REASON_UNREACHABLE;
+    case Reason::stale_measurement: return StatusMsg::REASON_MEASUREMENT_STALE;
+    case Reason::no_measurement: return StatusMsg::REASON_NO_POSE;
+    case Reason::stopped: return StatusMsg::REASON_ABORTED;
+    case Reason::implausible_error: return StatusMsg::REASON_IMPLAUSIBLE_ERROR;
+    case Reason::move_too_long: return StatusMsg::REASON_PROFILE_REFUSED;
+    case Reason::invalid_params: return StatusMsg::REASON_INVALID_PARAMS;
+    case Reason::no_model: return StatusMsg::REASON_NO_MODEL;
+    case Reason::settle_timeout: return StatusMsg::REASON_SETTLE_TIMEOUT;
+    case Reason::following_error: return StatusMsg::REASON_FOLLOWING_ERROR;
+    case Reason::feedback_lost: return StatusMsg::REASON_FEEDBACK_LOST;
+    case Reason::controller_stalled: return StatusMsg::REASON_CONTROLLER_STALLED;
+    case Reason::no_progress: return StatusMsg::REASON_NO_PROGRESS;
   }
-  return S::REASON_BAD_REQUEST;
+  return StatusMsg::REASON_BAD_REQUEST;
 }
 
 }  // namespace rrr::core

@@ -5,8 +5,8 @@
 namespace rrr::core {
 namespace {
 
-using S = msg::ControllerStatus;
-using M = msg::MoveRequest;
+using StatusMsg = msg::ControllerStatus;
+using MoveMsg = msg::MoveRequest;
 
 int32_t add_count(int32_t counter, uint32_t n) noexcept {
   return sat_i32(static_cast<int64_t>(counter) + static_cast<int64_t>(n));
@@ -32,7 +32,7 @@ void take_models(ServiceState& s, const ServiceConfig& cfg, const TickMessages& 
       s.pending.model_waiting = true;
       s.pending.model_id = m.model_id;
     } else {
-      s.models.last_result = S::MODEL_OUT_OF_RANGE;
+      s.models.last_result = StatusMsg::MODEL_OUT_OF_RANGE;
       s.counters.messages_dropped = add_count(s.counters.messages_dropped, 1);
     }
   }
@@ -43,7 +43,7 @@ void take_models(ServiceState& s, const ServiceConfig& cfg, const TickMessages& 
 void take_moves(ServiceState& s, const ServiceConfig& cfg, const TickMessages& in, Inputs& step_in) noexcept {
   for (size_t k = 0; k < in.n_moves; ++k) {
     const msg::MoveRequest& m = in.moves[k];
-    if (m.command == M::COMMAND_ABORT) {
+    if (m.command == MoveMsg::COMMAND_ABORT) {
       step_in.command.kind = CommandKind::stop;
       continue;
     }
@@ -55,7 +55,7 @@ void take_moves(ServiceState& s, const ServiceConfig& cfg, const TickMessages& i
       continue;
     }
     ControllerParams& params = s.pending.params;
-    params = m.controller == M::CONTROLLER_PI ? cfg.pi_params : cfg.fuzzy_params;
+    params = m.controller == MoveMsg::CONTROLLER_PI ? cfg.pi_params : cfg.fuzzy_params;
     if (m.tolerance_xy_nm > 0) {
       params.threshold_x_nm = m.tolerance_xy_nm;
       params.threshold_y_nm = m.tolerance_xy_nm;
@@ -229,10 +229,10 @@ ServiceOutputs service_tick(ServiceState& s, const ServiceConfig& cfg, int64_t t
     case ReplaceStatus::none: break;
     case ReplaceStatus::accepted:
       s.models.in_use_id = s.pending.model_id;
-      s.models.last_result = S::MODEL_ACCEPTED;
+      s.models.last_result = StatusMsg::MODEL_ACCEPTED;
       break;
-    case ReplaceStatus::rejected_busy: s.models.last_result = S::MODEL_BUSY; break;
-    case ReplaceStatus::rejected_invalid: s.models.last_result = S::MODEL_INVALID; break;
+    case ReplaceStatus::rejected_busy: s.models.last_result = StatusMsg::MODEL_BUSY; break;
+    case ReplaceStatus::rejected_invalid: s.models.last_result = StatusMsg::MODEL_INVALID; break;
   }
   // Every accepted measurement enters the step: this setpoint is the first computed with it.
   if (step_in.has_measurement) {
@@ -264,11 +264,11 @@ msg::ControllerStatus service_status(const ServiceState& s, const ServiceConfig&
   st.seq = s.status.seq;
   st.boot_id = cfg.boot_id;
   st.request_id = s.move.request_id;
-  st.state = s.feedback.have ? state_code(s.out.phase, s.out.halted) : S::STATE_HOLD;
+  st.state = s.feedback.have ? state_code(s.out.phase, s.out.halted) : StatusMsg::STATE_HOLD;
   // A failed cycle keeps the reason it failed for (a stall's end, say, also finds the feedback
   // not yet current); otherwise lost feedback is what the drives are waiting for.
   st.stop_reason =
-      s.feedback_lost && s.out.phase != Phase::failed ? S::REASON_FEEDBACK_LOST : current_reason(s);
+      s.feedback_lost && s.out.phase != Phase::failed ? StatusMsg::REASON_FEEDBACK_LOST : current_reason(s);
   st.adjustments = static_cast<int16_t>(s.out.adjustments);
   st.error_x_nm = s.out.last_error.x_nm;
   st.error_y_nm = s.out.last_error.y_nm;

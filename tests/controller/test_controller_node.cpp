@@ -31,9 +31,9 @@
 namespace rrr {
 namespace {
 
-using S = rrr_msgs::controller_status_t;
-using M = rrr_msgs::move_request_t;
-using P = rrr_msgs::pose_measurement_t;
+using StatusLcm = rrr_msgs::controller_status_t;
+using MoveLcm = rrr_msgs::move_request_t;
+using PoseLcm = rrr_msgs::pose_measurement_t;
 using core::host::counts_from_rad;
 using core::host::nm_from_mm;
 using core::host::nrad_from_rad;
@@ -86,28 +86,28 @@ class ControllerNode : public ::testing::Test {
     lcm.publish(channels::kEncoder, &m);
   }
   void publish_pose(const Pose& p, int64_t capture_us, int64_t processing_us) {
-    P m{};
+    PoseLcm m{};
     m.utime = capture_us;
     m.seq = ++pose_seq;
     m.x_nm = or_throw(nm_from_mm(p.x_mm), "x");
     m.y_nm = or_throw(nm_from_mm(p.y_mm), "y");
     m.phi_nrad = or_throw(nrad_from_rad(p.phi_rad), "phi");
     m.markers = 3;
-    m.status = P::STATUS_OK;
+    m.status = PoseLcm::STATUS_OK;
     m.processing_us = processing_us;
     lcm.publish(channels::kPose, &m);
   }
-  static M request(int32_t id, const Pose& target) {
-    M m{};
+  static MoveLcm request(int32_t id, const Pose& target) {
+    MoveLcm m{};
     m.request_id = id;
-    m.command = M::COMMAND_MOVE;
-    m.controller = M::CONTROLLER_FUZZY_PI;
+    m.command = MoveLcm::COMMAND_MOVE;
+    m.controller = MoveLcm::CONTROLLER_FUZZY_PI;
     m.x_nm = or_throw(nm_from_mm(target.x_mm), "x");
     m.y_nm = or_throw(nm_from_mm(target.y_mm), "y");
     m.phi_nrad = or_throw(nrad_from_rad(target.phi_rad), "phi");
     return m;
   }
-  void publish_move(M m) {
+  void publish_move(MoveLcm m) {
     m.utime = t;
     m.seq = ++move_seq;
     lcm.publish(channels::kMove, &m);
@@ -119,7 +119,7 @@ class ControllerNode : public ::testing::Test {
   int64_t t = 0;
   int64_t encoder_seq = 0, pose_seq = 0, move_seq = 0;
   std::vector<rrr_msgs::servo_setpoint_t> servo;
-  std::vector<S> statuses;
+  std::vector<StatusLcm> statuses;
   int undecodable_outputs = 0;
 
  private:
@@ -134,7 +134,7 @@ class ControllerNode : public ::testing::Test {
     if (decode(rb, m)) servo.push_back(m);
   }
   void on_status(const lcm::ReceiveBuffer* rb, const std::string&) {
-    S m;
+    StatusLcm m;
     if (decode(rb, m)) statuses.push_back(m);
   }
   lcm::Subscription* sub_servo_ = nullptr;
@@ -147,8 +147,8 @@ TEST_F(ControllerNode, NoSetpointBeforeEncoderFeedbackAndRequestsRefusedUntilThe
   ticks(40);
   EXPECT_TRUE(servo.empty()) << servo.size() << " setpoints without feedback";
   ASSERT_FALSE(statuses.empty());
-  const S& s = statuses.back();
-  EXPECT_EQ(s.state, S::STATE_HOLD);
+  const StatusLcm& s = statuses.back();
+  EXPECT_EQ(s.state, StatusLcm::STATE_HOLD);
   EXPECT_EQ(s.request_id, 0);
   EXPECT_EQ(s.requests_without_feedback, 1);
   EXPECT_EQ(s.requests_refused, 0);
@@ -173,7 +173,7 @@ TEST_F(ControllerNode, FirstSetpointsAreTheEncoderReadingsAndStayWhileIdle) {
   for (const auto& sp : servo) {
     for (size_t i = 0; i < 3; ++i) ASSERT_EQ(sp.theta_counts[i], c[i]);
   }
-  EXPECT_EQ(statuses.back().state, S::STATE_IDLE);
+  EXPECT_EQ(statuses.back().state, StatusLcm::STATE_IDLE);
   EXPECT_EQ(undecodable_outputs, 0);
 }
 
@@ -188,26 +188,26 @@ TEST_F(ControllerNode, RefusedRequestsSayWhyInTheStatusAndNothingMoves) {
   run(5);
   publish_move(request(7, Pose{300, 0, 0}));  // no chain reaches 300 mm out
   run(5);
-  S s = statuses.back();
+  StatusLcm s = statuses.back();
   EXPECT_EQ(s.refused_request_id, 7);
-  EXPECT_EQ(s.refused_reason, S::REASON_UNREACHABLE);
-  EXPECT_EQ(s.refused_limit, S::LIMIT_REACH);
+  EXPECT_EQ(s.refused_reason, StatusLcm::REASON_UNREACHABLE);
+  EXPECT_EQ(s.refused_limit, StatusLcm::LIMIT_REACH);
   EXPECT_GE(s.refused_chain, 1);
   EXPECT_LE(s.refused_chain, 3);
   EXPECT_EQ(s.requests_refused, 1);
   EXPECT_EQ(s.request_id, 0);
-  EXPECT_EQ(s.state, S::STATE_IDLE);
-  M tol = request(8, Pose{10, 10, 0});
+  EXPECT_EQ(s.state, StatusLcm::STATE_IDLE);
+  MoveLcm tol = request(8, Pose{10, 10, 0});
   tol.tolerance_xy_nm = 2000000;  // 2 mm: beyond (0, 1 mm]
   publish_move(tol);
   run(5);
   s = statuses.back();
   EXPECT_EQ(s.refused_request_id, 8);
-  EXPECT_EQ(s.refused_reason, S::REASON_BAD_REQUEST);
-  EXPECT_EQ(s.refused_limit, S::LIMIT_TOLERANCE);
+  EXPECT_EQ(s.refused_reason, StatusLcm::REASON_BAD_REQUEST);
+  EXPECT_EQ(s.refused_limit, StatusLcm::LIMIT_TOLERANCE);
   EXPECT_EQ(s.refused_value, 2000000);
   EXPECT_EQ(s.requests_refused, 2);
-  EXPECT_EQ(s.state, S::STATE_IDLE);
+  EXPECT_EQ(s.state, StatusLcm::STATE_IDLE);
   for (const auto& sp : servo) {
     for (size_t i = 0; i < 3; ++i) ASSERT_EQ(sp.theta_counts[i], home[i]) << "a setpoint moved";
   }
@@ -239,13 +239,13 @@ TEST_F(ControllerNode, UndecodableBytesAreCountedInMessagesDroppedOnce) {
     publish_encoder(home, t);
     tick();
   }
-  const S& s = statuses.back();
+  const StatusLcm& s = statuses.back();
   EXPECT_EQ(s.messages_dropped, sent);
   EXPECT_EQ(s.measurements_rejected, 0);
   EXPECT_EQ(s.encoder_readings_rejected, 0);
   EXPECT_EQ(s.inbox_overflows, 0);
   EXPECT_EQ(s.requests_refused + s.requests_without_feedback, 0);
-  EXPECT_EQ(s.state, S::STATE_IDLE);
+  EXPECT_EQ(s.state, StatusLcm::STATE_IDLE);
 }
 
 TEST_F(ControllerNode, AFullInboxDropsTheOldestAndCountsThemInInboxOverflows) {
@@ -259,7 +259,7 @@ TEST_F(ControllerNode, AFullInboxDropsTheOldestAndCountsThemInInboxOverflows) {
   ticks(25);
   ASSERT_FALSE(servo.empty());
   EXPECT_EQ(servo.front().theta_counts[0], c[0]);
-  const S& s = statuses.back();
+  const StatusLcm& s = statuses.back();
   EXPECT_EQ(s.inbox_overflows, 6);
   EXPECT_EQ(s.messages_dropped, 0);
   EXPECT_EQ(s.encoder_readings_rejected, 0);
@@ -319,19 +319,19 @@ TEST_F(ControllerNode, AMoveConvergesWithAnIdealDriveAndABiasedCamera) {
       publish_pose(Pose{truth.x_mm + bias.x_mm, truth.y_mm + bias.y_mm, truth.phi_rad + bias.phi_rad}, t, 0);
     }
     tick();
-    const S& s = statuses.back();
-    if (s.request_id == 31 && (s.state == S::STATE_CONVERGED || s.state == S::STATE_FAILED)) break;
+    const StatusLcm& s = statuses.back();
+    if (s.request_id == 31 && (s.state == StatusLcm::STATE_CONVERGED || s.state == StatusLcm::STATE_FAILED)) break;
   }
   truth = true_pose();
-  const S& s = statuses.back();
+  const StatusLcm& s = statuses.back();
   const double ex_um = 1e3 * (truth.x_mm - (target.x_mm - bias.x_mm));
   const double ey_um = 1e3 * (truth.y_mm - (target.y_mm - bias.y_mm));
   std::printf("state %d reason %d after %d adjustments in %.2f s; measured error (%d, %d) nm; stage - "
               "(target - bias) = (%.3f, %.3f) um; stage - target = (%.3f, %.3f) um\n",
               s.state, s.stop_reason, s.adjustments, (t - t_request) * 1e-6, s.error_x_nm, s.error_y_nm, ex_um,
               ey_um, 1e3 * (truth.x_mm - target.x_mm), 1e3 * (truth.y_mm - target.y_mm));
-  ASSERT_EQ(s.state, S::STATE_CONVERGED) << "reason " << int(s.stop_reason);
-  EXPECT_EQ(s.stop_reason, S::REASON_CONVERGED);
+  ASSERT_EQ(s.state, StatusLcm::STATE_CONVERGED) << "reason " << int(s.stop_reason);
+  EXPECT_EQ(s.stop_reason, StatusLcm::REASON_CONVERGED);
   EXPECT_GE(s.adjustments, 1) << "the bias needs a correction";
   EXPECT_LT(std::abs(s.error_x_nm), 10000);
   EXPECT_LT(std::abs(s.error_y_nm), 10000);

@@ -17,7 +17,7 @@ namespace {
 
 namespace core = rrr::core;
 namespace msg = rrr::core::msg;
-using S = msg::ControllerStatus;
+using StatusMsg = msg::ControllerStatus;
 
 // The normal 1 kHz servo period; a gap between two ticks counts at most two of it (2 ms) towards
 // the wait for the drives' next reading.
@@ -68,26 +68,26 @@ TEST(Intake, CommandControllerToleranceAndAdjustmentBoundsAtTheirEdges) {
     cases.push_back({what, m, limit, value});
   };
   add("abort is not a move", [](msg::MoveRequest& m) { m.command = msg::MoveRequest::COMMAND_ABORT; },
-      S::LIMIT_COMMAND, msg::MoveRequest::COMMAND_ABORT);
-  add("unknown command", [](msg::MoveRequest& m) { m.command = 7; }, S::LIMIT_COMMAND, 7);
-  add("unknown controller", [](msg::MoveRequest& m) { m.controller = 2; }, S::LIMIT_COMMAND, 1);
-  add("tolerance 1 mm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = 1000000; }, S::LIMIT_NONE, 0);
-  add("tolerance 1 mm + 1 nm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = 1000001; }, S::LIMIT_TOLERANCE,
+      StatusMsg::LIMIT_COMMAND, msg::MoveRequest::COMMAND_ABORT);
+  add("unknown command", [](msg::MoveRequest& m) { m.command = 7; }, StatusMsg::LIMIT_COMMAND, 7);
+  add("unknown controller", [](msg::MoveRequest& m) { m.controller = 2; }, StatusMsg::LIMIT_COMMAND, 1);
+  add("tolerance 1 mm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = 1000000; }, StatusMsg::LIMIT_NONE, 0);
+  add("tolerance 1 mm + 1 nm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = 1000001; }, StatusMsg::LIMIT_TOLERANCE,
       1000001);
-  add("tolerance -1 nm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = -1; }, S::LIMIT_TOLERANCE, -1);
-  add("phi tolerance 10 mrad", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = 10000000; }, S::LIMIT_NONE,
+  add("tolerance -1 nm", [](msg::MoveRequest& m) { m.tolerance_xy_nm = -1; }, StatusMsg::LIMIT_TOLERANCE, -1);
+  add("phi tolerance 10 mrad", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = 10000000; }, StatusMsg::LIMIT_NONE,
       0);
   add("phi tolerance 10 mrad + 1", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = 10000001; },
-      S::LIMIT_TOLERANCE, 10000001);
-  add("phi tolerance -1", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = -1; }, S::LIMIT_TOLERANCE, -1);
-  add("100 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = 100; }, S::LIMIT_NONE, 0);
-  add("101 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = 101; }, S::LIMIT_ADJUSTMENTS, 101);
-  add("-1 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = -1; }, S::LIMIT_ADJUSTMENTS, -1);
+      StatusMsg::LIMIT_TOLERANCE, 10000001);
+  add("phi tolerance -1", [](msg::MoveRequest& m) { m.tolerance_phi_nrad = -1; }, StatusMsg::LIMIT_TOLERANCE, -1);
+  add("100 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = 100; }, StatusMsg::LIMIT_NONE, 0);
+  add("101 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = 101; }, StatusMsg::LIMIT_ADJUSTMENTS, 101);
+  add("-1 adjustments", [](msg::MoveRequest& m) { m.max_adjustments = -1; }, StatusMsg::LIMIT_ADJUSTMENTS, -1);
   for (const Case& c : cases) {
     const core::Refusal r = core::check_request(lim, pm, c.m);
     EXPECT_EQ(r.limit, c.limit) << c.what;
-    if (c.limit != S::LIMIT_NONE) {
-      EXPECT_EQ(r.reason, S::REASON_BAD_REQUEST) << c.what;
+    if (c.limit != StatusMsg::LIMIT_NONE) {
+      EXPECT_EQ(r.reason, StatusMsg::REASON_BAD_REQUEST) << c.what;
       EXPECT_EQ(r.value, c.value) << c.what;
     }
   }
@@ -106,15 +106,15 @@ TEST(Intake, ReachAndElbowAtTheBoundaryFoundByBisection) {
     (ik.status == core::IkStatus::ok ? in : out) = mid;
   }
   const core::Refusal beyond = core::check_request(lim, pm, request(out + 0.01, 0, 0));
-  EXPECT_EQ(beyond.limit, S::LIMIT_REACH);
-  EXPECT_EQ(beyond.reason, S::REASON_UNREACHABLE);
+  EXPECT_EQ(beyond.limit, StatusMsg::LIMIT_REACH);
+  EXPECT_EQ(beyond.reason, StatusMsg::REASON_UNREACHABLE);
   EXPECT_GE(beyond.chain, 1);
   EXPECT_LE(beyond.chain, 3);
   // Just inside: reachable, but a chain is nearly stretched: refused by the elbow margin, with the
   // chain and its elbow sine x 1000 below 50.
   const core::Refusal inside = core::check_request(lim, pm, request(in - 0.001, 0, 0));
-  EXPECT_EQ(inside.limit, S::LIMIT_ELBOW);
-  EXPECT_EQ(inside.reason, S::REASON_SINGULAR);
+  EXPECT_EQ(inside.limit, StatusMsg::LIMIT_ELBOW);
+  EXPECT_EQ(inside.reason, StatusMsg::REASON_SINGULAR);
   EXPECT_GE(inside.chain, 1);
   EXPECT_LT(inside.value, lim.min_elbow_sine_milli);
   EXPECT_GE(inside.value, 0);
@@ -134,8 +134,8 @@ TEST(Intake, ConditionBoundRefusesWithTheConditionNumber) {
   EXPECT_FALSE(core::check_request(lim, pm, m).refused());
   lim.max_condition_milli = cond - 1;
   const core::Refusal r = core::check_request(lim, pm, m);
-  EXPECT_EQ(r.limit, S::LIMIT_CONDITION);
-  EXPECT_EQ(r.reason, S::REASON_SINGULAR);
+  EXPECT_EQ(r.limit, StatusMsg::LIMIT_CONDITION);
+  EXPECT_EQ(r.reason, StatusMsg::REASON_SINGULAR);
   EXPECT_EQ(r.value, cond);
 }
 
@@ -148,7 +148,7 @@ TEST(Intake, ExtremeTargetsAreRefusedNotWrapped) {
       m.x_nm = x;
       m.y_nm = x == INT32_MIN ? INT32_MAX : INT32_MIN;  // the opposite extreme
       m.phi_nrad = phi;
-      EXPECT_EQ(core::check_request(lim, pm, m).limit, S::LIMIT_REACH) << x << " " << phi;
+      EXPECT_EQ(core::check_request(lim, pm, m).limit, StatusMsg::LIMIT_REACH) << x << " " << phi;
     }
   }
 }
@@ -428,16 +428,16 @@ TEST(Intake, OneStatusCodePerReason) {
   for (R r : all) codes.insert(core::reason_code(r));
   // Only the two kinds of unreachable (target, corrected pose) share a code.
   EXPECT_EQ(codes.size(), std::size(all) - 1);
-  EXPECT_EQ(core::reason_code(R::implausible_error), S::REASON_IMPLAUSIBLE_ERROR);
-  EXPECT_EQ(core::reason_code(R::move_too_long), S::REASON_PROFILE_REFUSED);
-  EXPECT_EQ(core::reason_code(R::invalid_params), S::REASON_INVALID_PARAMS);
-  EXPECT_EQ(core::reason_code(R::no_model), S::REASON_NO_MODEL);
-  EXPECT_EQ(core::reason_code(R::feedback_lost), S::REASON_FEEDBACK_LOST);
-  EXPECT_EQ(core::reason_code(R::controller_stalled), S::REASON_CONTROLLER_STALLED);
-  EXPECT_EQ(core::reason_code(R::no_progress), S::REASON_NO_PROGRESS);
-  EXPECT_EQ(codes.count(S::REASON_BAD_REQUEST), 0u);   // kept for requests that break a bound
-  EXPECT_EQ(core::state_code(core::Phase::moving, true), S::STATE_HOLD);
-  EXPECT_EQ(core::state_code(core::Phase::converged, false), S::STATE_CONVERGED);
+  EXPECT_EQ(core::reason_code(R::implausible_error), StatusMsg::REASON_IMPLAUSIBLE_ERROR);
+  EXPECT_EQ(core::reason_code(R::move_too_long), StatusMsg::REASON_PROFILE_REFUSED);
+  EXPECT_EQ(core::reason_code(R::invalid_params), StatusMsg::REASON_INVALID_PARAMS);
+  EXPECT_EQ(core::reason_code(R::no_model), StatusMsg::REASON_NO_MODEL);
+  EXPECT_EQ(core::reason_code(R::feedback_lost), StatusMsg::REASON_FEEDBACK_LOST);
+  EXPECT_EQ(core::reason_code(R::controller_stalled), StatusMsg::REASON_CONTROLLER_STALLED);
+  EXPECT_EQ(core::reason_code(R::no_progress), StatusMsg::REASON_NO_PROGRESS);
+  EXPECT_EQ(codes.count(StatusMsg::REASON_BAD_REQUEST), 0u);   // kept for requests that break a bound
+  EXPECT_EQ(core::state_code(core::Phase::moving, true), StatusMsg::STATE_HOLD);
+  EXPECT_EQ(core::state_code(core::Phase::converged, false), StatusMsg::STATE_CONVERGED);
 }
 
 }  // namespace

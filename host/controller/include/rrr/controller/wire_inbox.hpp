@@ -12,8 +12,10 @@
 
 namespace rrr::controller {
 
+// A message of the core's (W, messages.hpp) as the firmware's codec (rrr::wire) decodes it: the
+// element a WireInbox holds.
 template <class W>
-struct Wire {
+struct FirmwareCodecMessage {
   W m{};
   int64_t utime = 0;
   // Inbox's decode contract: the bytes used, or < 0 if the buffer is not one whole message.
@@ -25,7 +27,9 @@ struct Wire {
   }
 };
 
-inline int64_t pose_stamp(const Wire<core::msg::PoseMeasurement>& w) { return core::pose_published_us(w.m); }
+inline int64_t pose_stamp(const FirmwareCodecMessage<core::msg::PoseMeasurement>& entry) {
+  return core::pose_published_us(entry.m);
+}
 
 // The same rule for lcm-gen's type (tools and tests that watch the pose stream).
 inline int64_t pose_published_at(const rrr_msgs::pose_measurement_t& m) {
@@ -35,15 +39,16 @@ inline int64_t pose_published_at(const rrr_msgs::pose_measurement_t& m) {
   return core::pose_published_us(p);
 }
 
-template <class W, int64_t (*Stamp)(const Wire<W>&) = runtime::published_at<Wire<W>>>
-using WireInbox = runtime::Inbox<Wire<W>, Stamp>;
+template <class W,
+          int64_t (*Stamp)(const FirmwareCodecMessage<W>&) = runtime::published_at<FirmwareCodecMessage<W>>>
+using WireInbox = runtime::Inbox<FirmwareCodecMessage<W>, Stamp>;
 
 // Moves every waiting message stamped before t_us into `out` (cleared first).
 
-template <class W, int64_t (*Stamp)(const Wire<W>&), class Vec>
+template <class W, int64_t (*Stamp)(const FirmwareCodecMessage<W>&), class Vec>
 void take_before(WireInbox<W, Stamp>& in, int64_t t_us, Vec& out) {
   out.clear();
-  in.take_before(t_us, [&](const Wire<W>& w) { out.push_back(w.m); });
+  in.take_before(t_us, [&](const FirmwareCodecMessage<W>& entry) { out.push_back(entry.m); });
 }
 
 }  // namespace rrr::controller
