@@ -19,7 +19,7 @@ namespace {
 
 namespace core = rrr::core;
 namespace msg = rrr::core::msg;
-using S = msg::ControllerStatus;
+using StatusMsg = msg::ControllerStatus;
 
 // The service against the ideal drive and the camera of service_bench.hpp, with a window in
 // which the drives fall silent.
@@ -166,7 +166,7 @@ __attribute__((noinline)) int scenario_bounds_and_move(const Sink& sink) noexcep
   tick(r, t, sink, name, &go, nullptr, nullptr, nullptr);
   for (t += 1000; t < 20000000; t += 1000) {
     tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
-    if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
+    if (r.last.state == StatusMsg::STATE_CONVERGED || r.last.state == StatusMsg::STATE_FAILED) break;
   }
   return finish(sink, name, r, t);
 }
@@ -225,7 +225,7 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   static msg::PoseMeasurement bad[6];
   for (msg::PoseMeasurement& b : bad) b = p;
   bad[0].utime = t - 150000;                      // stale
-  bad[1].utime = r.bench.st.last_capture_us;            // not newer
+  bad[1].utime = r.bench.st.poses.last_capture_us;      // not newer
   bad[2].utime = t + 50000;                       // from the future
   bad[3].utime = t - 1000;
   bad[3].x_nm = 600000000;                        // 0.6 m: absurd
@@ -240,7 +240,7 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   }
   for (t += 1000; t < 20000000; t += 1000) {
     tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
-    if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
+    if (r.last.state == StatusMsg::STATE_CONVERGED || r.last.state == StatusMsg::STATE_FAILED) break;
   }
   // Between moves the model is taken.
   model.model_id = 8;
@@ -255,7 +255,7 @@ __attribute__((noinline)) int scenario_gate(const Sink& sink) noexcept {
   const int64_t t_stop = t + 1000000;
   for (t += 1000; t < t_stop; t += 1000) {
     tick(r, t, sink, name, nullptr, nullptr, nullptr, nullptr);
-    if (r.last.state == S::STATE_CONVERGED || r.last.state == S::STATE_FAILED) break;
+    if (r.last.state == StatusMsg::STATE_CONVERGED || r.last.state == StatusMsg::STATE_FAILED) break;
   }
   return finish(sink, name, r, t);
 }
