@@ -4,7 +4,7 @@ target_link_libraries(rrr-stage PRIVATE rrr::sim_node rrr::sim_options CLI11::CL
 rrr_strict(rrr-stage)
 
 add_executable(rrr-controller rrr_controller_main.cpp)
-target_link_libraries(rrr-controller PRIVATE rrr::controller_node rrr::bridge rrr::common rrr::host_convert CLI11::CLI11)
+target_link_libraries(rrr-controller PRIVATE rrr::controller_node rrr::bridge rrr::common rrr::convert CLI11::CLI11)
 rrr_strict(rrr-controller)
 
 # The controller firmware on a serial line (a board's tty, a QEMU socket, or QEMU started here).

@@ -11,7 +11,7 @@
 #include "app_common.hpp"
 #include "rrr/bridge/bridge_node.hpp"
 #include "rrr/controller/controller_node.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"rrr-controller: the 3-RRR controller core on LCM"};
@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
       return node;
     }
     const rrr::StageModel m = rrr::load_model(model);
-    auto p = rrr::core::default_service_config(rrr::core::host::to_fixed(m));
+    auto p = rrr::core::default_service_config(rrr::convert::to_fixed(m));
     p.boot_id = boot_id;
     p.servo_period_us = static_cast<uint32_t>(common.period_us);  // the core's period is the clock's
     ready.what = "model " + m.name + (m.name == model ? "" : " (" + model + ")");

@@ -4,5 +4,5 @@
 add_library(rrr_bridge src/bridge_node.cpp src/serial_port.cpp)
 add_library(rrr::bridge ALIAS rrr_bridge)
 target_include_directories(rrr_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rrr_bridge PUBLIC rrr::controller_node rrr::runtime rrr::firmware_host)
+target_link_libraries(rrr_bridge PUBLIC rrr::controller_node rrr::runtime rrr::firmware_link)
 rrr_strict(rrr_bridge)

@@ -13,7 +13,7 @@
 #include "rrr/core/fuzzy.hpp"
 #include "rrr/core/intake.hpp"
 #include "rrr/core/kinematics.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 
 namespace rrr::cli {
 namespace {
@@ -22,7 +22,7 @@ namespace {
 constexpr double kDomainMin = -4.0, kDomainMax = 4.0;
 
 double infer(const core::RuleTable& t, double e, double ec) {
-  const auto qe = core::host::q16_from(e), qec = core::host::q16_from(ec);
+  const auto qe = convert::q16_from(e), qec = convert::q16_from(ec);
   if (!qe || !qec) throw UsageError("e and ec must be numbers");
   return core::fuzzy_infer_q16(t, qe->raw(), qec->raw()) / 65536.0;
 }
@@ -110,7 +110,7 @@ void run_fuzzy(const FuzzyOpts& o) {
 IkResult fixed_point_ik(const StageModel& model, const Pose& pose) {
   IkResult r;
   core::PreparedModel pm;
-  const core::ModelStatus ms = core::prepare_model(core::host::to_fixed(model), pm);
+  const core::ModelStatus ms = core::prepare_model(convert::to_fixed(model), pm);
   if (ms != core::ModelStatus::ok) {
     throw UsageError(std::string("model '") + model.name + "' rejected by the core: " +
                      core::to_string(ms));
@@ -118,20 +118,20 @@ IkResult fixed_point_ik(const StageModel& model, const Pose& pose) {
   if (!std::isfinite(pose.x_mm) || !std::isfinite(pose.y_mm) || !std::isfinite(pose.phi_rad)) {
     return r;  // unreachable, as the reference says
   }
-  const core::IkFx fx = core::inverse_kinematics(pm, core::host::to_fixed(pose));
+  const core::IkFx fx = core::inverse_kinematics(pm, convert::to_fixed(pose));
   if (fx.status != core::IkStatus::ok) {
     r.status = IkStatus::unreachable;
     r.chain = fx.chain;
     return r;
   }
   for (unsigned i = 0; i < 3; ++i) {
-    r.theta_rad[i] = core::host::rad_from_bam(fx.theta[i]);
+    r.theta_rad[i] = convert::rad_from_bam(fx.theta[i]);
     // (-pi, pi] like the reference: the bam view is [-pi, pi).
-    if (r.theta_rad[i] <= -core::host::kPi) r.theta_rad[i] += 2.0 * core::host::kPi;
+    if (r.theta_rad[i] <= -convert::kPi) r.theta_rad[i] += 2.0 * convert::kPi;
   }
   // Conditioning as the controller computes it, against the controller's own bound: --fixed
   // says "singular" exactly where a move request would be refused for its condition number.
-  const core::PoseFx target = core::host::to_fixed(pose);
+  const core::PoseFx target = convert::to_fixed(pose);
   const int32_t cond = core::condition_milli(pm, target, fx);
   r.condition = cond == INT32_MAX ? std::numeric_limits<double>::infinity() : cond * 1e-3;
   r.status = cond > core::IntakeLimits{}.max_condition_milli ? IkStatus::singular : IkStatus::ok;

@@ -3,7 +3,7 @@
 add_library(rrr_sim src/stage_plant.cpp)
 add_library(rrr::sim ALIAS rrr_sim)
 target_include_directories(rrr_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rrr_sim PUBLIC rrr::common PRIVATE rrr::host_convert)
+target_link_libraries(rrr_sim PUBLIC rrr::common PRIVATE rrr::convert)
 rrr_strict(rrr_sim)
 
 # The simulated stage's truth as command-line options (rrr::sim_options): the one set that

@@ -8,7 +8,7 @@ add_library(rrr::system ALIAS rrr_system)
 target_include_directories(rrr_system PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rrr_system PUBLIC rrr::controller_node rrr::bridge rrr::sim_node rrr::vision_node rrr::common
                       rrr::calibration
-                      PRIVATE rrr::host_convert)
+                      PRIVATE rrr::convert)
 rrr_strict(rrr_system)
 
 # The records and how they are kept whole (atomic files, the experiment's run directory): no

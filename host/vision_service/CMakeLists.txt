@@ -4,5 +4,5 @@
 add_library(rrr_vision_node src/vision_node.cpp)
 add_library(rrr::vision_node ALIAS rrr_vision_node)
 target_include_directories(rrr_vision_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rrr_vision_node PUBLIC rrr::vision rrr::runtime rrr::sim_camera PRIVATE rrr::host_convert)
+target_link_libraries(rrr_vision_node PUBLIC rrr::vision rrr::runtime rrr::sim_camera PRIVATE rrr::convert)
 rrr_strict(rrr_vision_node)

@@ -17,7 +17,7 @@
 
 #include "rrr/controller/controller_node.hpp"
 #include "rrr/core/service.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr/stage_model.hpp"
@@ -34,11 +34,11 @@ namespace {
 using StatusLcm = rrr_msgs::controller_status_t;
 using MoveLcm = rrr_msgs::move_request_t;
 using PoseLcm = rrr_msgs::pose_measurement_t;
-using core::host::counts_from_rad;
-using core::host::nm_from_mm;
-using core::host::nrad_from_rad;
-using core::host::or_throw;
-using core::host::rad_from_counts;
+using convert::counts_from_rad;
+using convert::nm_from_mm;
+using convert::nrad_from_rad;
+using convert::or_throw;
+using convert::rad_from_counts;
 
 // Encoder counts of the joints at `pose` on `model` (the drives' own encoders).
 std::array<int32_t, 3> counts_at(const StageModel& model, const Pose& pose) {
@@ -115,7 +115,7 @@ class ControllerNode : public ::testing::Test {
 
   lcm::LCM lcm{"memq://"};
   StageModel model = load_model("theoretical");
-  controller::ControllerNode node{lcm, core::default_service_config(core::host::to_fixed(model))};
+  controller::ControllerNode node{lcm, core::default_service_config(convert::to_fixed(model))};
   int64_t t = 0;
   int64_t encoder_seq = 0, pose_seq = 0, move_seq = 0;
   std::vector<rrr_msgs::servo_setpoint_t> servo;

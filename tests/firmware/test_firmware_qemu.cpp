@@ -28,9 +28,9 @@
 #include "builtin_models.hpp"
 #include "rrr/core/messages.hpp"
 #include "rrr/core/service.hpp"
-#include "rrr/firmware/qemu.hpp"
-#include "rrr/firmware/serial_link.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/firmware_link/qemu.hpp"
+#include "rrr/firmware_link/serial_link.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/shell/shell.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/stage_model.hpp"
@@ -38,10 +38,10 @@
 #include "rrr/wire/lcm_codec.hpp"
 
 namespace msg = rrr::core::msg;
-namespace conv = rrr::core::host;
-using rrr::firmware::QemuOptions;
-using rrr::firmware::QemuProcess;
-using rrr::firmware::SerialLink;
+namespace convert = rrr::convert;
+using rrr::firmware_link::QemuOptions;
+using rrr::firmware_link::QemuProcess;
+using rrr::firmware_link::SerialLink;
 
 namespace {
 
@@ -195,7 +195,7 @@ class Rig {
     const uint64_t in0 = link_.bytes_in();
     uint64_t lockstep_bytes = 0;
     std::vector<uint8_t> servo_bytes, status_bytes;
-    const int64_t deadline = rrr::firmware::monotonic_ms() + 60000;
+    const int64_t deadline = rrr::firmware_link::monotonic_ms() + 60000;
     while (!acked) {
       link_.poll(1000, [&](const char* ch, size_t ch_len, const uint8_t* m, size_t len) {
         const std::string c(ch, ch_len);
@@ -218,7 +218,7 @@ class Rig {
           ADD_FAILURE() << "unexpected frame on " << c << " in tick " << n;
         }
       });
-      if (!acked && (link_.closed() || !qemu_.running() || rrr::firmware::monotonic_ms() > deadline)) {
+      if (!acked && (link_.closed() || !qemu_.running() || rrr::firmware_link::monotonic_ms() > deadline)) {
         ADD_FAILURE() << "no ack for tick " << n << " (line " << (link_.closed() ? "closed" : "open")
                       << ", QEMU " << (qemu_.running() ? "running" : "gone") << "); log:\n"
                       << read_file(log_);
@@ -258,8 +258,8 @@ class Rig {
 
   // Until the firmware has printed its boot line (QEMU can take seconds to start on a busy host).
   bool wait_boot(int timeout_ms) {
-    const int64_t deadline = rrr::firmware::monotonic_ms() + timeout_ms;
-    while (rrr::firmware::monotonic_ms() < deadline) {
+    const int64_t deadline = rrr::firmware_link::monotonic_ms() + timeout_ms;
+    while (rrr::firmware_link::monotonic_ms() < deadline) {
       if (read_file(log_).find("# rrr-firmware: boot id") != std::string::npos) return true;
       usleep(20000);
     }
@@ -297,7 +297,7 @@ Joints counts_of(const rrr::StageModel& model, const rrr::Pose& p) {
   const rrr::IkResult ik = rrr::inverse_kinematics(model, p);
   if (ik.status == rrr::IkStatus::unreachable) throw std::runtime_error("IK failed");
   Joints j;
-  for (int i = 0; i < 3; ++i) j.counts[i] = *conv::counts_from_rad(ik.theta_rad[i]);
+  for (int i = 0; i < 3; ++i) j.counts[i] = *convert::counts_from_rad(ik.theta_rad[i]);
   return j;
 }
 
@@ -320,16 +320,16 @@ class World {
   }
   void send_pose(int64_t t_us) {
     rrr::Joints th;
-    for (int i = 0; i < 3; ++i) th[i] = conv::rad_from_counts(enc_[i]);
+    for (int i = 0; i < 3; ++i) th[i] = convert::rad_from_counts(enc_[i]);
     const rrr::FkResult fk = rrr::forward_kinematics(plant_, th, pose_);
     ASSERT_TRUE(fk.converged);
     pose_ = fk.pose;
     msg::PoseMeasurement p;
     p.utime = t_us - 1000;  // captured a millisecond before it arrives
     p.seq = ++pose_seq_;
-    p.x_nm = *conv::nm_from_mm(pose_.x_mm);
-    p.y_nm = *conv::nm_from_mm(pose_.y_mm);
-    p.phi_nrad = *conv::nrad_from_rad(pose_.phi_rad);
+    p.x_nm = *convert::nm_from_mm(pose_.x_mm);
+    p.y_nm = *convert::nm_from_mm(pose_.y_mm);
+    p.phi_nrad = *convert::nrad_from_rad(pose_.phi_rad);
     p.sigma_x_nm = p.sigma_y_nm = 300;
     p.sigma_phi_nrad = 3000;
     p.markers = 3;
@@ -344,8 +344,8 @@ class World {
     m.request_id = id;
     m.command = msg::MoveRequest::COMMAND_MOVE;
     m.controller = msg::MoveRequest::CONTROLLER_FUZZY_PI;
-    m.x_nm = *conv::nm_from_mm(x_mm);
-    m.y_nm = *conv::nm_from_mm(y_mm);
+    m.x_nm = *convert::nm_from_mm(x_mm);
+    m.y_nm = *convert::nm_from_mm(y_mm);
     m.max_adjustments = 10;
     rig_.send(msg::kChannelMove, m);
   }
@@ -754,7 +754,7 @@ TEST(FirmwareQemu, RealClockStepsOnItsOwnTickAfterTheSync) {
       msg::ServoSetpoint s;
       EXPECT_TRUE(rrr::wire::decode(m, len, s));
       servos.push_back(s);
-      servo_host_ms.push_back(rrr::firmware::monotonic_ms());
+      servo_host_ms.push_back(rrr::firmware_link::monotonic_ms());
     } else if (c == msg::kChannelStatus) {
       msg::ControllerStatus s;
       EXPECT_TRUE(rrr::wire::decode(m, len, s));
@@ -768,15 +768,15 @@ TEST(FirmwareQemu, RealClockStepsOnItsOwnTickAfterTheSync) {
   e.boot_id = 1;
   e.theta_counts = home.counts;
   const int64_t host_base_us = 5000000000;  // the host's time, us
-  const int64_t start_ms = rrr::firmware::monotonic_ms();
-  auto host_now = [&] { return host_base_us + (rrr::firmware::monotonic_ms() - start_ms) * 1000; };
+  const int64_t start_ms = rrr::firmware_link::monotonic_ms();
+  auto host_now = [&] { return host_base_us + (rrr::firmware_link::monotonic_ms() - start_ms) * 1000; };
   int64_t worst_ahead_us = INT64_MIN;
   auto phase = [&](int64_t for_ms, bool syncs, bool encoders, size_t min_servos) {
     int64_t last_sync_ms = -1000, last_enc_ms = -1000;
-    const int64_t from_ms = rrr::firmware::monotonic_ms();
-    while (rrr::firmware::monotonic_ms() < from_ms + for_ms ||
-           (servos.size() < min_servos && rrr::firmware::monotonic_ms() < from_ms + 10000)) {
-      const int64_t now_ms = rrr::firmware::monotonic_ms();
+    const int64_t from_ms = rrr::firmware_link::monotonic_ms();
+    while (rrr::firmware_link::monotonic_ms() < from_ms + for_ms ||
+           (servos.size() < min_servos && rrr::firmware_link::monotonic_ms() < from_ms + 10000)) {
+      const int64_t now_ms = rrr::firmware_link::monotonic_ms();
       if (syncs && now_ms - last_sync_ms >= 100) {
         ASSERT_TRUE(link.send_message(msg::kChannelClockSync, msg::SimTick{host_now(), -1}));
         last_sync_ms = now_ms;
@@ -800,8 +800,8 @@ TEST(FirmwareQemu, RealClockStepsOnItsOwnTickAfterTheSync) {
   ASSERT_GT(n_synced, 10u) << read_file(rig.log());
   // Nothing sent from here: the firmware must go on stepping on its own tick. On this shared
   // host QEMU can go unscheduled for most of a second, hence the generous wait.
-  const int64_t silence_ms = rrr::firmware::monotonic_ms();
-  while (servos.size() < n_synced + 50 && rrr::firmware::monotonic_ms() < silence_ms + 10000) link.poll(50, on);
+  const int64_t silence_ms = rrr::firmware_link::monotonic_ms();
+  while (servos.size() < n_synced + 50 && rrr::firmware_link::monotonic_ms() < silence_ms + 10000) link.poll(50, on);
   const size_t n_silent = servos.size() - n_synced;
 
   int backwards = 0;

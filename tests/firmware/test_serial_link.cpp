@@ -1,4 +1,4 @@
-// The host's end of the firmware's serial line (host/firmware/) without QEMU: SerialLink over a
+// The host's end of the firmware's serial line (host/firmware_link/) without QEMU: SerialLink over a
 // socketpair, and QemuProcess's refusals (no image, no QEMU, QEMU that exits at once).
 #include <gtest/gtest.h>
 #include <sys/socket.h>
@@ -12,15 +12,15 @@
 #include <vector>
 
 #include "rrr/core/messages.hpp"
-#include "rrr/firmware/qemu.hpp"
-#include "rrr/firmware/serial_link.hpp"
+#include "rrr/firmware_link/qemu.hpp"
+#include "rrr/firmware_link/serial_link.hpp"
 #include "rrr/wire/frame.hpp"
 #include "rrr/wire/lcm_codec.hpp"
 
 namespace msg = rrr::core::msg;
-using rrr::firmware::QemuOptions;
-using rrr::firmware::QemuProcess;
-using rrr::firmware::SerialLink;
+using rrr::firmware_link::QemuOptions;
+using rrr::firmware_link::QemuProcess;
+using rrr::firmware_link::SerialLink;
 
 namespace {
 
@@ -83,9 +83,9 @@ TEST(SerialLink, PollTimesOutWithNothingAndSeesTheLineClose) {
   SerialLink y(p.b);
   int calls = 0;
   auto on = [&](const char*, size_t, const uint8_t*, size_t) { ++calls; };
-  const int64_t t0 = rrr::firmware::monotonic_ms();
+  const int64_t t0 = rrr::firmware_link::monotonic_ms();
   EXPECT_EQ(y.poll(100, on), 0);
-  const int64_t dt = rrr::firmware::monotonic_ms() - t0;
+  const int64_t dt = rrr::firmware_link::monotonic_ms() - t0;
   EXPECT_GE(dt, 90);
   EXPECT_LT(dt, 2000);
   EXPECT_FALSE(y.closed());
@@ -201,7 +201,7 @@ TEST(QemuProcess, CommandLineIsThatOfTheProtocol) {
   QemuOptions o;
   o.elf = "fw.elf";
   o.boot_id = 17;
-  const auto a = rrr::firmware::qemu_command(o, 3);
+  const auto a = rrr::firmware_link::qemu_command(o, 3);
   std::string joined;
   for (const auto& s : a) joined += s + " ";
   EXPECT_EQ(joined,
@@ -210,10 +210,10 @@ TEST(QemuProcess, CommandLineIsThatOfTheProtocol) {
             "-chardev socket,id=ser0,fd=3 -serial chardev:ser0 -icount shift=0 ");
   o.lockstep = false;
   o.icount = false;
-  const auto b = rrr::firmware::qemu_command(o, 3);
+  const auto b = rrr::firmware_link::qemu_command(o, 3);
   EXPECT_EQ(b.size(), a.size() - 2);
   EXPECT_EQ(b[10], "enable=on,target=native,arg=rrr_firmware,arg=--boot-id=17");
   o.period_us = 5000;
-  EXPECT_EQ(rrr::firmware::qemu_command(o, 3)[10],
+  EXPECT_EQ(rrr::firmware_link::qemu_command(o, 3)[10],
             "enable=on,target=native,arg=rrr_firmware,arg=--boot-id=17,arg=--period-us=5000");
 }

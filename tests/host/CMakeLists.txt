@@ -1,6 +1,6 @@
 # The host's conversions from doubles to wire units and core formats (host/convert).
 add_executable(rrr_test_host_convert test_convert.cpp)
-target_link_libraries(rrr_test_host_convert PRIVATE rrr::host_convert rrr::gtest_main)
+target_link_libraries(rrr_test_host_convert PRIVATE rrr::convert rrr::gtest_main)
 rrr_strict(rrr_test_host_convert)
 gtest_discover_tests(rrr_test_host_convert DISCOVERY_TIMEOUT 30)
 
@@ -56,6 +56,6 @@ gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIME
 # self-calibration procedure on the simulated world.
 add_executable(rrr_test_host_procedures test_move_client.cpp test_calibration_procedure.cpp)
 target_link_libraries(rrr_test_host_procedures PRIVATE rrr::system rrr::calibration rrr::sim_options
-                                                       rrr::host_convert rrr::gtest_main)
+                                                       rrr::convert rrr::gtest_main)
 rrr_strict(rrr_test_host_procedures)
 gtest_discover_tests(rrr_test_host_procedures DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)

@@ -54,7 +54,7 @@ TEST(CalibrationProcedure, TwelvePosesOnTheSimulatedStageMakeTheFirstMoveLandWit
   EXPECT_LE(c.after.max_abs_dy_um, 10.0);
   // The identified model handed over: the simulated controller takes it.
   EXPECT_EQ(hand_over_model(run, stage, true), "");
-  EXPECT_GT(stage.simulated_world().controller().state().model_id, 0);
+  EXPECT_GT(stage.simulated_world().controller().state().models.in_use_id, 0);
 }
 
 // A stage that measures nothing usable at the poses in `blind`, never ends move `stuck` and

@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 
-namespace rrr::core::host {
+namespace rrr::convert {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -103,4 +103,4 @@ TEST(HostConvert, WholePosesAndModelsRoundTripWithinTheRounding) {
 }
 
 }  // namespace
-}  // namespace rrr::core::host
+}  // namespace rrr::convert

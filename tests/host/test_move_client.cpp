@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "rrr/controller/controller_node.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr/runtime/node.hpp"
 #include "rrr/system/controller_commands.hpp"
@@ -84,7 +84,7 @@ TEST(MoveClient, WithoutAnAnswerWindowOnlyTheTimeOutEndsTheWait) {
 TEST(MoveClient, AControllerWithoutDrivesIsKnownInTwoSeconds) {
   lcm::LCM lcm("memq://");
   controller::ControllerNode controller(lcm, core::default_service_config(
-                                                 core::host::to_fixed(load_model("theoretical"))));
+                                                 convert::to_fixed(load_model("theoretical"))));
   MoveClient client(lcm, job_to({30, 60, 0}));
   const MoveResult r = run_alone(lcm, client, {&controller});
   EXPECT_EQ(r.end, MoveEnd::no_drives);
@@ -200,14 +200,14 @@ TEST(ModelUpload, TheControllersVerdictComesBack) {
   ASSERT_TRUE(good.answered());
   EXPECT_EQ(good.verdict(), S::MODEL_ACCEPTED);
   EXPECT_EQ(good.refusal(), "");
-  EXPECT_EQ(w.controller().state().model_id, 41);
+  EXPECT_EQ(w.controller().state().models.in_use_id, 41);
   StageModel bad = load_model("modified-2");
   bad.chains[1].a_mm = -1;
   ModelUpload refused(w.lcm(), bad, 42, w.now_us(), 2000000);
   w.run_until({&refused}, 3000000, [&] { return refused.done(); });
   ASSERT_TRUE(refused.answered());
   EXPECT_EQ(refused.verdict(), S::MODEL_INVALID);
-  EXPECT_EQ(w.controller().state().model_id, 41);
+  EXPECT_EQ(w.controller().state().models.in_use_id, 41);
   // Nobody to answer: no verdict when the time is up.
   lcm::LCM silent("memq://");
   ModelUpload none(silent, bad, 43, 0, 1000000);

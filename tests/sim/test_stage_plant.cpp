@@ -5,14 +5,14 @@
 
 #include <gtest/gtest.h>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/sim/stage_plant.hpp"
 #include "rrr/workspace.hpp"
 
 namespace rrr::sim {
 namespace {
 
-int32_t counts(double rad) { return core::host::counts_from_rad(rad).value(); }
+int32_t counts(double rad) { return convert::counts_from_rad(rad).value(); }
 
 std::array<int32_t, 3> setpoint_for(const StageModel& m, const Pose& p) {
   const IkResult ik = inverse_kinematics(m, p);

@@ -7,7 +7,7 @@ gtest_discover_tests(rrr_test_system DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
 # namespace that the test creates (in_netns.sh). Not discovered per test: the namespace wraps
 # the whole binary.
 add_executable(rrr_test_loopback test_loopback.cpp test_faults.cpp)
-target_link_libraries(rrr_test_loopback PRIVATE rrr::system rrr::host_convert rrr::gtest_main)
+target_link_libraries(rrr_test_loopback PRIVATE rrr::system rrr::convert rrr::gtest_main)
 target_compile_definitions(rrr_test_loopback PRIVATE
   RRR_STAGE_BIN="$<TARGET_FILE:rrr-stage>" RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
   RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>")

@@ -7,8 +7,8 @@
 get_property(_fw GLOBAL PROPERTY RRR_MCU_FIRMWARE)
 if(RRR_BUILD_MCU_IMAGE)
   add_executable(rrr_test_firmware_loop test_firmware_loop.cpp)
-  target_link_libraries(rrr_test_firmware_loop PRIVATE rrr::system rrr::bridge rrr::firmware_host rrr::wire
-                        rrr::host_convert rrr::gtest_main)
+  target_link_libraries(rrr_test_firmware_loop PRIVATE rrr::system rrr::bridge rrr::firmware_link rrr::wire
+                        rrr::convert rrr::gtest_main)
   target_compile_definitions(rrr_test_firmware_loop PRIVATE
     RRR_STAGE_BIN="$<TARGET_FILE:rrr-stage>" RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
     RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>" RRR_FIRMWARE_ELF="${_fw}" RRR_QEMU_BIN="${RRR_QEMU_ARM}")

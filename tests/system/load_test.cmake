@@ -2,7 +2,7 @@
 # servo, 60 fps camera) for minutes, in a private network namespace; nothing dropped, memory
 # flat (test_load.cpp says exactly what it checks). 180 s unless RRR_LOAD_DURATION_S says otherwise.
 add_executable(rrr_test_load test_load.cpp)
-target_link_libraries(rrr_test_load PRIVATE rrr::system rrr::host_convert rrr::stall_monitor GTest::gtest)
+target_link_libraries(rrr_test_load PRIVATE rrr::system rrr::convert rrr::stall_monitor GTest::gtest)
 target_compile_definitions(rrr_test_load PRIVATE
   RRR_STAGE_BIN="$<TARGET_FILE:rrr-stage>" RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
   RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>")

@@ -2,7 +2,7 @@
 # move on the real clock, one ctest row per process and pause, inside a private network
 # namespace (in_netns.sh). Each runs alone: the processes are pinned to the two cores.
 add_executable(rrr_test_stalls test_stalls.cpp)
-target_link_libraries(rrr_test_stalls PRIVATE rrr::system rrr::host_convert rrr::gtest_main)
+target_link_libraries(rrr_test_stalls PRIVATE rrr::system rrr::convert rrr::gtest_main)
 target_compile_definitions(rrr_test_stalls PRIVATE
   RRR_STAGE_BIN="$<TARGET_FILE:rrr-stage>" RRR_VISION_BIN="$<TARGET_FILE:rrr-vision>"
   RRR_CONTROLLER_BIN="$<TARGET_FILE:rrr-controller>")

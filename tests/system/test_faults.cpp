@@ -18,7 +18,7 @@
 
 #include "loopback_support.hpp"
 #include "rrr/controller/wire_inbox.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/kinematics.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/runtime/channels.hpp"
@@ -368,7 +368,7 @@ BoundTargets bound_targets(const StageModel& model, const core::PreparedModel& p
   for (double back = 0.001; back < 1.0 && !b.have_singular; back += 0.001) {
     const Pose q{-(lo - back), 0, 0};
     if (inverse_kinematics(model, q).status == IkStatus::singular &&
-        core::inverse_kinematics(pm, core::host::to_fixed(q)).status == core::IkStatus::ok) {
+        core::inverse_kinematics(pm, convert::to_fixed(q)).status == core::IkStatus::ok) {
       b.singular = q;
       b.have_singular = true;
     }
@@ -376,7 +376,7 @@ BoundTargets bound_targets(const StageModel& model, const core::PreparedModel& p
   for (double y = -3; y <= 3; y += 0.25) {
     const Pose q{-168, y, -0.6};
     const IkResult ik = inverse_kinematics(model, q);
-    const core::IkFx fx = core::inverse_kinematics(pm, core::host::to_fixed(q));
+    const core::IkFx fx = core::inverse_kinematics(pm, convert::to_fixed(q));
     if (ik.status != IkStatus::singular || fx.status != core::IkStatus::ok) continue;
     double sine = 2;
     for (int i = 0; i < 3; ++i) sine = std::min(sine, std::abs(double(fx.elbow_nm[i])) / double(pm.chains[i].a_nm));
@@ -444,7 +444,7 @@ class RequestsBreakingABound : public NetnsTest {
   static void run(Run& r) {
     const StageModel model = load_model("theoretical");
     core::PreparedModel pm;
-    ASSERT_EQ(core::prepare_model(core::host::to_fixed(model), pm), core::ModelStatus::ok);
+    ASSERT_EQ(core::prepare_model(convert::to_fixed(model), pm), core::ModelStatus::ok);
     const BoundTargets& b = r.b = bound_targets(model, pm);
     std::printf("reach boundary at x = %.6f mm; singular target (%.4f, 0), condition %.1f; unreachable (%.4f, 0)\n",
                 b.reach_x_mm, b.singular.x_mm, inverse_kinematics(model, b.singular).condition, b.unreachable.x_mm);

@@ -32,8 +32,8 @@
 #include "rrr/controller/wire_inbox.hpp"
 #include "rrr/core/intake.hpp"
 #include "rrr/core/kinematics.hpp"
-#include "rrr/host/convert.hpp"
-#include "rrr/firmware/qemu.hpp"
+#include "rrr/convert/convert.hpp"
+#include "rrr/firmware_link/qemu.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr/runtime/inbox.hpp"
 #include "rrr/runtime/lockstep.hpp"
@@ -179,10 +179,10 @@ class SerialTap {
 
 // QEMU running the firmware, the tap on its line, and the bridge on the tap.
 struct Firmware {
-  std::unique_ptr<firmware::QemuProcess> qemu;
+  std::unique_ptr<firmware_link::QemuProcess> qemu;
   std::unique_ptr<SerialTap> tap;
-  static firmware::QemuOptions options(int64_t boot_id) {
-    firmware::QemuOptions o;
+  static firmware_link::QemuOptions options(int64_t boot_id) {
+    firmware_link::QemuOptions o;
     o.elf = RRR_FIRMWARE_ELF;
     o.qemu = RRR_QEMU_BIN;
     o.boot_id = boot_id;
@@ -193,7 +193,7 @@ struct Firmware {
   }
   void start(int64_t boot_id) {
     tap.reset();
-    qemu = std::make_unique<firmware::QemuProcess>(options(boot_id));
+    qemu = std::make_unique<firmware_link::QemuProcess>(options(boot_id));
     tap = std::make_unique<SerialTap>(qemu->fd());
   }
 };
@@ -623,7 +623,7 @@ TEST_F(FirmwareLoop, RequestsBreakingABoundAreRefusedWithTheLimit) {
   // theoretical model (the firmware's flash): only the condition number refuses it. The core's
   // integer condition number here, to compare with what the firmware reports.
   core::PreparedModel pm;
-  ASSERT_EQ(core::prepare_model(core::host::to_fixed(load_model("theoretical")), pm), core::ModelStatus::ok);
+  ASSERT_EQ(core::prepare_model(convert::to_fixed(load_model("theoretical")), pm), core::ModelStatus::ok);
   core::msg::MoveRequest parallel{};
   int32_t parallel_cond = 0;
   for (double y = -3; y <= 3; y += 0.25) {

@@ -61,7 +61,7 @@
 #include "loopback_support.hpp"
 
 #include "rrr/core/service.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr/runtime/inbox.hpp"
@@ -358,7 +358,7 @@ const char* stall_explanation(const MoveRecord& m) {
   using S = rrr_msgs::controller_status_t;
   static const int64_t kFeedbackTimeoutUs = core::IntakeLimits{}.feedback_timeout_us;
   static const core::ControllerParams kParams =
-      core::default_service_config(core::host::to_fixed(load_model("modified-1"))).fuzzy_params;
+      core::default_service_config(convert::to_fixed(load_model("modified-1"))).fuzzy_params;
   const int64_t hold_us = kParams.hold_give_up_us, margin_us = 2 * kPeriodUs;
   const MoveResult& r = m.result;
   if (r.converged || r.timed_out) return nullptr;

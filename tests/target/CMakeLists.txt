@@ -16,7 +16,7 @@ add_executable(rrr_test_core
   test_approach.cpp
   test_shell.cpp
 )
-target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::shell rrr::golden rrr::common rrr::host_convert rrr::gtest_main)
+target_link_libraries(rrr_test_core PRIVATE rrr::core rrr::shell rrr::golden rrr::common rrr::convert rrr::gtest_main)
 rrr_strict(rrr_test_core)
 gtest_discover_tests(rrr_test_core DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
@@ -107,7 +107,7 @@ endif()
 
 # Benchmark: fixed point against the double reference, in one run (see bench_core.cpp).
 add_executable(rrr_bench_core bench_core.cpp)
-target_link_libraries(rrr_bench_core PRIVATE rrr::core rrr::golden rrr::common rrr::host_convert benchmark::benchmark)
+target_link_libraries(rrr_bench_core PRIVATE rrr::core rrr::golden rrr::common rrr::convert benchmark::benchmark)
 rrr_strict(rrr_bench_core)
 
 # The same core and golden sources, and the same tests, built with -fsanitize=undefined,address
@@ -133,7 +133,7 @@ if(RRR_CORE_SANITIZER_TESTS)
   target_compile_options(rrr_test_core_sanitized PRIVATE ${_san})
   target_link_options(rrr_test_core_sanitized PRIVATE ${_san})
   target_link_libraries(rrr_test_core_sanitized PRIVATE rrr_golden_sanitized rrr_shell_sanitized rrr::common rrr::gtest_main)
-  # The host conversions' header only: linking rrr::host_convert would bring the unsanitized core.
+  # The host conversions' header only: linking rrr::convert would bring the unsanitized core.
   target_include_directories(rrr_test_core_sanitized PRIVATE ${PROJECT_SOURCE_DIR}/host/convert/include)
   rrr_strict(rrr_test_core_sanitized)
   add_test(NAME rrr_core_tests_ubsan_asan COMMAND rrr_test_core_sanitized)

@@ -9,7 +9,7 @@
 #include "golden.hpp"
 #include "reference_controller.hpp"
 #include "rrr/core/controller.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/intake.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/stage_model.hpp"
@@ -17,7 +17,7 @@
 namespace {
 
 namespace core = rrr::core;
-namespace host = rrr::core::host;
+namespace convert = rrr::convert;
 
 const rrr::StageModel& model_d() {
   static const rrr::StageModel m = rrr::load_model("modified-1");
@@ -26,7 +26,7 @@ const rrr::StageModel& model_d() {
 const core::PreparedModel& model_fx() {
   static const core::PreparedModel pm = [] {
     core::PreparedModel p;
-    core::prepare_model(host::to_fixed(model_d()), p);
+    core::prepare_model(convert::to_fixed(model_d()), p);
     return p;
   }();
   return pm;
@@ -60,8 +60,8 @@ void BM_Double_Correction(benchmark::State& st) {
   rrr::ref::AxisGainsD gphi = g;
   const double h = 110.0;
   gphi.e1 /= h; gphi.ec1 /= h; gphi.sum_limit /= h; gphi.u_limit /= h;
-  const rrr::Pose target = host::to_double(kTarget);
-  const rrr::Pose err = host::to_double(kError);
+  const rrr::Pose target = convert::to_double(kTarget);
+  const rrr::Pose err = convert::to_double(kError);
   std::array<rrr::ref::AxisStateD, 3> axes{};
   for (auto _ : st) {
     double e[3] = {err.x_mm, err.y_mm, err.phi_rad};
@@ -92,7 +92,7 @@ void BM_Fixed_Ik3(benchmark::State& st) {
 BENCHMARK(BM_Fixed_Ik3);
 
 void BM_Double_ChainIk3(benchmark::State& st) {
-  rrr::Pose p = host::to_double(kTarget);
+  rrr::Pose p = convert::to_double(kTarget);
   for (auto _ : st) {
     benchmark::DoNotOptimize(p);
     std::array<double, 3> th{};
@@ -104,7 +104,7 @@ BENCHMARK(BM_Double_ChainIk3);
 
 // The reference's full inverse_kinematics also computes the Jacobian's condition number (SVD).
 void BM_Double_InverseKinematicsWithCondition(benchmark::State& st) {
-  rrr::Pose p = host::to_double(kTarget);
+  rrr::Pose p = convert::to_double(kTarget);
   for (auto _ : st) {
     benchmark::DoNotOptimize(p);
     benchmark::DoNotOptimize(rrr::inverse_kinematics(model_d(), p));
@@ -126,10 +126,10 @@ const std::array<CondCase, 64>& cond_cases() {
     std::array<CondCase, 64> c{};
     for (unsigned k = 0; k < 64; ++k) {
       CondCase& x = c[k];
-      x.pf = host::to_fixed(rrr::Pose{-70.0 + 20.0 * (k % 8), -70.0 + 20.0 * (k / 8), -0.5 + (k % 11) * 0.1});
-      x.pose = host::to_double(x.pf);
+      x.pf = convert::to_fixed(rrr::Pose{-70.0 + 20.0 * (k % 8), -70.0 + 20.0 * (k / 8), -0.5 + (k % 11) * 0.1});
+      x.pose = convert::to_double(x.pf);
       x.ik = core::inverse_kinematics(model_fx(), x.pf);
-      for (unsigned i = 0; i < 3; ++i) x.theta[i] = host::rad_from_bam(x.ik.theta[i]);
+      for (unsigned i = 0; i < 3; ++i) x.theta[i] = convert::rad_from_bam(x.ik.theta[i]);
     }
     return c;
   }();
@@ -171,7 +171,7 @@ BENCHMARK(BM_Fixed_FuzzyPi3);
 
 void BM_Double_FuzzyPi3(benchmark::State& st) {
   const rrr::ref::AxisGainsD g{1, 1, 2.0, 2.0, 0.25, 0.25, 0, 2, 0, 2, 10.0, 5.0};
-  const rrr::Pose err = host::to_double(kError);
+  const rrr::Pose err = convert::to_double(kError);
   const double e[3] = {err.x_mm, err.y_mm, err.phi_rad * 110.0};
   for (auto _ : st) {
     for (unsigned i = 0; i < 3; ++i) {

@@ -13,16 +13,16 @@
 #include "golden.hpp"
 #include "rrr/core/controller.hpp"
 #include "rrr/core/intake.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/workspace.hpp"
 
 namespace {
 
 namespace core = rrr::core;
-namespace host = rrr::core::host;
+namespace convert = rrr::convert;
 
-int32_t bam(double rad) { return static_cast<int32_t>(std::lround(rad * host::kBamPerRadD)); }
+int32_t bam(double rad) { return static_cast<int32_t>(std::lround(rad * convert::kBamPerRadD)); }
 
 struct Bench {
   rrr::StageModel model = rrr::load_model("theoretical");  // the truth's geometry, and the model's
@@ -49,7 +49,7 @@ struct Bench {
     rrr::StageModel m = model;
     for (rrr::Chain& c : m.chains) c.backlash_rad = model_play_rad;
     core::PreparedModel pm;
-    ASSERT_EQ(core::prepare_model(host::to_fixed(m), pm), core::ModelStatus::ok);
+    ASSERT_EQ(core::prepare_model(convert::to_fixed(m), pm), core::ModelStatus::ok);
     core::ControllerParams params = rrr::golden::golden_params(pm);
     params.max_adjustments = static_cast<uint16_t>(max_adjustments);
     params.no_progress_limit = no_progress_limit;
@@ -65,7 +65,7 @@ struct Bench {
     std::vector<Frame> in_flight;
     core::Inputs in;
     in.encoder = motor;
-    in.command = {core::CommandKind::move_to, host::to_fixed(target)};
+    in.command = {core::CommandKind::move_to, convert::to_fixed(target)};
     uint64_t next_capture = 0;
     bool was_halted = false;
     bool have_frozen = false;
@@ -95,10 +95,10 @@ struct Bench {
       in.encoder = motor;
       const uint64_t now = t + 1000;
       if (now >= next_capture) {
-        const rrr::Joints th{host::rad_from_bam(rod[0]), host::rad_from_bam(rod[1]), host::rad_from_bam(rod[2])};
+        const rrr::Joints th{convert::rad_from_bam(rod[0]), convert::rad_from_bam(rod[1]), convert::rad_from_bam(rod[2])};
         const rrr::FkResult fk = rrr::forward_kinematics(model, th, seed);
         seed = fk.pose;
-        core::PoseFx p = host::to_fixed(fk.pose);
+        core::PoseFx p = convert::to_fixed(fk.pose);
         if (frozen_camera && !evaluations.empty()) {
           if (!have_frozen) frozen = p;
           have_frozen = true;
@@ -232,7 +232,7 @@ TEST(Approach, ALoopThatDoesNotProgressEndsEarlyWithItsReason) {
 // A loop that converges slowly but steadily is not ended: each error below 7/8 of the last.
 TEST(Approach, ProgressIsMeasuredAgainstTheBestErrorOfTheCycle) {
   core::PreparedModel pm;
-  ASSERT_EQ(core::prepare_model(host::to_fixed(rrr::load_model("theoretical")), pm), core::ModelStatus::ok);
+  ASSERT_EQ(core::prepare_model(convert::to_fixed(rrr::load_model("theoretical")), pm), core::ModelStatus::ok);
   core::ControllerParams p = core::default_params(pm);
   EXPECT_EQ(p.no_progress_limit, 3);
   EXPECT_EQ(p.approach_overtravel_bam, bam(2e-3));

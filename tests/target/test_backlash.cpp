@@ -8,14 +8,14 @@
 
 #include "golden.hpp"
 #include "rrr/core/controller.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/workspace.hpp"
 
 namespace {
 
 namespace core = rrr::core;
-namespace host = rrr::core::host;
+namespace convert = rrr::convert;
 
 constexpr double kPlayRad = 40e-6;  // ten times the simulated stage's default
 
@@ -43,7 +43,7 @@ struct Visit {
 // first, with `control` as the controller's model; the true play is kPlayRad.
 Visit visit_paper_points(const rrr::StageModel& control) {
   core::PreparedModel pm;
-  EXPECT_EQ(core::prepare_model(host::to_fixed(control), pm), core::ModelStatus::ok);
+  EXPECT_EQ(core::prepare_model(convert::to_fixed(control), pm), core::ModelStatus::ok);
   core::ControllerParams params = rrr::golden::golden_params(pm);
   params.max_adjustments = 0;
   params.meas_max_age_us = 0;  // no camera here: the watchdog off
@@ -51,7 +51,7 @@ Visit visit_paper_points(const rrr::StageModel& control) {
   core::ControllerState st;
   core::init(st, pm, params);
   PlayPlant plant;
-  plant.play_bam = static_cast<int32_t>(std::lround(kPlayRad * host::kBamPerRadD));
+  plant.play_bam = static_cast<int32_t>(std::lround(kPlayRad * convert::kBamPerRadD));
   plant.motor = plant.rod = core::inverse_kinematics(pm, core::PoseFx{}).theta;
   Visit v;
   uint64_t t = 0;
@@ -62,7 +62,7 @@ Visit visit_paper_points(const rrr::StageModel& control) {
     core::Inputs in;
     in.t_us = t;
     in.encoder = plant.motor;
-    in.command = {core::CommandKind::move_to, host::to_fixed(target)};
+    in.command = {core::CommandKind::move_to, convert::to_fixed(target)};
     core::Outputs out = core::step(st, in);
     // One servo period: the drives follow the last setpoints, the controller steps.
     auto servo_period = [&] {
@@ -80,7 +80,7 @@ Visit visit_paper_points(const rrr::StageModel& control) {
     }
     // Settled within the controller's tolerance; the drives then creep onto the setpoint.
     for (int k = 0; k < 200; ++k) servo_period();
-    const core::IkFx ik = core::inverse_kinematics(pm, host::to_fixed(target));
+    const core::IkFx ik = core::inverse_kinematics(pm, convert::to_fixed(target));
     for (unsigned i = 0; i < 3; ++i) {
       v.worst_rod_error_bam = std::max(v.worst_rod_error_bam, std::abs(core::bam_diff(plant.rod[i], ik.theta[i])));
       v.approach_plus += st.approach[i] > 0;
@@ -92,7 +92,7 @@ Visit visit_paper_points(const rrr::StageModel& control) {
     in.t_us = t;
     in.encoder = plant.motor;
     in.has_measurement = true;
-    in.measurement = {host::to_fixed(target), t};
+    in.measurement = {convert::to_fixed(target), t};
     core::step(st, in);
   }
   return v;
@@ -104,7 +104,7 @@ TEST(Backlash, TheRodsStandWhereIkPutsThemFromEitherSide) {
   const Visit with = visit_paper_points(m);
   for (rrr::Chain& c : m.chains) c.backlash_rad = 0;
   const Visit without = visit_paper_points(m);
-  const double urad = 1e6 / host::kBamPerRadD;
+  const double urad = 1e6 / convert::kBamPerRadD;
   std::printf("rod error at the settled end, worst over 25 moves and 3 joints: %.2f urad with the play in the "
               "model, %.2f urad without (play %.0f urad); approaches %d + and %d -\n",
               with.worst_rod_error_bam * urad, without.worst_rod_error_bam * urad, kPlayRad * 1e6,
@@ -114,15 +114,15 @@ TEST(Backlash, TheRodsStandWhereIkPutsThemFromEitherSide) {
   EXPECT_GT(with.approach_minus, 10);
   // With the play: within an encoder count (256 bam); without: half the play off.
   EXPECT_LE(with.worst_rod_error_bam, 256);
-  EXPECT_GT(without.worst_rod_error_bam, 0.45 * kPlayRad * host::kBamPerRadD);
+  EXPECT_GT(without.worst_rod_error_bam, 0.45 * kPlayRad * convert::kBamPerRadD);
 }
 
 TEST(Backlash, AModelsPlayIsCheckedAndConverted) {
   rrr::StageModel m = rrr::load_model("theoretical");
   m.chains[1].backlash_rad = 40e-6;
-  const core::ModelFx f = host::to_fixed(m);
+  const core::ModelFx f = convert::to_fixed(m);
   EXPECT_EQ(f.chains[0].backlash_bam, 0);
-  EXPECT_NEAR(f.chains[1].backlash_bam / host::kBamPerRadD, 40e-6, 1e-9);
+  EXPECT_NEAR(f.chains[1].backlash_bam / convert::kBamPerRadD, 40e-6, 1e-9);
   core::PreparedModel pm;
   ASSERT_EQ(core::prepare_model(f, pm), core::ModelStatus::ok);
   EXPECT_EQ(pm.chains[1].half_backlash_bam, (f.chains[1].backlash_bam + 1) / 2);

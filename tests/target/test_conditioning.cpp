@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <string>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/intake.hpp"
 #include "rrr/core/kinematics.hpp"
 #include "rrr/kinematics.hpp"
@@ -18,7 +18,7 @@
 namespace {
 
 namespace core = rrr::core;
-namespace host = rrr::core::host;
+namespace convert = rrr::convert;
 
 // Bounds over every pose with cond <= 200, from the measurement (docs/core-and-firmware.md,
 // "Conditioning") with margin. The relative error |condition_milli / 1000 - cond| / cond includes
@@ -37,7 +37,7 @@ constexpr double kLimit = 100.0;
 
 core::PreparedModel prepared(const rrr::StageModel& m) {
   core::PreparedModel pm;
-  EXPECT_EQ(core::prepare_model(host::to_fixed(m), pm), core::ModelStatus::ok);
+  EXPECT_EQ(core::prepare_model(convert::to_fixed(m), pm), core::ModelStatus::ok);
   return pm;
 }
 
@@ -57,8 +57,8 @@ TEST_P(ConditioningModels, AgreesWithDoubleOverWorkspace) {
     for (int iy = 0; iy <= 120; ++iy) {
       for (int ip = -6; ip <= 6; ++ip) {
         const rrr::Pose want{-300.0 + 5.0 * ix + 0.0123456, -300.0 + 5.0 * iy + 0.0654321, 0.1 * ip};
-        const core::PoseFx pf = host::to_fixed(want);
-        const rrr::Pose pose = host::to_double(pf);  // exactly the pose the core sees
+        const core::PoseFx pf = convert::to_fixed(want);
+        const rrr::Pose pose = convert::to_double(pf);  // exactly the pose the core sees
         const rrr::IkResult ref = rrr::inverse_kinematics(model, pose);
         if (ref.status == rrr::IkStatus::unreachable) continue;
         const core::IkFx fx = core::inverse_kinematics(pm, pf);
@@ -93,7 +93,7 @@ TEST_P(ConditioningModels, AgreesWithDoubleOverWorkspace) {
             worst_near_limit = std::max(worst_near_limit, std::abs(milli / 1000.0 - cond));
           }
           rrr::Joints th{};
-          for (unsigned i = 0; i < 3; ++i) th[i] = host::rad_from_bam(fx.theta[i]);
+          for (unsigned i = 0; i < 3; ++i) th[i] = convert::rad_from_bam(fx.theta[i]);
           const double cond_same = rrr::condition_number(model, pose, th);
           const double arithmetic = beyond_rounding(cond_same);
           worst_same_ik = std::max(worst_same_ik, arithmetic);
@@ -151,8 +151,8 @@ TEST(Conditioning, ParallelSingularityIsOverTheLimit) {
   const core::PreparedModel pm = prepared(model);
   int n = 0;
   for (double y = -3; y <= 3; y += 0.25) {
-    const core::PoseFx pf = host::to_fixed(rrr::Pose{-168, y, -0.6});
-    const rrr::Pose pose = host::to_double(pf);
+    const core::PoseFx pf = convert::to_fixed(rrr::Pose{-168, y, -0.6});
+    const rrr::Pose pose = convert::to_double(pf);
     const rrr::IkResult ref = rrr::inverse_kinematics(model, pose);
     const core::IkFx fx = core::inverse_kinematics(pm, pf);
     if (ref.status != rrr::IkStatus::singular || fx.status != core::IkStatus::ok) continue;
@@ -182,12 +182,12 @@ TEST(Conditioning, SerialSingularityAtReachBoundary) {
   }
   // Inward from the boundary in nm steps for 2 um, then 0.5 um steps to 50 um: every pose the
   // core reaches and common calls singular must be refused by the condition number too.
-  const int32_t edge_nm = host::to_fixed(rrr::Pose{-lo, 0, 0}).x_nm;
+  const int32_t edge_nm = convert::to_fixed(rrr::Pose{-lo, 0, 0}).x_nm;
   int n = 0, n_max = 0;
   for (int k = 0; k < 2100; ++k) {
     const int32_t back_nm = k < 2000 ? k : 2000 + (k - 2000) * 500;
     const core::PoseFx pf{edge_nm + back_nm, 0, 0};
-    const rrr::IkResult ref = rrr::inverse_kinematics(model, host::to_double(pf));
+    const rrr::IkResult ref = rrr::inverse_kinematics(model, convert::to_double(pf));
     const core::IkFx fx = core::inverse_kinematics(pm, pf);
     if (fx.status != core::IkStatus::ok || ref.status != rrr::IkStatus::singular) continue;
     const int32_t milli = core::condition_milli(pm, pf, fx);

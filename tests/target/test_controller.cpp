@@ -11,7 +11,7 @@
 
 #include "golden.hpp"
 #include "rrr/core/controller.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/workspace.hpp"
 #include "scripted_plant.hpp"
@@ -19,11 +19,11 @@
 namespace {
 
 namespace core = rrr::core;
-namespace host = rrr::core::host;
+namespace convert = rrr::convert;
 
 core::PreparedModel prepared(const std::string& name) {
   core::PreparedModel pm;
-  EXPECT_EQ(core::prepare_model(host::to_fixed(rrr::load_model(name)), pm), core::ModelStatus::ok);
+  EXPECT_EQ(core::prepare_model(convert::to_fixed(rrr::load_model(name)), pm), core::ModelStatus::ok);
   return pm;
 }
 
@@ -34,7 +34,7 @@ TEST(Controller, DefaultsFollowThePaper) {
   EXPECT_EQ(p.threshold_x_nm, 10000);
   EXPECT_EQ(p.threshold_y_nm, 10000);
   // 10 um over h = 112 mm, in bam: 8.93e-5 rad.
-  EXPECT_NEAR(p.threshold_phi_bam / host::kBamPerRadD, 0.01 / 112.0, 2e-9);
+  EXPECT_NEAR(p.threshold_phi_bam / convert::kBamPerRadD, 0.01 / 112.0, 2e-9);
   EXPECT_EQ(p.axis[0].kp0, core::Q16::from_int(1));
   EXPECT_EQ(p.axis[0].ki0, core::Q16::from_int(1));
 }
@@ -47,13 +47,13 @@ TEST(Controller, ScriptedPlantConvergesAtAllPaperPoints) {
     int worst = 0;
     for (const rrr::TestPoint& tp : rrr::paper_test_points()) {
       rrr::golden::CycleSetup s;
-      s.control_model = host::to_fixed(rrr::load_model("theoretical"));
+      s.control_model = convert::to_fixed(rrr::load_model("theoretical"));
       core::PreparedModel pm;
       core::prepare_model(s.control_model, pm);
       s.params = rrr::golden::golden_params(pm);
       s.params.mode = mode;
       s.use_default_params = false;
-      s.target = host::to_fixed(tp.pose);
+      s.target = convert::to_fixed(tp.pose);
       const rrr::golden::CycleResult r = rrr::golden::run_cycle(s, st);
       ASSERT_EQ(r.last.phase, core::Phase::converged) << "point " << tp.number << ": "
                                                       << core::to_string(r.last.reason);
@@ -87,7 +87,7 @@ RigidPlantResult run_rigid(const rrr::StageModel& truth, const std::string& cont
   rrr::Pose seed_pose{};
   core::Inputs in;
   in.encoder = enc;
-  in.command = {core::CommandKind::move_to, host::to_fixed(target)};
+  in.command = {core::CommandKind::move_to, convert::to_fixed(target)};
   RigidPlantResult res;
   uint64_t next_frame = 0;
   bool pending = false;
@@ -112,13 +112,13 @@ RigidPlantResult run_rigid(const rrr::StageModel& truth, const std::string& cont
     }
     in.encoder = enc;
     if (!pending && in.t_us >= next_frame) {
-      const rrr::Joints th{host::rad_from_bam(enc[0]), host::rad_from_bam(enc[1]), host::rad_from_bam(enc[2])};
+      const rrr::Joints th{convert::rad_from_bam(enc[0]), convert::rad_from_bam(enc[1]), convert::rad_from_bam(enc[2])};
       const rrr::FkResult fk = rrr::forward_kinematics(truth, th, seed_pose);
       seed_pose = fk.pose;
       rrr::Pose m = fk.pose;
       m.x_mm += nx(rng);
       m.y_mm += ny(rng);
-      frame = {host::to_fixed(m), in.t_us};
+      frame = {convert::to_fixed(m), in.t_us};
       pending = true;
       next_frame = in.t_us + 33333;
     }
@@ -281,7 +281,7 @@ TEST(Controller, GivesUpAfterHoldingTooLongWithoutAMeasurement) {
 
 TEST(Controller, ModelAndParamsReplacedOnlyBetweenCycles) {
   Rig r;
-  const core::ModelFx other = host::to_fixed(rrr::load_model("modified-1"));
+  const core::ModelFx other = convert::to_fixed(rrr::load_model("modified-1"));
   core::Inputs in;
   in.new_model = &other;
   EXPECT_EQ(r.tick(in).model_update, core::ReplaceStatus::accepted);
@@ -289,7 +289,7 @@ TEST(Controller, ModelAndParamsReplacedOnlyBetweenCycles) {
   core::Inputs go;
   go.command = {core::CommandKind::move_to, {0, 30000000, 0}};
   r.tick(go);
-  const core::ModelFx theo = host::to_fixed(rrr::load_model("theoretical"));
+  const core::ModelFx theo = convert::to_fixed(rrr::load_model("theoretical"));
   in.new_model = &theo;
   EXPECT_EQ(r.tick(in).model_update, core::ReplaceStatus::rejected_busy);
   EXPECT_EQ(r.st.model.mean_h_nm, 110000000);

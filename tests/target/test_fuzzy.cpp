@@ -7,7 +7,7 @@
 
 #include "reference_controller.hpp"
 #include "rrr/core/fuzzy.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/pi.hpp"
 
 namespace {

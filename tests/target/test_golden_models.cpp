@@ -3,13 +3,13 @@
 #include <gtest/gtest.h>
 
 #include "builtin_models.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 
 namespace {
 
 TEST(GoldenModels, BuiltinModelsEqualHostConversionOfYaml) {
   for (const rrr::golden::NamedModel& nm : rrr::golden::kBuiltinModels) {
-    const rrr::core::ModelFx f = rrr::core::host::to_fixed(rrr::load_model(nm.name));
+    const rrr::core::ModelFx f = rrr::convert::to_fixed(rrr::load_model(nm.name));
     for (unsigned i = 0; i < 3; ++i) {
       const auto& a = f.chains[i];
       const auto& b = nm.model.chains[i];

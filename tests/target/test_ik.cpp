@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/kinematics.hpp"
 #include "rrr/kinematics.hpp"
 #include "rrr/stage_model.hpp"
@@ -14,16 +14,16 @@
 
 namespace {
 
-using rrr::core::host::kPi;
+using rrr::convert::kPi;
 namespace core = rrr::core;
-namespace host = rrr::core::host;
+namespace convert = rrr::convert;
 
 class IkModels : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(IkModels, WithinATenthOfACountOverTestSquare) {
   const rrr::StageModel model = rrr::load_model(GetParam());
   core::PreparedModel pm;
-  ASSERT_EQ(core::prepare_model(host::to_fixed(model), pm), core::ModelStatus::ok);
+  ASSERT_EQ(core::prepare_model(convert::to_fixed(model), pm), core::ModelStatus::ok);
   // 61 x 61 positions at 2.5 mm pitch (offset by an irrational-ish fraction so the grid is not
   // all round numbers) x 21 orientations at 1 deg: 78141 poses per model.
   double worst = 0;
@@ -35,15 +35,15 @@ TEST_P(IkModels, WithinATenthOfACountOverTestSquare) {
       for (int ip = -10; ip <= 10; ++ip) {
         const double x = std::min(75.0, -75.0 + 2.5 * ix + (ix > 0 ? 0.0123456 : 0.0));
         const double y = std::min(75.0, -75.0 + 2.5 * iy + (iy > 0 ? 0.0654321 : 0.0));
-        const core::PoseFx pf = host::to_fixed(rrr::Pose{x, y, ip * kPi / 180.0});
+        const core::PoseFx pf = convert::to_fixed(rrr::Pose{x, y, ip * kPi / 180.0});
         // The reference sees exactly the pose the core sees (after rounding to nm / bam).
-        const rrr::Pose pose = host::to_double(pf);
+        const rrr::Pose pose = convert::to_double(pf);
         const rrr::IkResult ref = rrr::inverse_kinematics(model, pose);
         ASSERT_EQ(ref.status, rrr::IkStatus::ok) << x << "," << y;
         const core::IkFx fx = core::inverse_kinematics(pm, pf);
         ASSERT_EQ(fx.status, core::IkStatus::ok) << x << "," << y << "," << ip;
         for (int j = 0; j < 3; ++j) {
-          const double err = std::abs(host::counts_between(fx.theta[static_cast<unsigned>(j)],
+          const double err = std::abs(convert::counts_between(fx.theta[static_cast<unsigned>(j)],
                                                            ref.theta_rad[static_cast<unsigned>(j)]));
           if (err > worst) {
             worst = err;
@@ -79,13 +79,13 @@ INSTANTIATE_TEST_SUITE_P(AllModels, IkModels,
 TEST(Ik, AgreesOnReachabilityAlongRays) {
   const rrr::StageModel model = rrr::load_model("theoretical");
   core::PreparedModel pm;
-  ASSERT_EQ(core::prepare_model(host::to_fixed(model), pm), core::ModelStatus::ok);
+  ASSERT_EQ(core::prepare_model(convert::to_fixed(model), pm), core::ModelStatus::ok);
   int disagree = 0, total = 0;
   for (int k = 0; k < 72; ++k) {
     const double a = k * 5.0 * kPi / 180.0;
     for (double r = 150.0; r <= 260.0; r += 0.37) {
-      const core::PoseFx pf = host::to_fixed(rrr::Pose{r * std::cos(a), r * std::sin(a), 0.05});
-      const rrr::IkResult ref = rrr::inverse_kinematics(model, host::to_double(pf));
+      const core::PoseFx pf = convert::to_fixed(rrr::Pose{r * std::cos(a), r * std::sin(a), 0.05});
+      const rrr::IkResult ref = rrr::inverse_kinematics(model, convert::to_double(pf));
       const core::IkFx fx = core::inverse_kinematics(pm, pf);
       const bool ref_ok = ref.status != rrr::IkStatus::unreachable;
       const bool fx_ok = fx.status == core::IkStatus::ok;
@@ -102,7 +102,7 @@ TEST(Ik, AgreesOnReachabilityAlongRays) {
 
 TEST(Ik, ExtremePosesAreUnreachableNotUndefined) {
   core::PreparedModel pm;
-  ASSERT_EQ(core::prepare_model(host::to_fixed(rrr::load_model("theoretical")), pm),
+  ASSERT_EQ(core::prepare_model(convert::to_fixed(rrr::load_model("theoretical")), pm),
             core::ModelStatus::ok);
   const int32_t ext[] = {INT32_MIN, INT32_MIN + 1, -1000000000, 1000000000, INT32_MAX};
   for (int32_t x : ext)
@@ -130,20 +130,20 @@ TEST(Ik, ExtremePosesAreUnreachableNotUndefined) {
 TEST(Ik, ConditioningBoundsTheError) {
   const rrr::StageModel model = rrr::load_model("theoretical");
   core::PreparedModel pm;
-  ASSERT_EQ(core::prepare_model(host::to_fixed(model), pm), core::ModelStatus::ok);
+  ASSERT_EQ(core::prepare_model(convert::to_fixed(model), pm), core::ModelStatus::ok);
   double worst10 = 0, worst100 = 0;
   int n10 = 0, n100 = 0;
   for (int k = 0; k < 360; k += 6) {
     const double a = k * kPi / 180.0;
     for (double r = 0.0; r < 260.0; r += 0.097) {
-      const core::PoseFx pf = host::to_fixed(rrr::Pose{r * std::cos(a), r * std::sin(a), 0.1});
-      const rrr::Pose p = host::to_double(pf);
+      const core::PoseFx pf = convert::to_fixed(rrr::Pose{r * std::cos(a), r * std::sin(a), 0.1});
+      const rrr::Pose p = convert::to_double(pf);
       const rrr::IkResult ref = rrr::inverse_kinematics(model, p);
       const core::IkFx fx = core::inverse_kinematics(pm, pf);
       if (ref.status != rrr::IkStatus::ok || fx.status != core::IkStatus::ok) continue;
       double err = 0;
       for (unsigned j = 0; j < 3; ++j) {
-        err = std::max(err, std::abs(host::counts_between(fx.theta[j], ref.theta_rad[j])));
+        err = std::max(err, std::abs(convert::counts_between(fx.theta[j], ref.theta_rad[j])));
       }
       if (ref.condition <= 10) {
         worst10 = std::max(worst10, err);
@@ -166,7 +166,7 @@ TEST(Ik, NoModelGivesNoModel) {
 }
 
 TEST(Ik, ModelValidation) {
-  const core::ModelFx good = host::to_fixed(rrr::load_model("theoretical"));
+  const core::ModelFx good = convert::to_fixed(rrr::load_model("theoretical"));
   core::PreparedModel pm;
   ASSERT_EQ(core::prepare_model(good, pm), core::ModelStatus::ok);
   EXPECT_EQ(pm.mean_h_nm, 112000000);

@@ -9,13 +9,14 @@
 #include <set>
 
 #include "rrr/core/intake.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/units.hpp"
 #include "rrr/kinematics.hpp"
 
 namespace {
 
 namespace core = rrr::core;
+namespace convert = rrr::convert;
 namespace msg = rrr::core::msg;
 using StatusMsg = msg::ControllerStatus;
 
@@ -26,7 +27,7 @@ constexpr int64_t kCapUs = 2000;
 
 core::PreparedModel prepared(const std::string& name) {
   core::PreparedModel pm;
-  EXPECT_EQ(core::prepare_model(core::host::to_fixed(rrr::load_model(name)), pm), core::ModelStatus::ok);
+  EXPECT_EQ(core::prepare_model(convert::to_fixed(rrr::load_model(name)), pm), core::ModelStatus::ok);
   return pm;
 }
 
@@ -102,7 +103,7 @@ TEST(Intake, ReachAndElbowAtTheBoundaryFoundByBisection) {
   double in = 0, out = 500;
   while (out - in > 1e-3) {
     const double mid = 0.5 * (in + out);
-    const core::IkFx ik = core::inverse_kinematics(pm, core::host::to_fixed(rrr::Pose{mid, 0, 0}));
+    const core::IkFx ik = core::inverse_kinematics(pm, convert::to_fixed(rrr::Pose{mid, 0, 0}));
     (ik.status == core::IkStatus::ok ? in : out) = mid;
   }
   const core::Refusal beyond = core::check_request(lim, pm, request(out + 0.01, 0, 0));

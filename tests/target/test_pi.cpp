@@ -6,7 +6,7 @@
 #include <random>
 
 #include "reference_controller.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/pi.hpp"
 
 namespace {
@@ -26,7 +26,7 @@ core::AxisGains gains_nm() {
   return g;
 }
 rrr::ref::AxisGainsD as_double(const core::AxisGains& g) {
-  namespace h = rrr::core::host;
+  namespace h = rrr::convert;
   return {h::from_q16(g.kp0), h::from_q16(g.ki0), double(g.e_range), double(g.ec_range),
           h::from_q16(g.dkp_range), h::from_q16(g.dki_range), h::from_q16(g.kp_min),
           h::from_q16(g.kp_max), h::from_q16(g.ki_min), h::from_q16(g.ki_max),

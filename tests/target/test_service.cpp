@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/service.hpp"
 #include "rrr/core/units.hpp"
 #include "rrr/kinematics.hpp"
@@ -19,6 +19,7 @@
 namespace {
 
 namespace core = rrr::core;
+namespace convert = rrr::convert;
 namespace msg = rrr::core::msg;
 using S = msg::ControllerStatus;
 
@@ -29,7 +30,7 @@ class Bench {
  public:
   // The shell ticks every `servo_period_us` (the service's configured period).
   explicit Bench(const std::string& model = "theoretical", uint32_t servo_period_us = core::kDefaultServoPeriodUs) {
-    b_.cfg = core::default_service_config(core::host::to_fixed(rrr::load_model(model)));
+    b_.cfg = core::default_service_config(convert::to_fixed(rrr::load_model(model)));
     b_.cfg.boot_id = 42;
     b_.cfg.servo_period_us = servo_period_us;
     b_.bias_x_nm = 30000;
@@ -351,7 +352,7 @@ TEST(Service, AMoveAtAFiveMillisecondPeriodTakesTheProfilesOwnTime) {
 // periods exceed the drives' hold (20 ms), is refused (validate_config), and a service run with
 // it fails a move with the reason instead of moving.
 TEST(Service, AServoPeriodTheParametersCannotRideOutIsRefused) {
-  core::ServiceConfig cfg = core::default_service_config(core::host::to_fixed(rrr::load_model("theoretical")));
+  core::ServiceConfig cfg = core::default_service_config(convert::to_fixed(rrr::load_model("theoretical")));
   EXPECT_EQ(core::validate_config(cfg), core::ParamStatus::ok);
   cfg.servo_period_us = 10000;   // two periods: exactly the hold
   EXPECT_EQ(core::validate_config(cfg), core::ParamStatus::ok);
@@ -501,7 +502,7 @@ TEST(Service, AModelBeforeTheFirstFeedbackIsTakenWithIt) {
 // A shell whose clock steps back (the real clock's extra tick on a pose's arrival at W, then the
 // scheduled tick at next < W) must not make the reading taken at W look lost.
 TEST(Service, TimeNeverMovesBackwards) {
-  const core::ServiceConfig cfg = core::default_service_config(core::host::to_fixed(rrr::load_model("theoretical")));
+  const core::ServiceConfig cfg = core::default_service_config(convert::to_fixed(rrr::load_model("theoretical")));
   core::ServiceState st;
   core::service_init(st, cfg);
   msg::EncoderFeedback e;

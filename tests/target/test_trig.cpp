@@ -5,13 +5,14 @@
 #include <random>
 
 #include "rrr/core/fixed.hpp"
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/core/trig.hpp"
 
 namespace {
 
 namespace core = rrr::core;
-using core::host::kPi;
+namespace convert = rrr::convert;
+using rrr::convert::kPi;
 
 TEST(Trig, SinCosWithin3e9EverywhereOnAGrid) {
   double worst = 0;
@@ -36,7 +37,7 @@ TEST(Trig, Atan2WithinTwoBam) {
     if (n % 7 == 0) x >>= (n % 35);  // small and lopsided vectors too
     if (n % 11 == 0) y >>= (n % 40);
     const double ref = std::atan2(static_cast<double>(y), static_cast<double>(x));
-    const double err = core::bam_diff(core::atan2_bam(y, x), core::host::bam_from_rad(ref));
+    const double err = core::bam_diff(core::atan2_bam(y, x), convert::bam_from_rad(ref));
     worst = std::max(worst, std::abs(err));
     ASSERT_LE(std::abs(err), 2.0) << "y " << y << " x " << x;
   }

@@ -12,8 +12,8 @@
 #include <string_view>
 #include <vector>
 
-#include "rrr/firmware/qemu.hpp"
-#include "rrr/firmware/serial_link.hpp"
+#include "rrr/firmware_link/qemu.hpp"
+#include "rrr/firmware_link/serial_link.hpp"
 #include "rrr/wire/lcm_codec.hpp"
 
 namespace rrr::bridge {
@@ -49,7 +49,7 @@ bool BridgeNode::wants_tick() const {
 
 void BridgeNode::attach(int fd) {
   detach();
-  link_ = std::make_unique<firmware::SerialLink>(fd);
+  link_ = std::make_unique<firmware_link::SerialLink>(fd);
   fd_ = fd;
   have_pending_encoder_ = false;
   last_encoder_sent_us_ = INT64_MIN;
@@ -333,7 +333,7 @@ std::string format_status(const rrr_msgs::serial_bridge_status_t& s) {
 }
 
 FirmwareController::FirmwareController(lcm::LCM& lcm, const FirmwareOptions& o) {
-  firmware::QemuOptions q;
+  firmware_link::QemuOptions q;
   q.elf = o.elf;
   q.qemu = o.qemu;
   q.boot_id = o.boot_id;
@@ -349,7 +349,7 @@ FirmwareController::FirmwareController(lcm::LCM& lcm, const FirmwareOptions& o) 
   for (long c = 0; c < ncpu && c < CPU_SETSIZE; ++c) CPU_SET(static_cast<int>(c), &all);
   const bool pinned = ::sched_getaffinity(0, sizeof mine, &mine) == 0 && ::sched_setaffinity(0, sizeof all, &all) == 0;
   try {
-    qemu_ = std::make_unique<firmware::QemuProcess>(q);
+    qemu_ = std::make_unique<firmware_link::QemuProcess>(q);
   } catch (...) {
     if (pinned) ::sched_setaffinity(0, sizeof mine, &mine);
     throw;

@@ -4,15 +4,15 @@
 #include <cmath>
 #include <random>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 
 namespace rrr::sim {
 namespace {
 constexpr double kTwoPi = 6.283185307179586476925;
-using core::host::rad_from_counts;
+using convert::rad_from_counts;
 
 // The plant's angles are finite unless the simulation itself broke: then stop, loudly.
-int32_t counts_from(double rad) { return core::host::or_throw(core::host::counts_from_rad(rad), "plant angle"); }
+int32_t counts_from(double rad) { return convert::or_throw(convert::counts_from_rad(rad), "plant angle"); }
 
 Joints link_angles(const PlantState& s) { return {s.drives[0].link_rad, s.drives[1].link_rad, s.drives[2].link_rad}; }
 

@@ -1,6 +1,6 @@
 #include "rrr/system/calibration_stage.hpp"
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr/runtime/inbox.hpp"
 #include "rrr/runtime/realtime.hpp"
@@ -49,8 +49,8 @@ calibration::PoseMeans PoseRecorder::means() const {
   m.observation.pose_stage = {x_mm_ / frames_, y_mm_ / frames_, phi_rad_ / frames_};
   m.observation.approach = approach_;
   for (int i = 0; i < 3; ++i) {
-    m.observation.theta_joint_rad[i] = core::host::rad_from_counts(first_counts_[i]) +
-                                       core::host::rad_from_counts(sum_dcounts_[i]) / readings_;
+    m.observation.theta_joint_rad[i] = convert::rad_from_counts(first_counts_[i]) +
+                                       convert::rad_from_counts(sum_dcounts_[i]) / readings_;
   }
   m.sigma_xy_mm = sigma_xy_mm_ / frames_;
   m.sigma_phi_rad = sigma_phi_rad_ / frames_;

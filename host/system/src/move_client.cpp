@@ -2,16 +2,16 @@
 
 #include <stdexcept>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/runtime/channels.hpp"
 
 namespace rrr::system {
 namespace {
 
-using core::host::nm_from_mm;
-using core::host::nrad64_from_rad;
-using core::host::nrad_from_rad;
-using core::host::or_throw;
+using convert::nm_from_mm;
+using convert::nrad64_from_rad;
+using convert::nrad_from_rad;
+using convert::or_throw;
 using S = rrr_msgs::controller_status_t;
 
 // The request travels over UDP: it is repeated this often until the controller serves it.

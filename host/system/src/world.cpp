@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 
 namespace rrr::system {
 
@@ -11,7 +11,7 @@ World::World(const WorldParams& p) : lcm_(p.lcm_url) {
   stage_ = std::make_unique<sim::StageNode>(lcm_, p.stage);
   vision_ = std::make_unique<vision_service::VisionNode>(lcm_, p.vision);
   if (p.firmware_elf.empty()) {
-    core::ServiceConfig cfg = core::default_service_config(core::host::to_fixed(load_model(p.controller_boot_model)));
+    core::ServiceConfig cfg = core::default_service_config(convert::to_fixed(load_model(p.controller_boot_model)));
     for (core::ControllerParams* cp : {&cfg.fuzzy_params, &cfg.pi_params}) {
       if (p.correction_form) cp->form = *p.correction_form;
       if (p.pi_period_ms) cp->pi_period_ms = *p.pi_period_ms;

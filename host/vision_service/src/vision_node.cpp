@@ -4,7 +4,7 @@
 #include <optional>
 #include <utility>
 
-#include "rrr/host/convert.hpp"
+#include "rrr/convert/convert.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr_msgs/sim_ack_t.hpp"
 
@@ -26,8 +26,8 @@ rrr_msgs::pose_measurement_t to_message(const vision::Measurement& m, int64_t ca
   msg.seq = seq;
   msg.markers = static_cast<int8_t>(m.markers);
   msg.processing_us = processing_us;
-  using core::host::nm_from_mm;
-  using core::host::nrad_from_rad;
+  using convert::nm_from_mm;
+  using convert::nrad_from_rad;
   const Pose& X = m.X_stage_platform;
   const auto x = nm_from_mm(X.x_mm), y = nm_from_mm(X.y_mm);
   const auto phi = nrad_from_rad(X.phi_rad);

@@ -1,7 +1,7 @@
 // Fixed-point vocabulary of the control core: binary angles, Q16.16 gains, saturating integer
 // helpers and an integer square root. Everything here is integer-only, constexpr, noexcept and
 // free of undefined behaviour for every input (signed overflow saturates, never wraps).
-// Conversions to and from double live in rrr/host/convert.hpp (host/convert), which the core
+// Conversions to and from double live in rrr/convert/convert.hpp (host/convert), which the core
 // never includes.
 #pragma once
 

@@ -2,7 +2,7 @@
 // wire and in the core), angles in nrad on the wire (int32 or int64) and as Bam32 in the core,
 // joint angles in 24-bit encoder counts on the wire. Integer only, constexpr, noexcept; every
 // conversion that can leave its range saturates and says so in its name. Host code converting
-// from mm and rad (doubles) uses rrr/host/convert.hpp, which refuses NaN and saturates the same way.
+// from mm and rad (doubles) uses rrr/convert/convert.hpp, which refuses NaN and saturates the same way.
 #pragma once
 
 #include <cstdint>

@@ -21,7 +21,7 @@
 #include "rrr/runtime/node.hpp"
 #include "rrr_msgs/serial_bridge_status_t.hpp"
 
-namespace rrr::firmware {
+namespace rrr::firmware_link {
 class SerialLink;
 class QemuProcess;
 }
@@ -102,7 +102,7 @@ class BridgeNode : public runtime::Node {
   controller::WireInbox<core::msg::MoveRequest> move_;
   controller::WireInbox<core::msg::PoseMeasurement, controller::pose_stamp> pose_;
   uint64_t undecodable_forwarded_[4] = {};  // per inbox: encoder, model, move, pose
-  std::unique_ptr<firmware::SerialLink> link_;
+  std::unique_ptr<firmware_link::SerialLink> link_;
   int fd_ = -1;
   bool link_up_ = false;
   std::string link_error_;
@@ -156,10 +156,10 @@ class FirmwareController : public runtime::Node {
   bool wants_tick() const override { return bridge_->wants_tick(); }
 
   BridgeNode& bridge() { return *bridge_; }
-  firmware::QemuProcess& qemu() { return *qemu_; }
+  firmware_link::QemuProcess& qemu() { return *qemu_; }
 
  private:
-  std::unique_ptr<firmware::QemuProcess> qemu_;
+  std::unique_ptr<firmware_link::QemuProcess> qemu_;
   std::unique_ptr<BridgeNode> bridge_;
 };
 

@@ -87,7 +87,7 @@ struct MoveResult : TruthOfMove {
 
 // A stage model as the controller's RRR_MODEL message (lengths in nm, angles in nrad), and a
 // job as its move request (utime and seq left 0: set when sent). Values beyond a field's range
-// saturate (rrr/host/convert.hpp); a NaN, or fewer than one adjustment, throws
+// saturate (rrr/convert/convert.hpp); a NaN, or fewer than one adjustment, throws
 // std::invalid_argument naming the field.
 rrr_msgs::control_model_t model_message(const StageModel& m, int64_t t_us, int64_t seq, int32_t model_id = 1);
 rrr_msgs::move_request_t move_message(const MoveJob& job);

@@ -1,4 +1,4 @@
-#include "rrr/firmware/qemu.hpp"
+#include "rrr/firmware_link/qemu.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -16,11 +16,11 @@
 #include <stdexcept>
 #include <thread>
 
-#include "rrr/firmware/serial_link.hpp"
+#include "rrr/firmware_link/serial_link.hpp"
 
 extern char** environ;
 
-namespace rrr::firmware {
+namespace rrr::firmware_link {
 namespace {
 
 constexpr int kChildSerialFd = 3;
@@ -158,4 +158,4 @@ bool QemuProcess::reap(bool block) {
   return false;
 }
 
-}  // namespace rrr::firmware
+}  // namespace rrr::firmware_link

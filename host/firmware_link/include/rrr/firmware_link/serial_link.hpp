@@ -12,7 +12,7 @@
 #include "rrr/wire/frame.hpp"
 #include "rrr/wire/lcm_codec.hpp"
 
-namespace rrr::firmware {
+namespace rrr::firmware_link {
 
 class SerialLink {
  public:
@@ -77,4 +77,4 @@ int SerialLink::poll(int timeout_ms, F&& on_frame) {
   }
 }
 
-}  // namespace rrr::firmware
+}  // namespace rrr::firmware_link

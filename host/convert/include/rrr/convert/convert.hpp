@@ -20,7 +20,14 @@
 #include "rrr/kinematics.hpp"
 #include "rrr/stage_model.hpp"
 
-namespace rrr::core::host {
+namespace rrr::convert {
+
+// The core's fixed-point formats, converted here to and from doubles.
+using core::Bam32;
+using core::ChainFx;
+using core::ModelFx;
+using core::PoseFx;
+using core::Q16;
 
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kBamPerRadD = 4294967296.0 / (2.0 * kPi);
@@ -148,4 +155,4 @@ inline double counts_between(Bam32 a, double b_rad) {
   return bam_diff(a, bam_from_rad(b_rad)) / 256.0;
 }
 
-}  // namespace rrr::core::host
+}  // namespace rrr::convert

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-namespace rrr::firmware {
+namespace rrr::firmware_link {
 
 struct QemuOptions {
   std::string elf;                       // the firmware image
@@ -65,4 +65,4 @@ class QemuProcess {
   std::vector<std::string> argv_;
 };
 
-}  // namespace rrr::firmware
+}  // namespace rrr::firmware_link

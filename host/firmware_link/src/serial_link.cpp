@@ -1,4 +1,4 @@
-#include "rrr/firmware/serial_link.hpp"
+#include "rrr/firmware_link/serial_link.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace rrr::firmware {
+namespace rrr::firmware_link {
 
 int64_t monotonic_ms() {
   timespec ts{};
@@ -84,4 +84,4 @@ size_t SerialLink::read_some(int timeout_ms) {
   }
 }
 
-}  // namespace rrr::firmware
+}  // namespace rrr::firmware_link

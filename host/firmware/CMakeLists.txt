@@ -1,7 +1,0 @@
-# The firmware on the host's side: QEMU running rrr_mcu_firmware.elf with its USART1 on a socket
-# (QemuProcess), and the framed serial line to it (SerialLink). Host code: std and exceptions.
-add_library(rrr_firmware_host src/qemu.cpp src/serial_link.cpp)
-add_library(rrr::firmware_host ALIAS rrr_firmware_host)
-target_include_directories(rrr_firmware_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rrr_firmware_host PUBLIC rrr::wire)
-rrr_strict(rrr_firmware_host)
