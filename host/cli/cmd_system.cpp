@@ -407,8 +407,10 @@ std::string summary_text(const std::vector<system::ExperimentRecord>& records) {
     a.sum_first += r.result.first_move_error_um;
     a.max_final = std::max({a.max_final, std::abs(r.result.final_error_x_um), std::abs(r.result.final_error_y_um)});
   }
+  // The paper's figures, for the paper's models only (Figs. 17 and 18); any other model: "-".
   auto paper = [](const std::string& c, const std::string& m) -> std::string {
     if (m == "theoretical") return "< 2 (Fig. 17)";
+    if (m != "modified-1" && m != "modified-2" && m != "modified-3" && m != "modified-4") return "-";
     if (c == "fuzzy-pi") return "< 3 (Fig. 18)";
     return ">= 12, up to 41 (Fig. 18)";
   };

@@ -1,6 +1,6 @@
 // `rrr experiment`'s pictures (scripts/plot_experiment.py) for the models a run had: a figure only
-// where there are rows, the paper's figure names only for the paper's models, and nothing from
-// matplotlib on stderr.
+// where there are rows, the paper's figure names (and its figures in the summary) only for the
+// paper's models, and nothing from matplotlib on stderr.
 #include <stdlib.h>
 
 #include <filesystem>
@@ -37,6 +37,8 @@ TEST(CliExperimentPlots, AModelFileGetsItsOwnFigureAndNoEmptyOnes) {
   EXPECT_GT(std::filesystem::file_size(dir + "/fig_adjustments_modified-2.png"), 10000u);
   EXPECT_EQ(r.err.find("Warning"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("No artists"), std::string::npos) << r.err;
+  // The summary compares with the paper only for the paper's models: not for a file.
+  EXPECT_EQ(r.out.find("Fig. 1"), std::string::npos) << r.out;
   std::filesystem::remove_all(dir);
 }
 
@@ -50,6 +52,7 @@ TEST(CliExperimentPlots, APapersModelGetsThePapersFiguresThatHaveRows) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(pictures(dir), (std::set<std::string>{"fig18_modified.png", "fig19_fuzzy_pi_trajectory.png"})) << r.err;
   EXPECT_EQ(r.err.find("Warning"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("< 3 (Fig. 18)"), std::string::npos) << r.out;
   std::filesystem::remove_all(dir);
 }
 
