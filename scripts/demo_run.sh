@@ -10,9 +10,14 @@
 #   OUT/logs/rrr-{stage,vision,controller}.log, lcm.lcmlog, moves.txt (and qemu.log with the firmware)
 #                                         the live part: process output, every LCM message, moves
 #   OUT/experiment/                       rrr experiment
+#   OUT/identified.yaml, identified-residuals.csv, OUT/experiment-identified/, logs/self-calibration.txt
+#                                         the stage identifies its own geometry (rrr calibrate
+#                                         kinematics --sim, from control model modified-1), and
+#                                         the experiment with that model (x86 controller)
 # RRR_BUILD (default build) and RRR_OUT (default out) move the build and the records;
 # RRR_DEMO_EXPERIMENT (default: the whole experiment) gives rrr experiment other options;
-# RRR_DEMO_FIRMWARE=ELF makes the controller firmware under QEMU the controller (scripts/demo.sh --firmware).
+# RRR_DEMO_FIRMWARE=ELF makes the controller firmware under QEMU the controller (scripts/demo.sh --firmware);
+# RRR_DEMO_SELF_CALIBRATION=0 leaves the self-calibration out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${RRR_OUT:-out}
@@ -23,6 +28,8 @@ bin=$build/host/apps
 rrr=$build/host/cli/rrr
 url='udpm://239.255.76.67:7667?ttl=0'
 started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+calib_step=", self-calibration"
+[ "${RRR_DEMO_SELF_CALIBRATION:-1}" = 0 ] && calib_step=""
 
 # OUT/PARTIAL, rewritten (atomically) as the steps finish: key,value lines like the tools'.
 marker() {
@@ -39,11 +46,11 @@ marker() {
 # Renames NAME.partial to NAME: only for a step that finished cleanly.
 publish() { for f in "$@"; do mv -f "$f.partial" "$f"; done; }
 
-marker running "workspace, live moves (logs/), experiment"
+marker running "workspace, live moves (logs/), experiment${calib_step}"
 echo "== the stage: workspace of the theoretical model"
 "$rrr" workspace --model theoretical --phi 0 --out "$out/workspace.png" | grep -E 'inscribed|square_condition'
 
-marker running "live moves (logs/), experiment"
+marker running "live moves (logs/), experiment${calib_step}"
 echo "== starting rrr-stage, rrr-vision, rrr-controller on $url (logs in $logs/)"
 names=(lcm rrr-stage rrr-vision rrr-controller)
 files=("$logs/lcm.lcmlog" "$logs/rrr-stage.log" "$logs/rrr-vision.log" "$logs/rrr-controller.log")
@@ -85,11 +92,22 @@ trap - EXIT
 publish "${files[@]}"
 if [ -n "${RRR_DEMO_FIRMWARE:-}" ]; then publish "$logs/qemu.log"; fi
 
-marker running "experiment (see $out/experiment/PARTIAL while it runs)"
+marker running "experiment (see $out/experiment/PARTIAL while it runs)${calib_step}"
 echo "== the paper's experiment: 24 points x 5 control models x 2 controllers, in lockstep"
 # shellcheck disable=SC2086
 "$rrr" experiment ${RRR_DEMO_EXPERIMENT:---controller both --model all --points paper} \
   ${RRR_DEMO_FIRMWARE:+--firmware "$RRR_DEMO_FIRMWARE"} --out "$out/experiment"
+if [ -n "$calib_step" ]; then
+  marker running "self-calibration"
+  echo "== the stage identifies its own geometry: rrr calibrate kinematics --sim, from control model modified-1"
+  "$rrr" calibrate kinematics --sim --start-model modified-1 --out "$out/identified.yaml" \
+    --residuals "$out/identified-residuals.csv" > "$logs/self-calibration.txt"
+  grep -E '^(fit:|first move|identified parameters)' "$logs/self-calibration.txt"
+  echo "== the experiment with the identified model: the first move lands, no correction needed"
+  "$rrr" experiment --controller both --model "$out/identified.yaml" --points paper \
+    --out "$out/experiment-identified" > "$logs/experiment-identified.txt"
+  tail -n 3 "$logs/experiment-identified.txt"
+fi
 rm -f "$out/PARTIAL"
 echo "demo: pictures in $out/workspace.png and $out/experiment/fig17_theoretical.png,"
 echo "      fig18_modified.png, fig19_fuzzy_pi_trajectory.png, fig20_pi_trajectory.png;"

@@ -388,14 +388,16 @@ BoundTargets bound_targets(const StageModel& model, const core::PreparedModel& p
   return b;
 }
 
-// A move request to q with the controller's default tolerances and adjustments.
+// A move request to q with the controller's default tolerances and adjustments: 0 on the wire
+// (move_message refuses 0 from a host command, so the field is set after it).
 M request_to(Pose q) {
   MoveJob job;
   job.target = q;
   job.controller = M::CONTROLLER_FUZZY_PI;
   job.tolerance_xy_mm = 0;
-  job.max_adjustments = 0;
-  return move_message(job);
+  M m = move_message(job);
+  m.max_adjustments = 0;
+  return m;
 }
 
 // Fault row "a move to a pose outside the workspace or near a singularity" and the bounds of a

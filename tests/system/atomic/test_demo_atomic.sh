@@ -14,7 +14,7 @@ pgid=  # the demo being killed, every process of it: SIGKILL at exit too
 kill_demo() { [ -z "$pgid" ] || kill -9 -- "-$pgid" 2>/dev/null || true; }
 proc_test_exit_hooks+=(kill_demo)
 fail() { echo "FAIL: $*"; (cd "$out" && ls -laR) 2>/dev/null || true; exit 1; }
-export RRR_OUT=$out RRR_BUILD=$build RRR_DEMO_EXPERIMENT="--controller fuzzy-pi --model theoretical"
+export RRR_OUT=$out RRR_BUILD=$build RRR_DEMO_EXPERIMENT="--controller fuzzy-pi --model theoretical" RRR_DEMO_SELF_CALIBRATION=0
 logs="lcm.lcmlog moves.txt rrr-controller.log rrr-stage.log rrr-vision.log"
 
 echo "== 1. complete demo"
