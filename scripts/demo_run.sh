@@ -112,3 +112,6 @@ rm -f "$out/PARTIAL"
 echo "demo: pictures in $out/workspace.png and $out/experiment/fig17_theoretical.png,"
 echo "      fig18_modified.png, fig19_fuzzy_pi_trajectory.png, fig20_pi_trajectory.png;"
 echo "      results in $out/experiment/results.csv, summary.txt; logs of the live part in $logs/"
+if [ -n "$calib_step" ]; then
+  echo "      the identified model in $out/identified.yaml, the experiment with it in $out/experiment-identified/"
+fi

@@ -125,6 +125,7 @@ def legend(ax, **kw):
 def bars(ax, rows, controllers, model, title):
     width = 0.8 / max(1, len(controllers))
     colors = {"fuzzy-pi": "tab:blue", "pi": "tab:orange"}
+    most = 0
     for k, c in enumerate(controllers):
         sel = sorted((r for r in rows if r["controller"] == c and r["model"] == model),
                      key=lambda r: int(r["point"]))
@@ -135,6 +136,7 @@ def bars(ax, rows, controllers, model, title):
         conv = np.array([r["converged"] == "1" for r in sel])
         off = (k - (len(controllers) - 1) / 2) * width
         ax.bar(pts + off, adj, width, color=colors.get(c, "gray"), label=c)
+        most = max(most, int(adj.max()))
         for p, a, ok in zip(pts, adj, conv):
             if not ok:
                 ax.text(p + off, a, "x", ha="center", va="bottom", color="red")
@@ -143,6 +145,11 @@ def bars(ax, rows, controllers, model, title):
     ax.tick_params(axis="x", labelsize=7)
     ax.set_ylabel("adjustments")
     ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    # Adjustments are counts from 0; a run without any keeps the axis at 0..1 and says so.
+    ax.set_ylim(0, max(1, most) * 1.1)
+    if most == 0:
+        ax.text(12.5, 0.5, "no adjustment at any point",
+                ha="center", va="center", fontsize=10)
     ax.grid(axis="y", alpha=0.3)
 
 
