@@ -14,6 +14,9 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RrrWarnings)
+include(RrrVersion)
+rrr_git_version(RRR_VERSION)
+message(STATUS "rrr version ${RRR_VERSION}")
 
 option(RRR_BUILD_TESTS "Build the tests and benchmarks" ON)
 

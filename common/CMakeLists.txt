@@ -1,3 +1,10 @@
+# The version (rrr/version.hpp): its own small library, so that a new commit rebuilds one file.
+configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+add_library(rrr_version ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+add_library(rrr::version ALIAS rrr_version)
+target_include_directories(rrr_version PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+rrr_strict(rrr_version)
+
 # Shared double-precision kinematics of the stage: the reference every other layer trusts.
 add_library(rrr_common
   src/stage_model.cpp

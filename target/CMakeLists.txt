@@ -132,7 +132,7 @@ else()
   # The boot record the firmware reads from flash sector 11, for scripts/flash-firmware.sh:
   # written and read back by the shell's own make_boot_record and parse_boot_record.
   add_executable(rrr-boot-record tools/boot_record_main.cpp)
-  target_link_libraries(rrr-boot-record PRIVATE rrr_shell)
+  target_link_libraries(rrr-boot-record PRIVATE rrr_shell rrr::version)
   rrr_strict(rrr-boot-record)
 
   # ---- the same directory cross-compiled for the STM32F405, as a sub-build ------------------

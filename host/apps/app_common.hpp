@@ -14,9 +14,11 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "rrr/runtime/channels.hpp"
+#include "rrr/runtime/heartbeat.hpp"
 #include "rrr/runtime/lockstep.hpp"
 #include "rrr/runtime/realtime.hpp"
 #include "rrr/stage_model.hpp"
+#include "rrr/version.hpp"
 
 namespace rrr::apps {
 
@@ -70,6 +72,7 @@ inline runtime::RealtimeSettings realtime_settings(const CommonOptions& o) {
 // `rt` is the process's real-time defaults on the real clock (kNoRealtime: only what is asked).
 inline void add_common_options(CLI::App& app, CommonOptions& o, const RealtimeDefaults& rt = kNoRealtime) {
   o.rt_defaults = rt;
+  app.set_version_flag("--version", [&app] { return version_line(app.get_name()); });
   const std::string on_real_clock = " on the real clock; lockstep and --no-rt: ";
   app.add_option("--lcm-url", o.lcm_url, "LCM provider URL (keep ttl=0: host only)")->capture_default_str();
   app.add_flag("--lockstep", o.lockstep, "Follow the simulated clock on RRR_SIM_TICK instead of the wall clock");
@@ -99,6 +102,12 @@ inline void add_common_options(CLI::App& app, CommonOptions& o, const RealtimeDe
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
     return a->get_name() + ": error: " + e.what() + " (see --help)\n";
   });
+}
+
+// The program's name: CLI11 names the app by argv[0], which may be a path.
+inline std::string program_name(const std::string& argv0) {
+  const size_t slash = argv0.rfind('/');
+  return argv0.substr(slash == std::string::npos ? 0 : slash + 1);
 }
 
 // What a process tells a person who started it, once its node is up: the channels it takes and
@@ -137,13 +146,12 @@ inline std::string ready_line(const std::string& name, const CommonOptions& o, c
     return s.empty() ? std::string("none") : s;
   };
   std::vector<std::string> in = r.in, out = r.out;
+  out.push_back(channels::kProcess);
   if (o.lockstep) {
     in.push_back(channels::kSimTick);
     out.push_back(channels::kSimAck);
   }
-  const size_t slash = name.rfind('/');  // CLI11 names the app by argv[0]
-  const std::string process = name.substr(slash == std::string::npos ? 0 : slash + 1);
-  std::string line = process + " ready: lcm " + o.lcm_url + ", in " + join(in) + ", out " + join(out);
+  std::string line = program_name(name) + " ready: lcm " + o.lcm_url + ", in " + join(in) + ", out " + join(out);
   if (!r.what.empty()) line += ", " + r.what;
   line += o.lockstep ? std::string(", clock lockstep") : ", clock real " + std::to_string(o.period_us) + " us";
   line += ", real-time: " +
@@ -190,7 +198,12 @@ int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, ReadyI
       std::cerr << app.get_name() << ": error: cannot open LCM at " << o.lcm_url << "\n";
       return 1;
     }
-    auto node = make(lcm);
+    // Every process's heartbeat on RRR_PROCESS: who it is and which software it runs.
+    auto node = std::make_unique<runtime::HeartbeatNode>(
+        lcm,
+        runtime::HeartbeatParams{program_name(app.get_name()), version(), o.lockstep ? "lockstep" : "real",
+                                 channels::kProcess, runtime::wall_clock_us},
+        make(lcm));
     runtime::install_stop_handlers();
     std::cout << ready_line(app.get_name(), o, ready, rs, refused) << std::endl;  // flushed: a pipe reads it now
     if (o.lockstep) return runtime::follow_lockstep(lcm, *node, o.idle_timeout_ms);

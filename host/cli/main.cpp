@@ -4,11 +4,13 @@
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "rrr/stage_model.hpp"
+#include "rrr/version.hpp"
 #include "exit_codes.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"rrr: host tools of the vision-guided 3-RRR positioning stage"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", [&app] { return rrr::version_line(app.get_name()); });
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
     return std::string("rrr: error: ") + e.what() + " (see --help)\n";
   });

@@ -12,5 +12,5 @@ target_link_libraries(rrr_stall_monitor PRIVATE ZLIB::ZLIB)
 rrr_strict(rrr_stall_monitor)
 
 add_executable(rrr-stall-probe rrr_stall_probe_main.cpp)
-target_link_libraries(rrr-stall-probe PRIVATE rrr::stall_monitor CLI11::CLI11)
+target_link_libraries(rrr-stall-probe PRIVATE rrr::stall_monitor rrr::version CLI11::CLI11)
 rrr_strict(rrr-stall-probe)

@@ -40,6 +40,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "rrr/version.hpp"
 #include "rrr/tools/machine_stats.hpp"
 #include "rrr/tools/stall_monitor.hpp"
 
@@ -280,6 +281,7 @@ int main(int argc, char** argv) {
   CLI::App app{"rrr-stall-probe: wake-up latency of this machine beside steal time, page faults and run delay"};
   ProbeOptions o;
   add_options(app, o);
+  app.set_version_flag("--version", [&app] { return rrr::version_line(app.get_name()); });
   CLI11_PARSE(app, argc, argv);
 
   rrr::tools::MonitorOptions mo = monitor_options(o);

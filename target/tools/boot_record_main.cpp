@@ -12,6 +12,7 @@
 #include <string>
 
 #include "rrr/shell/boot_config.hpp"
+#include "rrr/version.hpp"
 
 namespace {
 
@@ -22,7 +23,8 @@ constexpr const char* kUsage =
     "  --period-us P   servo period in microseconds (100..10000; default 1000)\n"
     "  --lockstep      step on RRR_SIM_TICK frames instead of the servo timer\n"
     "  -o FILE         write the 32-byte record to FILE\n"
-    "  --read FILE     parse the record at the start of FILE and print its fields\n";
+    "  --read FILE     parse the record at the start of FILE and print its fields\n"
+    "  --version       print the version and exit\n";
 
 int usage_error(const std::string& why) {
   std::fprintf(stderr, "rrr-boot-record: %s (rrr-boot-record --help for usage)\n", why.c_str());
@@ -69,6 +71,10 @@ int main(int argc, char** argv) {
     const std::string arg = argv[i];
     if (arg == "-h" || arg == "--help") {
       std::fputs(kUsage, stdout);
+      return 0;
+    }
+    if (arg == "--version") {
+      std::puts(rrr::version_line(argv[0]).c_str());
       return 0;
     }
     if (arg == "--lockstep") {

@@ -59,3 +59,17 @@ target_link_libraries(rrr_test_host_procedures PRIVATE rrr::system rrr::calibrat
                                                        rrr::convert rrr::gtest_main)
 rrr_strict(rrr_test_host_procedures)
 gtest_discover_tests(rrr_test_host_procedures DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300)
+
+# The heartbeat every process sends on RRR_PROCESS (rrr/runtime/heartbeat.hpp).
+add_executable(rrr_test_heartbeat test_heartbeat.cpp)
+target_link_libraries(rrr_test_heartbeat PRIVATE rrr::runtime rrr::version rrr::gtest_main)
+rrr_strict(rrr_test_heartbeat)
+gtest_discover_tests(rrr_test_heartbeat DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+
+# Every program's --version gives the one version of the build (cmake/RrrVersion.cmake).
+add_test(NAME versions_agree
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_versions.sh "${RRR_VERSION}"
+          $<TARGET_FILE:rrr> $<TARGET_FILE:rrr-vision> $<TARGET_FILE:rrr-controller>
+          $<TARGET_FILE:rrr-serial-bridge> $<TARGET_FILE:rrr-stage> $<TARGET_FILE:rrr-stall-probe>
+          $<TARGET_FILE:rrr-boot-record>)
+set_tests_properties(versions_agree PROPERTIES TIMEOUT 30)
