@@ -8,6 +8,7 @@ rrr_strict(rrr_version)
 # Shared double-precision kinematics of the stage: the reference every other layer trusts.
 add_library(rrr_common
   src/stage_model.cpp
+  src/install_paths.cpp
   src/kinematics.cpp
   src/workspace.cpp
 )
@@ -15,5 +16,4 @@ add_library(rrr::common ALIAS rrr_common)
 target_include_directories(rrr_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The core's bounds (the singularity bound) are the reference's too: one value, held by the core.
 target_link_libraries(rrr_common PUBLIC Eigen3::Eigen rrr::core PRIVATE yaml-cpp)
-target_compile_definitions(rrr_common PRIVATE RRR_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 rrr_strict(rrr_common)

@@ -1,5 +1,7 @@
 #include "rrr/stage_model.hpp"
 
+#include "rrr/install_paths.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -10,9 +12,6 @@
 
 #include "rrr/kinematics.hpp"
 
-#ifndef RRR_MODELS_DIR
-#define RRR_MODELS_DIR "models"
-#endif
 
 namespace rrr {
 namespace {
@@ -80,7 +79,7 @@ const std::vector<std::string>& builtin_model_names() {
 
 std::string models_dir() {
   if (const char* env = std::getenv("RRR_MODELS_DIR"); env != nullptr && *env != '\0') return env;
-  return RRR_MODELS_DIR;
+  return data_dir() + "/models";
 }
 
 StageModel load_model(const std::string& name_or_path) {

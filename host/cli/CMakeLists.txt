@@ -1,8 +1,7 @@
 # `rrr`: the host command line. Each layer registers its own subcommands (commands.hpp).
 add_library(rrr_cli_common STATIC cli_common.cpp)
 target_include_directories(rrr_cli_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(rrr_cli_common PRIVATE RRR_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
-target_link_libraries(rrr_cli_common PUBLIC rrr::records)
+target_link_libraries(rrr_cli_common PUBLIC rrr::records PRIVATE rrr::common)
 rrr_strict(rrr_cli_common)
 
 # Each cmd_*.cpp registers the subcommands of one layer (commands.hpp).

@@ -1,5 +1,7 @@
 #include "cli_common.hpp"
 
+#include "rrr/install_paths.hpp"
+
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,9 +16,6 @@
 #include <fstream>
 #include <iostream>
 
-#ifndef RRR_SCRIPTS_DIR
-#define RRR_SCRIPTS_DIR "scripts"
-#endif
 
 extern char** environ;
 
@@ -93,8 +92,8 @@ void run_plot_script(const std::string& script, const std::vector<std::string>& 
   const char* py = std::getenv("RRR_PYTHON");
   const std::string python = (py != nullptr && *py != '\0') ? py : "/usr/bin/python3";
   const char* dir = std::getenv("RRR_SCRIPTS_DIR");
-  const std::string path = std::string((dir != nullptr && *dir != '\0') ? dir : RRR_SCRIPTS_DIR) +
-                           "/" + script;
+  const std::string path =
+      ((dir != nullptr && *dir != '\0') ? std::string(dir) : rrr::data_dir() + "/scripts") + "/" + script;
   std::vector<std::string> argv_s = {python, path};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;

@@ -57,7 +57,6 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   # (the core's headers: its bounds are the reference's too)
   target_include_directories(fz_common PUBLIC ${RRR_ROOT}/common/include ${RRR_ROOT}/target/include)
   target_link_libraries(fz_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
-  target_compile_definitions(fz_common PRIVATE RRR_MODELS_DIR="${RRR_ROOT}/common/models")
 
   # The vision layer.
   add_library(fz_vision STATIC ${RRR_FUZZ_SOURCES_rrr_vision})
