@@ -1,17 +1,17 @@
 # The processes of the running system. Each is a thin main around one node.
 add_executable(rrr-stage rrr_stage_main.cpp)
-target_link_libraries(rrr-stage PRIVATE rrr::sim_node rrr::sim_options CLI11::CLI11)
+target_link_libraries(rrr-stage PRIVATE rrr::sim_node rrr::sim_options rrr::site CLI11::CLI11)
 rrr_strict(rrr-stage)
 
 add_executable(rrr-controller rrr_controller_main.cpp)
-target_link_libraries(rrr-controller PRIVATE rrr::controller_node rrr::bridge rrr::common rrr::convert CLI11::CLI11)
+target_link_libraries(rrr-controller PRIVATE rrr::controller_node rrr::bridge rrr::common rrr::convert rrr::site CLI11::CLI11)
 rrr_strict(rrr-controller)
 
 # The controller firmware on a serial line (a board's tty, a QEMU socket, or QEMU started here).
 add_executable(rrr-serial-bridge rrr_serial_bridge_main.cpp)
-target_link_libraries(rrr-serial-bridge PRIVATE rrr::bridge rrr::common CLI11::CLI11)
+target_link_libraries(rrr-serial-bridge PRIVATE rrr::bridge rrr::common rrr::site CLI11::CLI11)
 rrr_strict(rrr-serial-bridge)
 
 add_executable(rrr-vision rrr_vision_main.cpp)
-target_link_libraries(rrr-vision PRIVATE rrr_vision_node rrr::camera_cli CLI11::CLI11)
+target_link_libraries(rrr-vision PRIVATE rrr_vision_node rrr::camera_cli rrr::site CLI11::CLI11)
 rrr_strict(rrr-vision)

@@ -16,6 +16,7 @@
 #include "rrr/runtime/channels.hpp"
 #include "rrr/runtime/lockstep.hpp"
 #include "rrr/runtime/realtime.hpp"
+#include "rrr/site/site_options.hpp"
 #include "rrr/stage_model.hpp"
 
 namespace rrr::apps {
@@ -49,6 +50,10 @@ struct CommonOptions {
   bool cpu_given = false, rt_priority_given = false, lock_memory_given = false;
   // Real clock only: the tick period. Lockstep follows the clock master's ticks instead.
   int64_t period_us = runtime::kBasePeriodUs;
+  // --site as given ("": $RRR_SITE, else /etc/rrr/site.yaml if it exists); after parsing, the
+  // site read (its path "" when none) and every option it filled.
+  std::string site_given;
+  site::Site site;
 };
 
 // Bounds of --period-us: below 100 us a general-purpose kernel cannot keep the period at all;
@@ -96,6 +101,9 @@ inline void add_common_options(CLI::App& app, CommonOptions& o, const RealtimeDe
       ->check(CLI::Range(kMinPeriodUs, kMaxPeriodUs));
   app.add_option("--idle-timeout-ms", o.idle_timeout_ms, "Lockstep: exit when no tick arrives for this long")
       ->capture_default_str();
+  app.add_option("--site", o.site_given,
+                 std::string("Site file: fills every option not given here (default $RRR_SITE, else ") +
+                     site::kDefaultSitePath + " if it exists; docs/site.md)");
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
     return a->get_name() + ": error: " + e.what() + " (see --help)\n";
   });
@@ -126,7 +134,7 @@ inline std::string realtime_outcome(bool asked, const std::string& setting, cons
 }
 
 // "rrr-controller ready: lcm URL, in A B, out C D, model M, clock real 1000 us, real-time:
-// SCHED_FIFO 30 taken, cpu 0 refused (Invalid argument), mlockall taken": one line, the whole
+// SCHED_FIFO 30 taken, cpu 0 refused (Invalid argument), mlockall taken, site none": one line, the whole
 // of what the process writes on stdout.
 inline std::string ready_line(const std::string& name, const CommonOptions& o, const ReadyInfo& r,
                               const runtime::RealtimeSettings& rs,
@@ -151,18 +159,40 @@ inline std::string ready_line(const std::string& name, const CommonOptions& o, c
                            refused[1]) +
           ", " + realtime_outcome(rs.cpu >= 0, "cpu " + std::to_string(rs.cpu), "cpu not pinned", refused[0]) +
           ", " + realtime_outcome(rs.lock_memory, "mlockall", "no mlockall", refused[2]);
+  line += ", site " + (o.site.path.empty() ? std::string("none") : o.site.path);
   return line;
 }
 
-// Parses the options, takes the real-time settings, opens LCM, makes the node (make(lcm), which
+// After parsing: reads the site (--site, $RRR_SITE, /etc/rrr/site.yaml) and fills from it every
+// option not given. 0, or the status to exit with (a refused site, or a value its option refuses).
+inline int read_site(CLI::App& app, CommonOptions& o) {
+  const std::string name = app.get_name();
+  const size_t slash = name.rfind('/');
+  std::string process = name.substr(slash == std::string::npos ? 0 : slash + 1);
+  if (process.rfind("rrr-", 0) == 0) process = process.substr(4);
+  try {
+    o.site = site::find_site(o.site_given);
+    site::fill_options(app, o.site, site::process_fills(process));
+  } catch (const site::SiteError& e) {
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return 1;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << name << ": error: the site file " << o.site.path << " gives " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+// Parses the options, reads the site, takes the real-time settings, opens LCM, makes the node (make(lcm), which
 // may fill `ready`), prints the ready line and runs the node on its clock.
 template <class Make>
-int run_app(CLI::App& app, int argc, char** argv, const CommonOptions& o, ReadyInfo& ready, Make&& make) {
+int run_app(CLI::App& app, int argc, char** argv, CommonOptions& o, ReadyInfo& ready, Make&& make) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  if (const int status = read_site(app, o); status != 0) return status;
   if (o.lockstep && o.period_us != runtime::kBasePeriodUs) {
     std::cerr << app.get_name() << ": error: --period-us applies to the real clock only; lockstep "
               << "follows the clock master's " << runtime::kBasePeriodUs << " us ticks\n";

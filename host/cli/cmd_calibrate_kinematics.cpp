@@ -27,6 +27,7 @@
 #include "rrr/system/live_move.hpp"
 #include "rrr/system/records.hpp"
 #include "rrr/system/world.hpp"
+#include "site_cli.hpp"
 
 namespace rrr::cli {
 namespace {
@@ -43,6 +44,7 @@ struct CalKinematicsArgs {
   int frames = 10;
   bool sim = false;
   bool send = false;       // give the controller the identified model (not with --sim)
+  bool store = false;      // keep it as the state folder's identified model (site.hpp)
   std::string lcm_url = channels::kDefaultUrl;
   double move_timeout_s = 20;
   sim::StageTruthOptions truth;
@@ -125,7 +127,8 @@ system::SceneEvents scene_events(const CalKinematicsArgs& a) {
 }
 
 void check_args(const CalKinematicsArgs& a) {
-  check_output_file("--out", a.out);  // before minutes of stage motion, not after
+  if (a.out.empty() && !a.store) throw UsageError("--out FILE or --store is needed: where the identified model goes");
+  if (!a.out.empty()) check_output_file("--out", a.out);  // before minutes of stage motion, not after
   if (a.sim && a.send) throw UsageError("--send: only to running processes (without --sim)");
   if (!a.sim && !sim::stage_truth_args(a.truth).empty()) {
     throw UsageError("the simulated stage's truth options (" + sim::stage_truth_args(a.truth).substr(1) +
@@ -254,8 +257,16 @@ void run_calibrate_kinematics(const CalKinematicsArgs& a) {
   }
   print_fit(run, a.frames);
   if (a.sim) print_truth_check(run, wp.stage.plant);
-  system::write_file_atomic(a.out, to_yaml(run.fit.model));
-  std::printf("wrote %s\n", a.out.c_str());
+  if (!a.out.empty()) {
+    system::write_file_atomic(a.out, to_yaml(run.fit.model));
+    std::printf("wrote %s\n", a.out.c_str());
+  }
+  if (a.store) {
+    const std::string stored = site::identified_model_path(loaded_site());
+    site::store_state_file(stored, to_yaml(run.fit.model));
+    std::printf("stored %s (the site's control model `identified`; the previous one kept as .prev)\n",
+                stored.c_str());
+  }
   if (!a.residuals.empty()) {
     system::write_file_atomic(a.residuals,
                               residuals_csv(start, run.fit, run.observations, run.observation_pose, run.targets));
@@ -284,7 +295,10 @@ void register_calibrate_kinematics(CLI::App& calibrate) {
   auto* c = calibrate.add_subcommand(
       "kinematics", "Self-calibration: identify the chain parameters from measured poses and encoder angles");
   c->add_option("--start-model", args->start_model, "Model to start from and move with (NAME or FILE)")->required();
-  c->add_option("--out", args->out, "Model file to write (YAML, as common/models/)")->required();
+  c->add_option("--out", args->out, "Model file to write (YAML, as common/models/); --out or --store is needed");
+  c->add_flag("--store", args->store,
+              "Keep the model in the site's state folder as models/identified.yaml, the model `identified` "
+              "(the previous one as .prev; docs/site.md)");
   c->add_option("--residuals", args->residuals,
                 "CSV of each pose's loop residuals at the start model and identified (for scripts/plot_calibration_residuals.py)");
   c->add_option("--poses", args->poses, "Identification poses (D-optimal, none a paper point)")->capture_default_str();

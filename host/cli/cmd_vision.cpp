@@ -21,6 +21,7 @@
 #include "rrr/vision/frame_source.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
+#include "site_cli.hpp"
 
 namespace rrr::cli {
 namespace {
@@ -309,6 +310,7 @@ std::vector<cv::Mat> read_images(const std::vector<std::string>& paths, const ch
 
 struct CalCameraArgs {
   std::string board = "9x6", out, source;
+  bool store = false;  // keep the file also in the state folder (site_cli.hpp)
   double square_mm = 25;
   bool circles = false;
   int views = 15;
@@ -379,10 +381,12 @@ void run_calibrate_camera(const CalCameraArgs& a) {
     std::cout << (unread ? "unreadable," : "board_not_found,") << csv_field(name) << "\n";
   }
   std::cout << "written," << csv_field(a.out) << "\n";
+  if (a.store) store_in_state(a.out, site::stored_camera_file_path(loaded_site()));
 }
 
 struct CalStageArgs {
   std::string camera, out, out_camera, grid = "19x19", phi_range_deg = "-10,10";
+  bool store = false;  // keep the files also in the state folder (site_cli.hpp)
   double pitch_mm = 10, gain = -1;
   bool no_refine = false;
   std::vector<std::string> plate, home, check;
@@ -493,6 +497,10 @@ void run_calibrate_stage(const CalStageArgs& a) {
   std::cout << "phi_range_deg," << fmt(r.stage.phi_min_deg) << " " << fmt(r.stage.phi_max_deg) << "\n";
   std::cout << "written," << csv_field(a.out) << "\n";
   if (!a.out_camera.empty()) std::cout << "written," << csv_field(a.out_camera) << "\n";
+  if (a.store) {
+    store_in_state(a.out, site::stored_stage_file_path(loaded_site()));
+    if (!a.out_camera.empty()) store_in_state(a.out_camera, site::stored_camera_file_path(loaded_site()));
+  }
 }
 
 }  // namespace
@@ -552,6 +560,8 @@ void register_vision_commands(CLI::App& app) {
   c_cc->add_option("--square-mm", ca->square_mm, "Square side (or circle pitch), mm")->capture_default_str();
   c_cc->add_flag("--circles", ca->circles, "Symmetric circle grid instead of a chessboard");
   c_cc->add_option("--out", ca->out, "Camera file to write (OpenCV YAML)")->required();
+  c_cc->add_flag("--store", ca->store,
+                 "Keep the file written also in the site's state folder as calibration/camera.yaml (docs/site.md)");
   c_cc->add_option("IMAGES", ca->images, "Board images");
   c_cc->add_option("--source", ca->source, "aravis:ID: take the board views from a camera instead of IMAGES");
   c_cc->add_option("--views", ca->views, "Board views taken with --source (Enter between them)")->capture_default_str();
@@ -579,6 +589,9 @@ void register_vision_commands(CLI::App& app) {
   c_cs->add_option("--frames", sa->frames, "Frames taken for each set given as aravis:ID")->capture_default_str();
   camera_cli::add_camera_options(*c_cs, sa->camera_options);
   c_cs->add_option("--out", sa->out, "Stage file to write (OpenCV YAML)")->required();
+  c_cs->add_flag("--store", sa->store,
+                 "Keep the files written also in the site's state folder as calibration/stage.yaml (and "
+                 "--out-camera's as calibration/camera.yaml; docs/site.md)");
   c_cs->add_option("--out-camera", sa->out_camera,
                    "Camera file with the distortion refined on the plate and, if none was given, the gain the "
                    "home frames measured");

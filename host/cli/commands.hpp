@@ -26,4 +26,7 @@ void register_vision_commands(CLI::App& app);
 // the running processes (host/system's calibration stage). cmd_calibrate_kinematics.cpp.
 void register_calibrate_kinematics(CLI::App& calibrate);
 
+// --site and `site show`: the site file that fills the other commands' options. cmd_site.cpp.
+void register_site_commands(CLI::App& app);
+
 }  // namespace rrr::cli

@@ -35,25 +35,25 @@ ready() {
 }
 
 url='udpm://239\.255\.76\.67:7667\?ttl=0'
-rt=', real-time: (SCHED_OTHER|SCHED_FIFO [0-9]+ (taken|refused \([^)]+\))), (cpu not pinned|cpu [0-9]+ (taken|refused \([^)]+\))), (no mlockall|mlockall (taken|refused \([^)]+\)))$'
+rt=', real-time: (SCHED_OTHER|SCHED_FIFO [0-9]+ (taken|refused \([^)]+\))), (cpu not pinned|cpu [0-9]+ (taken|refused \([^)]+\))), (no mlockall|mlockall (taken|refused \([^)]+\))), site none$'
 
 # The controller on the real clock with its real-time defaults: SCHED_FIFO 30, CPU 0, mlockall.
-ready rrr-controller 0 "^rrr-controller ready: lcm $url, in RRR_ENCODER RRR_POSE RRR_MOVE RRR_MODEL, out RRR_SERVO RRR_STATUS, model theoretical, clock real 1000 us, real-time: SCHED_FIFO 30 (taken|refused \([^)]+\)), cpu 0 (taken|refused \([^)]+\)), mlockall (taken|refused \([^)]+\))$" \
+ready rrr-controller 0 "^rrr-controller ready: lcm $url, in RRR_ENCODER RRR_POSE RRR_MOVE RRR_MODEL, out RRR_SERVO RRR_STATUS, model theoretical, clock real 1000 us, real-time: SCHED_FIFO 30 (taken|refused \([^)]+\)), cpu 0 (taken|refused \([^)]+\)), mlockall (taken|refused \([^)]+\)), site none$" \
   -- "$bin/rrr-controller" --duration 1
 # A model file: named by its own name and the path given.
-ready rrr-controller-file 0 "^rrr-controller ready: .*, model [^ ]+ \(.*modified-1\.yaml\), clock real 500 us, real-time: SCHED_OTHER, cpu not pinned, no mlockall$" \
+ready rrr-controller-file 0 "^rrr-controller ready: .*, model [^ ]+ \(.*modified-1\.yaml\), clock real 500 us, real-time: SCHED_OTHER, cpu not pinned, no mlockall, site none$" \
   -- "$bin/rrr-controller" --duration 1 --no-rt --period-us 500 --model "$(dirname "$0")/../../common/models/modified-1.yaml"
 ready rrr-stage 0 "^rrr-stage ready: lcm $url, in RRR_SERVO, out RRR_ENCODER RRR_SIM_TRUTH RRR_SIM_SCENE, camera every 33333 us, boot id 1, clock real 1000 us$rt" \
   -- "$bin/rrr-stage" --duration 1 --no-rt
 # In lockstep: the clock's channels too; with no clock master it ends after --idle-timeout-ms,
 # with status 1.
-ready rrr-vision 1 "^rrr-vision ready: lcm $url, in RRR_SIM_SCENE RRR_SIM_TICK, out RRR_POSE RRR_VISION_STATUS RRR_SIM_ACK, source synthetic, clock lockstep, real-time: SCHED_OTHER, cpu not pinned, no mlockall$" \
+ready rrr-vision 1 "^rrr-vision ready: lcm $url, in RRR_SIM_SCENE RRR_SIM_TICK, out RRR_POSE RRR_VISION_STATUS RRR_SIM_ACK, source synthetic, clock lockstep, real-time: SCHED_OTHER, cpu not pinned, no mlockall, site none$" \
   -- "$bin/rrr-vision" --lockstep --idle-timeout-ms 1000
 # A CPU that does not exist: refused, and said so on the line as in the warning.
 python3 -c 'import os, pty, time; m, s = pty.openpty(); print(os.ttyname(s), flush=True); time.sleep(20)' > "$work/pty" &
 holder=$!
 for _ in $(seq 50); do [ -s "$work/pty" ] && break; sleep 0.1; done
-ready rrr-serial-bridge 0 "^rrr-serial-bridge ready: lcm $url, in RRR_ENCODER RRR_POSE RRR_MOVE RRR_MODEL, out RRR_SERVO RRR_STATUS RRR_BRIDGE_STATUS, device $(cat "$work/pty") at 4000000 baud, clock real 1000 us, real-time: SCHED_OTHER, cpu 4096 refused \([^)]+\), no mlockall$" \
+ready rrr-serial-bridge 0 "^rrr-serial-bridge ready: lcm $url, in RRR_ENCODER RRR_POSE RRR_MOVE RRR_MODEL, out RRR_SERVO RRR_STATUS RRR_BRIDGE_STATUS, device $(cat "$work/pty") at 4000000 baud, clock real 1000 us, real-time: SCHED_OTHER, cpu 4096 refused \([^)]+\), no mlockall, site none$" \
   -- "$bin/rrr-serial-bridge" --device "$(cat "$work/pty")" --duration 1 --cpu 4096
 grep -q "cannot pin to CPU 4096" "$work/rrr-serial-bridge.err" || fail "rrr-serial-bridge: no warning for CPU 4096"
 

@@ -1,4 +1,5 @@
 #include "rrr/bridge/serial_port.hpp"
+#include "rrr/bridge/baud_rates.hpp"
 
 #include <fcntl.h>
 #include <sys/socket.h>
@@ -13,6 +14,7 @@
 namespace rrr::bridge {
 namespace {
 
+// One case per rate of kBaudRates (termios names each rate by its own constant).
 speed_t speed_of(int baud) {
   switch (baud) {
     case 9600: return B9600;
@@ -29,7 +31,11 @@ speed_t speed_of(int baud) {
     case 2000000: return B2000000;
     case 3000000: return B3000000;
     case 4000000: return B4000000;
-    default: throw std::runtime_error("baud rate " + std::to_string(baud) + " is not one termios knows (9600 ... 4000000)");
+    default: {
+      std::string known;
+      for (const int b : kBaudRates) known += (known.empty() ? "" : ", ") + std::to_string(b);
+      throw std::runtime_error("baud rate " + std::to_string(baud) + " is not one termios knows (" + known + ")");
+    }
   }
 }
 
