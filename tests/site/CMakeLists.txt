@@ -2,6 +2,7 @@
 # and the real programs reading a site (docs/site.md).
 add_executable(rrr_test_site test_site.cpp)
 target_link_libraries(rrr_test_site PRIVATE rrr::site rrr::gtest_main)
+target_compile_definitions(rrr_test_site PRIVATE RRR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rrr_strict(rrr_test_site)
 gtest_discover_tests(rrr_test_site TEST_PREFIX site. DISCOVERY_TIMEOUT 30)
 

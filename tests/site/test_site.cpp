@@ -267,3 +267,18 @@ TEST_F(SiteTest, StoredCalibrationsAreTheStateFolders) {
 }
 
 }  // namespace
+
+namespace {
+
+// The example a lab installs as /etc/rrr/site.yaml is a site this library accepts, and says what
+// the processes' own defaults are.
+TEST(SiteExample, TheShippedExampleIsAcceptedWithTheProcessesDefaults) {
+  const Site s = rrr::site::load_site(RRR_SOURCE_DIR "/packaging/site.yaml.example");
+  EXPECT_EQ(s.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
+  EXPECT_EQ(s.state_dir, "/var/lib/rrr");
+  EXPECT_EQ(*s.realtime.at("controller").rt_priority, 30);
+  EXPECT_EQ(*s.realtime.at("stage").rt_priority, 20);
+  EXPECT_EQ(*s.realtime.at("vision").cpu, 1);
+}
+
+}  // namespace
