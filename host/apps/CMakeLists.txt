@@ -15,3 +15,9 @@ rrr_strict(rrr-serial-bridge)
 add_executable(rrr-vision rrr_vision_main.cpp)
 target_link_libraries(rrr-vision PRIVATE rrr_vision_node rrr::camera_cli CLI11::CLI11)
 rrr_strict(rrr-vision)
+
+# What the processes share (app_common.hpp), header only: the real-time defaults among it, which
+# the systemd units' test and `rrr doctor` compare against.
+add_library(rrr_app_common INTERFACE)
+target_include_directories(rrr_app_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rrr_app_common INTERFACE rrr::runtime rrr::common CLI11::CLI11)
