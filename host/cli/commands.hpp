@@ -26,4 +26,7 @@ void register_vision_commands(CLI::App& app);
 // the running processes (host/system's calibration stage). cmd_calibrate_kinematics.cpp.
 void register_calibrate_kinematics(CLI::App& calibrate);
 
+// doctor: checks this PC's stage system (host/doctor). cmd_doctor.cpp.
+void register_doctor_commands(CLI::App& app);
+
 }  // namespace rrr::cli

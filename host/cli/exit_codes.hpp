@@ -30,6 +30,7 @@ enum class ExitCode : int {
   unknown_reason = 13,       // ended not converged for a reason this rrr does not know
   no_progress = 14,          // the corrections stopped reducing the error: ended early
   superseded = 15,           // another move request took the controller over before this one ended
+  check_failed = 16,         // rrr doctor: a check failed (its FAIL line says what to do)
   interrupted = 130,         // rrr was interrupted (SIGINT, SIGTERM); the move may go on
 };
 
@@ -65,6 +66,7 @@ inline constexpr ExitCodeRow kExitCodes[] = {
      "the corrections stopped reducing the error (the same error back, or alternating): ended early (REASON_NO_PROGRESS)"},
     {ExitCode::superseded, "superseded",
      "another move request took the controller over before this one ended (its id in the line)"},
+    {ExitCode::check_failed, "check-failed", "rrr doctor: a check failed (its FAIL line says what to do)"},
     {ExitCode::interrupted, "interrupted", "rrr was interrupted (SIGINT, SIGTERM); the controller may still be moving"},
 };
 

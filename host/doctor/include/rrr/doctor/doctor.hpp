@@ -1,0 +1,40 @@
+// `rrr doctor`: checks the lab PC that runs the stage and says, one line per check, what is wrong
+// and what to do (docs/doctor.md). run_checks() gathers the figures (the files, /proc, the bus,
+// the camera, the serial line) and hands them to the judgments of checks.hpp. It only listens on
+// the bus and reads the camera's settings: it never moves the stage, never sends on the system's
+// channels, and opens the serial line only when no bridge holds it.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rrr/doctor/checks.hpp"
+
+namespace rrr::doctor {
+
+// What the doctor checks, one struct: from the command line (until the site file holds them).
+struct DoctorConfig {
+  std::string lcm_url;                 // the bus the processes share
+  std::string camera_source;           // "aravis:ID": the camera is opened and its settings read
+  std::string camera_file, stage_file; // calibration files: each must parse ("" none named)
+  std::string control_model;           // a shipped model's name or a file ("" none named)
+  std::string serial_device;           // the firmware's tty ("" none: the x86 controller)
+  int serial_baud = 4000000;
+  // The processes that must be on the bus; empty: rrr-vision, rrr-controller (rrr-serial-bridge
+  // with a serial device) and, with the synthetic camera, rrr-stage.
+  std::vector<std::string> expect;
+  double listen_s = 3;                 // how long to listen on the bus
+  std::string units_dir = "/lib/systemd/system";  // where the package installs its units
+};
+
+// The doctor's own version (rrr::version()): each process's is compared with it.
+const char* own_version();
+
+// The processes the site needs on the bus (cfg.expect, or its defaults).
+std::vector<std::string> expected_processes(const DoctorConfig& cfg);
+
+// Runs every check in order, calling on_check as each ends (the report is written as it goes).
+std::vector<Check> run_checks(const DoctorConfig& cfg, const std::function<void(const Check&)>& on_check);
+
+}  // namespace rrr::doctor

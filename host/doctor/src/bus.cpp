@@ -1,0 +1,118 @@
+// Listening on the bus: each process's heartbeat (RRR_PROCESS) and its own status message, with
+// their receive times and the lower envelope of (receive time - stamp) for the clock check.
+#include <algorithm>
+#include <chrono>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "contract.hpp"
+#include "probes.hpp"
+#include "rrr/bridge/bridge_node.hpp"
+#include "rrr/runtime/channels.hpp"
+#include "rrr_msgs/controller_status_t.hpp"
+#include "rrr_msgs/encoder_feedback_t.hpp"
+#include "rrr_msgs/serial_bridge_status_t.hpp"
+#include "rrr_msgs/vision_status_t.hpp"
+
+namespace rrr::doctor {
+
+namespace {
+
+const char* controller_state(int8_t s) {
+  static const char* const names[] = {"idle", "moving", "settling", "measuring", "converged", "failed", "hold"};
+  return s >= 0 && s < 7 ? names[s] : "unknown state";
+}
+
+const char* stop_reason(int8_t r) {
+  static const char* const names[] = {"none",           "converged",       "max adjustments",     "unreachable",
+                                      "singular",       "measurement stale", "no pose",          "aborted",
+                                      "feedback lost",  "bad request",     "following error",     "settle time-out",
+                                      "implausible error", "profile refused", "invalid parameters", "no model",
+                                      "controller stalled", "no progress"};
+  return r >= 0 && r < 18 ? names[r] : "unknown reason";
+}
+
+class Listener {
+ public:
+  explicit Listener(BusReport& r) : r_(r) {}
+
+#ifdef RRR_DOCTOR_HEARTBEAT
+  void on_process(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::process_info_t* m) {
+    Seen& s = r_.seen[m->name];
+    ++s.heartbeats;
+    s.last_heartbeat_us = rb->recv_utime;
+    s.version = m->version;
+    s.hostname = m->hostname;
+    s.clock = m->clock;
+    s.pid = m->pid;
+    s.started_utime = m->started_utime;
+    const int64_t off = rb->recv_utime - m->utime;
+    s.min_offset_us = s.min_offset_us ? std::min(*s.min_offset_us, off) : off;
+  }
+#endif
+  void on_controller(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::controller_status_t* m) {
+    Seen& s = status_of("rrr-controller", rb);
+    s.boot_id = m->boot_id;
+    s.state = std::string(controller_state(m->state)) + ", last reason " + stop_reason(m->stop_reason);
+    s.unhealthy = false;
+  }
+  void on_vision(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::vision_status_t* m) {
+    Seen& s = status_of("rrr-vision", rb);
+    s.state = m->source + " " + m->state + ", " + std::to_string(m->frames_measured) + " frames measured";
+    s.unhealthy = m->connected == 0;
+  }
+  void on_bridge(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::serial_bridge_status_t* m) {
+    Seen& s = status_of("rrr-serial-bridge", rb);
+    s.boot_id = m->firmware_boot_id;
+    s.state = std::string(m->link_up ? "link up" : "link down") + ", " + std::to_string(m->frames_from_firmware) +
+              " frames from the firmware";
+    s.unhealthy = m->link_up == 0;
+    r_.bridge_link_up = m->link_up != 0;
+    r_.bridge_frames_from_firmware = m->frames_from_firmware;
+  }
+  void on_encoder(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::encoder_feedback_t* m) {
+    Seen& s = status_of("rrr-stage", rb);
+    s.boot_id = m->boot_id;
+    s.state = m->fault ? "drive fault " + std::to_string(m->fault) : std::string("drives healthy");
+    s.unhealthy = m->fault != 0;
+  }
+
+ private:
+  Seen& status_of(const std::string& process, const lcm::ReceiveBuffer* rb) {
+    Seen& s = r_.seen[process];
+    ++s.statuses;
+    s.last_status_us = rb->recv_utime;
+    return s;
+  }
+  BusReport& r_;
+};
+
+}  // namespace
+
+BusReport listen_bus(const std::string& lcm_url, double listen_s) {
+  BusReport r;
+  lcm::LCM lcm(lcm_url);
+  if (!lcm.good()) {
+    r.error = "cannot open LCM at " + lcm_url;
+    return r;
+  }
+  r.opened = true;
+  Listener l(r);
+#ifdef RRR_DOCTOR_HEARTBEAT
+  lcm.subscribe(channels::kProcess, &Listener::on_process, &l);
+#endif
+  lcm.subscribe(channels::kStatus, &Listener::on_controller, &l);
+  lcm.subscribe(channels::kVisionStatus, &Listener::on_vision, &l);
+  lcm.subscribe(bridge::kChannelBridgeStatus, &Listener::on_bridge, &l);
+  lcm.subscribe(channels::kEncoder, &Listener::on_encoder, &l)->setQueueCapacity(10000);
+  const int64_t start = wall_us();
+  const int64_t end = start + static_cast<int64_t>(listen_s * 1e6);
+  for (int64_t now = start; now < end; now = wall_us()) {
+    lcm.handleTimeout(static_cast<int>(std::min<int64_t>(100, (end - now) / 1000 + 1)));
+  }
+  r.ended_us = wall_us();
+  r.listened_us = r.ended_us - start;
+  return r;
+}
+
+}  // namespace rrr::doctor
