@@ -24,7 +24,7 @@ doctor() {
 # has NAME REGEX: the report has a line matching REGEX.
 has() { grep -Eq "$2" "$work/$1.out" || failure "$1: no line /$2/"; }
 
-"$rrr" render --pose 0,0,0 --out "$work/frame.png" > /dev/null
+"$rrr" render --pose 0,0,0 --out "$work/frame.png" > /dev/null 2>&1
 camera_file=$(ls "$work"/*camera*.yaml | head -1)
 stage_file=$(ls "$work"/*stage*.yaml | head -1)
 site=(--camera synthetic --camera-file "$camera_file" --stage-file "$stage_file" --model modified-1)
@@ -39,6 +39,7 @@ check_alive
 doctor healthy 0 "$rrr" doctor "${site[@]}" --listen-s 2 --units-dir "$units"
 head -1 "$work/healthy.out" | grep -Eq '^rrr doctor [0-9]' || failure "healthy: the first line is not the version"
 if tail -n +2 "$work/healthy.out" | grep -Ev '^ok    '; then failure "healthy: a line that is not ok (above)"; fi
+has healthy '^ok    multicast route: 239\.255\.76\.67 goes out on lo$'
 for c in 'camera file' 'stage file' 'control model' 'multicast route' 'socket buffers' 'real-time limits here' \
          'real-time limits of rrr-controller.service' rrr-vision rrr-controller rrr-stage clocks; do
   has healthy "^ok    $c: "
@@ -69,7 +70,7 @@ has no_camera '^FAIL  camera: aravis:RRR-NoSuchCamera does not answer'
 doctor no_rt $check_failed prlimit --rtprio=0 --memlock=65536 \
   setpriv --bounding-set=-sys_nice,-ipc_lock --inh-caps=-sys_nice,-ipc_lock \
   "$rrr" doctor --listen-s 0.5 --expect rrr-stage
-has no_rt '^FAIL  real-time limits here: RLIMIT_RTPRIO 0, RLIMIT_MEMLOCK 64 KiB: rrr-vision needs SCHED_FIFO 10'
+has no_rt '^FAIL  real-time limits here: RLIMIT_RTPRIO 0, RLIMIT_MEMLOCK 64 KiB: rrr-stage needs SCHED_FIFO 20 and unlimited memlock'
 
 # 6. A process with another version, and one whose clock is 200 ms behind: a stand-in for the
 # vision service on a bus of its own (another port), beside nothing else.

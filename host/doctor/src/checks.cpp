@@ -48,8 +48,8 @@ Check judge_route(const RouteLookup& r) {
                 "add one on the stage's interface: ip route add 224.0.0.0/4 dev lo (this host only; the "
                 "NIC of the stage network for two machines, docs/two-machines.md)");
   }
-  std::string figure = r.group + " goes out on " + (r.interface.empty() ? "an unknown interface" : r.interface) +
-                       " (source " + r.source + ")";
+  std::string figure = r.group + " goes out on " + (r.interface.empty() ? "an unknown interface" : r.interface);
+  if (r.source != "0.0.0.0" && !r.source.empty()) figure += " (source " + r.source + ")";
   if (!r.ttl0) {
     return make(Verdict::warn, name, figure + "; the URL has no ttl=0: packets may leave this host",
                 "add ?ttl=0 to the LCM URL unless the processes run on two machines");

@@ -1,8 +1,6 @@
 // The machine's side of the checks: the kernel's route for the bus's group, /proc/sys values,
 // this process's limits and capabilities, and the installed units' grants.
 #include <arpa/inet.h>
-#include <ifaddrs.h>
-#include <net/if.h>
 #include <netinet/in.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
@@ -10,6 +8,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -26,17 +26,26 @@ int64_t wall_us() {
 
 namespace {
 
-// The interface that holds `addr` (IPv4), "" when none does.
-std::string interface_of(const in_addr& addr) {
-  ifaddrs* list = nullptr;
-  if (getifaddrs(&list) != 0) return {};
-  std::string name;
-  for (ifaddrs* a = list; a != nullptr && name.empty(); a = a->ifa_next) {
-    if (a->ifa_addr == nullptr || a->ifa_addr->sa_family != AF_INET) continue;
-    if (reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr.s_addr == addr.s_addr) name = a->ifa_name;
+// The interface of the main table's longest-prefix route to `dst` (/proc/net/route: hex
+// destination and mask in network order), "" when none matches.
+std::string route_interface(const in_addr& dst) {
+  std::ifstream f("/proc/net/route");
+  std::string line, best;
+  int best_bits = -1;
+  std::getline(f, line);  // the header
+  while (std::getline(f, line)) {
+    std::istringstream in(line);
+    std::string iface, dest_hex, gw_hex, flags, refcnt, use, metric, mask_hex;
+    if (!(in >> iface >> dest_hex >> gw_hex >> flags >> refcnt >> use >> metric >> mask_hex)) continue;
+    const auto dest = static_cast<uint32_t>(std::strtoul(dest_hex.c_str(), nullptr, 16));
+    const auto mask = static_cast<uint32_t>(std::strtoul(mask_hex.c_str(), nullptr, 16));
+    const int bits = __builtin_popcount(mask);
+    if ((dst.s_addr & mask) == dest && bits > best_bits) {
+      best = iface;
+      best_bits = bits;
+    }
   }
-  freeifaddrs(list);
-  return name;
+  return best;
 }
 
 }  // namespace
@@ -74,7 +83,7 @@ std::optional<RouteLookup> lookup_route(const std::string& lcm_url) {
     inet_ntop(AF_INET, &src.sin_addr, text, sizeof text);
     r.routed = true;
     r.source = text;
-    r.interface = interface_of(src.sin_addr);
+    r.interface = route_interface(dst.sin_addr);
   }
   close(fd);
   return r;
