@@ -28,5 +28,7 @@ void register_calibrate_kinematics(CLI::App& calibrate);
 
 // --site and `site show`: the site file that fills the other commands' options. cmd_site.cpp.
 void register_site_commands(CLI::App& app);
+// doctor: checks this PC's stage system (host/doctor). cmd_doctor.cpp.
+void register_doctor_commands(CLI::App& app);
 
 }  // namespace rrr::cli
