@@ -20,4 +20,4 @@ rrr_strict(rrr-vision)
 # the systemd units' test and `rrr doctor` compare against.
 add_library(rrr_app_common INTERFACE)
 target_include_directories(rrr_app_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rrr_app_common INTERFACE rrr::runtime rrr::common CLI11::CLI11)
+target_link_libraries(rrr_app_common INTERFACE rrr::runtime rrr::common rrr::site rrr::version CLI11::CLI11)
