@@ -6,7 +6,8 @@ target_link_libraries(rrr_cli_common PUBLIC rrr::records)
 rrr_strict(rrr_cli_common)
 
 # Each cmd_*.cpp registers the subcommands of one layer (commands.hpp).
-add_executable(rrr main.cpp cmd_kinematics.cpp cmd_core.cpp cmd_vision.cpp cmd_system.cpp cmd_calibrate_kinematics.cpp)
+add_executable(rrr main.cpp cmd_kinematics.cpp cmd_core.cpp cmd_vision.cpp cmd_system.cpp cmd_calibrate_kinematics.cpp
+               cmd_drives.cpp)
 target_link_libraries(rrr PRIVATE rrr_cli_common rrr::common rrr::core rrr::convert rrr::vision rrr::camera_cli
-                      rrr::system rrr::sim_options rrr::calibration CLI11::CLI11)
+                      rrr::system rrr::sim_options rrr::calibration rrr::drive_check CLI11::CLI11)
 rrr_strict(rrr)

@@ -26,4 +26,8 @@ void register_vision_commands(CLI::App& app);
 // the running processes (host/system's calibration stage). cmd_calibrate_kinematics.cpp.
 void register_calibrate_kinematics(CLI::App& calibrate);
 
+// drives check: the drive contract checked against whatever answers on the drive channels
+// (host/drive_check). cmd_drives.cpp.
+void register_drives_commands(CLI::App& app);
+
 }  // namespace rrr::cli

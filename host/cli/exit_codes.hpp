@@ -30,6 +30,8 @@ enum class ExitCode : int {
   unknown_reason = 13,       // ended not converged for a reason this rrr does not know
   no_progress = 14,          // the corrections stopped reducing the error: ended early
   superseded = 15,           // another move request took the controller over before this one ended
+  drives_not_met = 20,       // rrr drives check: a requirement of the drive contract not met
+  servo_busy = 21,           // rrr drives check: another publisher on RRR_SERVO (nothing sent, or stopped at once)
   interrupted = 130,         // rrr was interrupted (SIGINT, SIGTERM); the move may go on
 };
 
@@ -65,6 +67,10 @@ inline constexpr ExitCodeRow kExitCodes[] = {
      "the corrections stopped reducing the error (the same error back, or alternating): ended early (REASON_NO_PROGRESS)"},
     {ExitCode::superseded, "superseded",
      "another move request took the controller over before this one ended (its id in the line)"},
+    {ExitCode::drives_not_met, "drives-not-met",
+     "rrr drives check: a requirement of the drive contract not met (its NOT MET line on stdout)"},
+    {ExitCode::servo_busy, "servo-busy",
+     "rrr drives check: another publisher on RRR_SERVO, a controller: nothing sent, or stopped at once"},
     {ExitCode::interrupted, "interrupted", "rrr was interrupted (SIGINT, SIGTERM); the controller may still be moving"},
 };
 

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   rrr::cli::register_core_commands(app);
   rrr::cli::register_system_commands(app);
   rrr::cli::register_vision_commands(app);
+  rrr::cli::register_drives_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

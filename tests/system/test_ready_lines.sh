@@ -43,7 +43,7 @@ ready rrr-controller 0 "^rrr-controller ready: lcm $url, in RRR_ENCODER RRR_POSE
 # A model file: named by its own name and the path given.
 ready rrr-controller-file 0 "^rrr-controller ready: .*, model [^ ]+ \(.*modified-1\.yaml\), clock real 500 us, real-time: SCHED_OTHER, cpu not pinned, no mlockall$" \
   -- "$bin/rrr-controller" --duration 1 --no-rt --period-us 500 --model "$(dirname "$0")/../../common/models/modified-1.yaml"
-ready rrr-stage 0 "^rrr-stage ready: lcm $url, in RRR_SERVO, out RRR_ENCODER RRR_SIM_TRUTH RRR_SIM_SCENE, camera every 33333 us, boot id 1, clock real 1000 us$rt" \
+ready rrr-stage 0 "^rrr-stage ready: lcm $url, in RRR_SERVO, out RRR_ENCODER RRR_SIM_TRUTH RRR_SIM_SCENE, camera every 33333 us, boot id [0-9]+, clock real 1000 us$rt" \
   -- "$bin/rrr-stage" --duration 1 --no-rt
 # In lockstep: the clock's channels too; with no clock master it ends after --idle-timeout-ms,
 # with status 1.

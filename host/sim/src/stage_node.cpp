@@ -1,5 +1,6 @@
 #include "rrr/sim/stage_node.hpp"
 
+#include "rrr/convert/convert.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr_msgs/camera_scene_t.hpp"
 #include "rrr_msgs/encoder_feedback_t.hpp"
@@ -11,26 +12,47 @@ namespace rrr::sim {
 StageNode::StageNode(lcm::LCM& lcm, const StageNodeParams& p)
     : lcm_(lcm), p_(p), state_(make_plant(p.plant)), setpoints_(lcm, channels::kServo) {
   setpoint_ = encoder_counts(state_);
+  start_counts_ = prev_setpoint_ = setpoint_;
 }
 
 int8_t StageNode::id() const { return rrr_msgs::sim_ack_t::NODE_STAGE; }
 
-void StageNode::tick(int64_t t_us) {
-  setpoints_.take_before(t_us, [&](const rrr_msgs::servo_setpoint_t& m) {
-    if (m.seq <= last_setpoint_seq_ && m.utime <= last_setpoint_us_) return;  // stale duplicate
-    last_setpoint_seq_ = m.seq;
-    last_setpoint_us_ = m.utime;
-    for (int i = 0; i < 3; ++i) setpoint_[i] = m.theta_counts[i];
-    enabled_ = m.enabled != 0;
-  });
-  // A drive whose controller falls silent holds position (its own watchdog).
-  const bool enabled = enabled_ && (t_us - last_setpoint_us_) <= p_.setpoint_timeout_us;
-  step_plant(state_, p_.plant, setpoint_, enabled);
+using convert::counts_diff;
+using convert::wrap_counts;
 
+std::array<int32_t, 3> StageNode::demand(int64_t t_us, bool& enabled) const {
+  // A drive whose controller falls silent holds position (its own watchdog).
+  const bool silent = (t_us - last_setpoint_us_) > p_.setpoint_timeout_us;
+  enabled = enabled_ && !silent;
+  std::array<int32_t, 3> d = setpoint_;
+  for (int i = 0; i < 3; ++i) {
+    const int64_t from_start = counts_diff(setpoint_[i], start_counts_[i]);
+    switch (p_.fault) {
+      case DriveFault::wrong_sign: d[i] = wrap_counts(start_counts_[i] - from_start); break;
+      case DriveFault::wrong_scale: d[i] = wrap_counts(start_counts_[i] + from_start / 2); break;
+      case DriveFault::no_hold: {
+        // No watchdog: the drives go on at the speed of the last two setpoints.
+        if (!enabled_ || !silent) break;
+        enabled = true;
+        const int64_t dt_us = last_setpoint_us_ - prev_setpoint_us_;
+        if (dt_us <= 0 || dt_us > p_.setpoint_timeout_us) break;
+        const double per_us = static_cast<double>(counts_diff(setpoint_[i], prev_setpoint_[i])) / static_cast<double>(dt_us);
+        d[i] = wrap_counts(setpoint_[i] + static_cast<int64_t>(per_us * static_cast<double>(t_us - last_setpoint_us_)));
+        break;
+      }
+      default: break;
+    }
+  }
+  return d;
+}
+
+void StageNode::publish_feedback(int64_t t_us) {
+  if (p_.fault == DriveFault::no_feedback) return;
   rrr_msgs::encoder_feedback_t fb{};
   fb.utime = t_us;
   fb.seq = ++seq_;
-  fb.boot_id = p_.boot_id;
+  if (p_.fault == DriveFault::seq_repeat && seq_ % kSeqRepeatEvery == 0) fb.seq = seq_ - 1;
+  fb.boot_id = boot_id();
   const auto enc = encoder_counts(state_);
   const auto fe = following_error_counts(state_);
   for (int i = 0; i < 3; ++i) {
@@ -38,7 +60,30 @@ void StageNode::tick(int64_t t_us) {
     fb.following_error_counts[i] = fe[i];
   }
   fb.fault = state_.assembled ? 0 : 1;
-  lcm_.publish(channels::kEncoder, &fb);
+  if (p_.fault != DriveFault::late_feedback) {
+    lcm_.publish(channels::kEncoder, &fb);
+    return;
+  }
+  late_.push_back(fb);
+  while (!late_.empty() && late_.front().utime <= t_us - kLateFeedbackUs) {
+    lcm_.publish(channels::kEncoder, &late_.front());
+    late_.pop_front();
+  }
+}
+
+void StageNode::tick(int64_t t_us) {
+  setpoints_.take_before(t_us, [&](const rrr_msgs::servo_setpoint_t& m) {
+    if (m.seq <= last_setpoint_seq_ && m.utime <= last_setpoint_us_) return;  // stale duplicate
+    prev_setpoint_ = setpoint_;
+    prev_setpoint_us_ = last_setpoint_us_;
+    last_setpoint_seq_ = m.seq;
+    last_setpoint_us_ = m.utime;
+    for (int i = 0; i < 3; ++i) setpoint_[i] = m.theta_counts[i];
+    enabled_ = m.enabled != 0;
+  });
+  bool enabled = false;
+  step_plant(state_, p_.plant, demand(t_us, enabled), enabled);
+  publish_feedback(t_us);
 
   if (p_.publish_truth) {
     rrr_msgs::stage_truth_t tr{};

@@ -61,6 +61,14 @@ inline std::optional<int32_t> counts_from_rad(double rad) noexcept {
   return round_sat<int32_t>(rad * kCountsPerTurnD / (2.0 * kPi));
 }
 
+// Encoder counts on the 24-bit circle, as a single-turn encoder reports them: in [-2^23, 2^23).
+inline int32_t wrap_counts(int64_t counts) noexcept {
+  constexpr int64_t half = int64_t{1} << 23, turn = 2 * half;
+  return static_cast<int32_t>(((counts + half) % turn + turn) % turn - half);
+}
+// a - b in encoder counts, the shortest way round the circle.
+inline int32_t counts_diff(int64_t a, int64_t b) noexcept { return wrap_counts(a - b); }
+
 inline double mm_from_nm(int64_t nm) noexcept { return static_cast<double>(nm) * 1e-6; }
 inline double rad_from_nrad(int64_t nrad) noexcept { return static_cast<double>(nrad) * 1e-9; }
 inline double rad_from_counts(int64_t counts) noexcept {
