@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "rrr/convert/convert.hpp"
 #include "rrr/drive_check/drive_check.hpp"
@@ -208,7 +209,9 @@ void DriveCheckNode::tick(int64_t t_us) {
     }
     start_ = commanded_ = rec_.readings.back().theta;
     plan();
-    say_("holding the drives where they stand, then moving each by +-" + std::to_string(o_.range_deg) + " deg");
+    char range[32];
+    std::snprintf(range, sizeof range, "%g", o_.range_deg);
+    say_("holding the drives where they stand, then moving each by +-" + std::string(range) + " deg");
     begin_step(t_us);
   }
   // Steps that end at once hand over to the next within the same tick.

@@ -82,7 +82,8 @@ void StageNode::tick(int64_t t_us) {
     enabled_ = m.enabled != 0;
   });
   bool enabled = false;
-  step_plant(state_, p_.plant, demand(t_us, enabled), enabled);
+  const std::array<int32_t, 3> d = demand(t_us, enabled);
+  step_plant(state_, p_.plant, d, enabled);
   publish_feedback(t_us);
 
   if (p_.publish_truth) {

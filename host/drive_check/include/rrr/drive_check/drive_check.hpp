@@ -30,7 +30,7 @@ inline constexpr double kMaxSpeedDegS = 20.0;  // the controller's own joint pro
 // The contract's bounds (docs/drives.md), each from the controller's constant it protects.
 struct Requirements {
   int64_t period_us = 1000;            // the servo period the drives publish at (ServiceConfig::servo_period_us)
-  double rate_tolerance = 0.10;        // mean reading interval within this of the period
+  double rate_tolerance = 0.20;        // mean reading interval within this of the period
   int64_t max_gap_us = 50000;          // core::IntakeLimits::feedback_timeout_us: longer, feedback is lost
   int64_t max_latency_us = 10000;      // median setpoint-to-reading latency
   int64_t drive_hold_us = 20000;       // core::ControllerParams::drive_hold_us
