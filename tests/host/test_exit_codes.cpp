@@ -27,7 +27,7 @@ TEST(ExitCodes, OneCodeAndOneNamePerRowAndNoneTheShellReserves) {
     // 130 is the one exception, SIGINT's by the shell's convention.
     EXPECT_TRUE(c <= 125 || row.code == ExitCode::interrupted) << c;
   }
-  EXPECT_EQ(codes.size(), 17u);
+  EXPECT_EQ(codes.size(), 19u);  // 0-15, 20-21 (rrr drives check), 130
   EXPECT_EQ(code_of(ExitCode::converged), 0);
   EXPECT_EQ(code_of(ExitCode::usage), 2);
 }
