@@ -45,6 +45,10 @@ void run_drives_check(DrivesCheckOpts& o) {
   }
   for (const dc::Verdict& v : dc::evaluate(node.record(), o.check)) std::cout << dc::format_verdict(v) << "\n";
   std::cout << std::flush;
+  if (const auto off = dc::offset_from_start(node.record(), node.start()); !off.empty() && !node.record().moves.empty()) {
+    std::cerr << "rrr drives check: back where they started: drives 1, 2, 3 at " << off[0] << ", " << off[1] << ", "
+              << off[2] << " counts from it\n";
+  }
   if (node.outcome() == dc::Outcome::foreign_publisher) {
     throw ExitError(ExitCode::servo_busy,
                     "another publisher appeared on RRR_SERVO during the check: it stopped sending at once (the drives "

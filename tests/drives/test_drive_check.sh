@@ -16,7 +16,7 @@ declare -A requirement=(
   [late-feedback]='setpoint-to-feedback latency' [no-feedback]='feedback rate' [wrong-sign]='sign'
   [no-hold]='hold when setpoints stop' [same-boot-id]='boot id' [seq-repeat]='sequence numbers'
   [wrong-scale]='counts per turn')
-stage_args=(--lcm-url "$url" --no-rt)
+stage_args=(--lcm-url "$url")  # its real-time defaults, as the other process tests run it
 [ "$break" = none ] || stage_args+=(--break "$break")
 check_args=(drives check --allow-motion --range-deg 0.5 --duration-s 0.5 --lcm-url "$url")
 
@@ -63,8 +63,11 @@ else
   [ "$not_met" -eq 1 ] || failure "$expect: $not_met requirements NOT MET, expected exactly one"
   grep -q "^NOT MET  $want: " "$work/check.out" || failure "$expect: '$want' is not the one NOT MET"
 fi
-# The drives are back where the check found them (the stage's last reading is not checked here:
-# the check's own last settle is, in its counts-per-turn and sign figures).
-[ -n "$restart" ] || grep -q 'holding the drives where they stand' "$work/check.err" || [ "$expect" = no-feedback ] ||
-  failure "the check never moved the drives: $(cat "$work/check.err")"
+# The drives end where the check found them: within 4 counts (the settle tolerance).
+if [ "$expect" != no-feedback ]; then
+  back=$(grep -o 'back where they started: drives 1, 2, 3 at [-0-9, ]* counts' "$work/check.err" || true)
+  echo "$back"
+  awk -v l="${back#*at }" 'BEGIN { n = split(l, c, /, | /); ok = n >= 3; for (i = 1; i <= 3; ++i) if (c[i] > 4 || c[i] < -4) ok = 0; exit !ok }' ||
+    failure "not back where it started: '${back}'"
+fi
 finish "drive_check.$expect"

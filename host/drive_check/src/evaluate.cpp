@@ -295,6 +295,14 @@ std::vector<Verdict> evaluate(const Record& r, const CheckOptions& o) {
   return v;
 }
 
+std::vector<int32_t> offset_from_start(const Record& r, const std::array<int32_t, 3>& start) {
+  const auto v = before_restart(r);
+  if (v.empty()) return {};
+  std::vector<int32_t> off;
+  for (int i = 0; i < 3; ++i) off.push_back(counts_diff(v.back()->theta[i], start[i]));
+  return off;
+}
+
 std::string format_verdict(const Verdict& v) {
   const char* tag = !v.checked ? "not checked  " : v.met ? "met  " : "NOT MET  ";
   return tag + v.requirement + ": " + v.figure + " (required " + v.required + ")";

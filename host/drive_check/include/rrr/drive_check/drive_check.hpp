@@ -99,6 +99,10 @@ struct Verdict {
   bool met = false;
 };
 std::vector<Verdict> evaluate(const Record& r, const CheckOptions& o);
+// Where the drives ended, counts from where the check found them (the last reading before any
+// restart wait); empty when there was no reading.
+std::vector<int32_t> offset_from_start(const Record& r, const std::array<int32_t, 3>& start);
+
 // "met  feedback rate: 1000.1 Hz (required 1000 Hz +- 10%)", "NOT MET  ...", "not checked  ...".
 std::string format_verdict(const Verdict& v);
 
