@@ -30,5 +30,8 @@ void register_calibrate_kinematics(CLI::App& calibrate);
 void register_site_commands(CLI::App& app);
 // doctor: checks this PC's stage system (host/doctor). cmd_doctor.cpp.
 void register_doctor_commands(CLI::App& app);
+// drives check: the drive contract checked against whatever answers on the drive channels
+// (host/drive_check). cmd_drives.cpp.
+void register_drives_commands(CLI::App& app);
 
 }  // namespace rrr::cli

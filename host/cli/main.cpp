@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   rrr::cli::register_vision_commands(app);
   rrr::cli::register_site_commands(app);
   rrr::cli::register_doctor_commands(app);
+  rrr::cli::register_drives_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
