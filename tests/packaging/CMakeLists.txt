@@ -34,3 +34,9 @@ target_link_libraries(rrr_test_unit_limits PRIVATE rrr_app_common rrr::gtest_mai
 target_compile_definitions(rrr_test_unit_limits PRIVATE RRR_UNITS_DIR="${rrr_units_dir}")
 rrr_strict(rrr_test_unit_limits)
 gtest_discover_tests(rrr_test_unit_limits TEST_PREFIX packaging. DISCOVERY_TIMEOUT 30)
+
+# Installed: cmake --install into a scratch prefix, a project of its own configured, built and run
+# against it with find_package(rrr CONFIG), and the installed rrr reading its own share/rrr.
+add_test(NAME packaging.install_and_consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_consumer.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
+set_tests_properties(packaging.install_and_consumer PROPERTIES TIMEOUT 300 COST 30)
