@@ -3,7 +3,8 @@
 #                              rrr-stage, rrr-stall-probe, rrr-boot-record, rrr-flash-firmware)
 #   P/share/rrr/models/        the shipped model files
 #   P/share/rrr/scripts/       the plotting scripts `rrr` runs
-#   P/share/rrr/firmware/      the STM32F405 images (.elf, .bin, .hex)
+#   P/lib/rrr/firmware/        the STM32F405 images (.elf, .bin, .hex: code of another processor,
+#                              so under lib/, not share/)
 #   P/share/doc/rrr-stage/     the docs
 #   P/include/, P/lib/         the core's and the host layers' headers and static libraries
 #   P/lib/cmake/rrr/           rrrConfig.cmake: find_package(rrr CONFIG), targets rrr::core ...
@@ -60,7 +61,7 @@ if(RRR_BUILD_MCU_IMAGE)
   get_property(_img GLOBAL PROPERTY RRR_MCU_IMAGE)
   get_filename_component(_fw_dir ${_fw} DIRECTORY)
   install(FILES ${_fw} ${_fw_dir}/rrr_mcu_firmware.bin ${_fw_dir}/rrr_mcu_firmware.hex ${_img}
-          DESTINATION ${RRR_INSTALL_DATADIR}/firmware COMPONENT firmware)
+          DESTINATION lib/rrr/firmware COMPONENT firmware)
 endif()
 
 # ---- the libraries, their headers and the package configuration -----------------------------------

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Flashes the controller firmware to an STM32F405 board (reference: Olimex STM32-H405; see
-# docs/board.md) and, with --boot-id, the boot record the firmware reads at start from flash
-# sector 11 (0x080E0000), made by rrr-boot-record (format: target/include/rrr/shell/boot_config.hpp).
-#   usage: scripts/flash-firmware.sh [--tool openocd|st-flash]
+# rrr-flash-firmware (scripts/flash-firmware.sh in the source tree): flashes the controller
+# firmware to an STM32F405 board (reference: Olimex STM32-H405; see docs/board.md) and, with
+# --boot-id, the boot record the firmware reads at start from flash sector 11 (0x080E0000), made
+# by rrr-boot-record (format: target/include/rrr/shell/boot_config.hpp).
+#   usage: rrr-flash-firmware [--tool openocd|st-flash]
 #            [--interface stlink|olimex-arm-usb-ocd-h|olimex-arm-usb-tiny-h]
 #            [--boot-id N] [--period-us P] [--elf PATH] [--dry-run]
 #   --tool       openocd (default) writes the ELF; st-flash writes the .bin beside it (ST-LINK only)
@@ -10,7 +11,9 @@
 #   --boot-id    also write a boot record with this boot id (> 0); --period-us its servo period
 #                (100..10000 us, default 1000). Without --boot-id the record in flash is left as it
 #                is; the firmware halts at start when there is none.
-#   --elf        default $RRR_BUILD/target/mcu/rrr_mcu_firmware.elf ($RRR_BUILD: default build)
+#   --elf        default: installed, <prefix>/lib/rrr/firmware/rrr_mcu_firmware.elf; in the source
+#                tree, $RRR_BUILD/target/mcu/rrr_mcu_firmware.elf ($RRR_BUILD: default build)
+#   --version    the version (rrr-boot-record's, of the same build)
 #   --dry-run    check the arguments, build the record in a temporary directory (so that its
 #                values are checked too), print the commands, and touch no board.
 # Writing the record erases all of sector 11 (128 KiB), which holds nothing else; writing the image
@@ -18,16 +21,25 @@
 # Environment: RRR_BOOT_RECORD (the rrr-boot-record binary), OPENOCD, ST_FLASH (the tools).
 # Exit: 0 flashed (or dry run); 1 a tool failed or is missing, or no ELF; 2 bad arguments.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${RRR_BUILD:-$root/build}
-me=flash-firmware.sh
+here=$(cd "$(dirname "$0")" && pwd)
+me=$(basename "$0")
+# Installed (rrr-stage-firmware: <prefix>/bin/rrr-flash-firmware beside rrr-boot-record, the
+# images in <prefix>/lib/rrr/firmware), or in the source tree (scripts/, the images in the build).
+if [ -x "$here/rrr-boot-record" ] && [ -d "$here/../lib/rrr/firmware" ]; then
+  images=$(cd "$here/../lib/rrr/firmware" && pwd)
+  default_maker=$here/rrr-boot-record
+else
+  build=${RRR_BUILD:-$(cd "$here/.." && pwd)/build}
+  images=$build/target/mcu
+  default_maker=$build/target/rrr-boot-record
+fi
 readonly record_addr=0x080E0000 image_addr=0x08000000
 
-usage() { sed -n '5,7p' "$0" | sed 's/^#   usage: /usage: /; s/^#//' >&2; }
+usage() { sed -n '6,8p' "$0" | sed 's/^#   usage: /usage: /; s/^#//' >&2; }
 bad() { echo "$me: $*" >&2; usage; exit 2; }
 die() { echo "$me: $*" >&2; exit 1; }
 
-tool=openocd interface= boot_id= period_us= elf=$build/target/mcu/rrr_mcu_firmware.elf dry_run=0
+tool=openocd interface= boot_id= period_us= elf=$images/rrr_mcu_firmware.elf dry_run=0
 while [ $# -gt 0 ]; do
   case $1 in
     --tool|--interface|--boot-id|--period-us|--elf)
@@ -41,7 +53,8 @@ while [ $# -gt 0 ]; do
       esac
       shift 2 ;;
     --dry-run) dry_run=1; shift ;;
-    -h|--help) usage; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | grep '^#' | sed 's/^# \{0,1\}//; s/^  usage: /usage: /'; exit 0 ;;
+    --version) "${RRR_BOOT_RECORD:-$default_maker}" --version | sed "s/^rrr-boot-record/$me/"; exit 0 ;;
     *) bad "unknown argument '$1'" ;;
   esac
 done
@@ -104,7 +117,7 @@ run() {
 
 record=
 if [ -n "$boot_id" ]; then
-  maker=${RRR_BOOT_RECORD:-$build/target/rrr-boot-record}
+  maker=${RRR_BOOT_RECORD:-$default_maker}
   [ -x "$maker" ] || die "no rrr-boot-record at $maker (build it: cmake --build build --target rrr-boot-record; or set RRR_BOOT_RECORD)"
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT

@@ -26,6 +26,8 @@ packages=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   # flashing a board (scripts/flash-firmware.sh): OpenOCD, or st-flash from stlink-tools
   openocd stlink-tools
+  # Debian packages (scripts/package.sh): their manual pages from --help, and lintian on them
+  help2man lintian
   # loopback tests in a private network namespace
   iproute2 util-linux
   # fuzz targets (tests/fuzz): clang and its libFuzzer and sanitizer runtimes

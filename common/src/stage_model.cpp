@@ -84,7 +84,13 @@ std::string models_dir() {
 
 StageModel load_model(const std::string& name_or_path) {
   for (const auto& n : builtin_model_names()) {
-    if (n == name_or_path) return load_model_file(models_dir() + "/" + n + ".yaml");
+    if (n != name_or_path) continue;
+    const std::string path = models_dir() + "/" + n + ".yaml";
+    if (!std::ifstream(path)) {
+      throw ModelError("model '" + n + "': its shipped file " + path +
+                       " cannot be opened (an incomplete installation? RRR_MODELS_DIR names another folder)");
+    }
+    return load_model_file(path);
   }
   return load_model_file(name_or_path);
 }

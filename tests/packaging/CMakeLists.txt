@@ -40,3 +40,10 @@ gtest_discover_tests(rrr_test_unit_limits TEST_PREFIX packaging. DISCOVERY_TIMEO
 add_test(NAME packaging.install_and_consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_consumer.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
 set_tests_properties(packaging.install_and_consumer PROPERTIES TIMEOUT 300 COST 30)
+
+# The Debian packages: built with CPack from this build, unpacked into a scratch root, and run
+# with the source and build trees hidden (a tmpfs over each, a private mount namespace) in a
+# private network namespace: rrr --version, a short experiment, and the processes moving the stage.
+add_test(NAME packaging.packages_run_with_the_trees_hidden
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_packages.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${RRR_VERSION})
+set_tests_properties(packaging.packages_run_with_the_trees_hidden PROPERTIES TIMEOUT 600 ${RRR_ALONE})
