@@ -41,9 +41,18 @@ add_test(NAME packaging.install_and_consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_consumer.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
 set_tests_properties(packaging.install_and_consumer PROPERTIES TIMEOUT 300 COST 30)
 
-# The Debian packages: built with CPack from this build, unpacked into a scratch root, and run
-# with the source and build trees hidden (a tmpfs over each, a private mount namespace) in a
-# private network namespace: rrr --version, a short experiment, and the processes moving the stage.
+# The Debian packages: built with CPack from this build and checked by lintian (the fixture), then
+# unpacked into a scratch root and run with the source and build trees hidden (a tmpfs over each,
+# a private mount namespace) in a private network namespace: rrr --version, a short experiment,
+# and the processes moving the stage; and installed with dpkg in a throw-away root, calibrated,
+# upgraded: the identified model is still there and in use.
+set(rrr_debs ${CMAKE_CURRENT_BINARY_DIR}/debs)
+add_test(NAME packaging.packages_built_and_lintian_clean
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/make_packages.sh ${PROJECT_BINARY_DIR} ${rrr_debs})
+set_tests_properties(packaging.packages_built_and_lintian_clean PROPERTIES TIMEOUT 600 FIXTURES_SETUP rrr_debs ${RRR_ALONE})
 add_test(NAME packaging.packages_run_with_the_trees_hidden
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_packages.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${RRR_VERSION})
-set_tests_properties(packaging.packages_run_with_the_trees_hidden PROPERTIES TIMEOUT 600 ${RRR_ALONE})
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_packages.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${RRR_VERSION} ${rrr_debs})
+set_tests_properties(packaging.packages_run_with_the_trees_hidden PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED rrr_debs ${RRR_ALONE})
+add_test(NAME packaging.upgrade_keeps_the_identified_model
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_upgrade.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${RRR_VERSION} ${rrr_debs})
+set_tests_properties(packaging.upgrade_keeps_the_identified_model PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED rrr_debs ${RRR_ALONE})

@@ -1,30 +1,28 @@
 #!/usr/bin/env bash
-# The Debian packages, built from this build with CPack, then used the way a lab PC uses them,
+# The Debian packages (made by make_packages.sh, the fixture), used the way a lab PC uses them,
 # with the source and build trees out of reach:
-#   1. cpack -G DEB: rrr-stage, rrr-stage-firmware and rrr-stage-dev, with the build's version
-#      and dependencies computed by dpkg-shlibdeps;
+#   1. rrr-stage, rrr-stage-firmware and rrr-stage-dev have the build's version and dependencies
+#      computed by dpkg-shlibdeps;
 #   2. each unpacked (dpkg-deb -x) into a scratch root;
 #   3. in a private mount namespace, a tmpfs over the source tree and over the build tree (so
 #      nothing there can be read), and a private network namespace: the installed `rrr
 #      --version`, a short `rrr experiment` (one point, both controllers), and the installed
 #      processes (rrr-stage, rrr-vision, rrr-controller) on the real clock, which an installed
 #      `rrr move` drives to a target: converged.
-#   usage: test_packages.sh BUILD_DIR SOURCE_DIR VERSION
+#   usage: test_packages.sh BUILD_DIR SOURCE_DIR VERSION PACKAGE_DIR
 set -euo pipefail
-build=$(cd "$1" && pwd) src=$(cd "$2" && pwd) version=$3
+build=$(cd "$1" && pwd) src=$(cd "$2" && pwd) version=$3 pk=$4
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
-echo "== cpack"
-(cd "$build" && cpack -G DEB -B "$work/pk") > "$work/cpack.log" 2>&1 || { tail -30 "$work/cpack.log"; fail "cpack"; }
 for p in rrr-stage rrr-stage-firmware rrr-stage-dev; do
-  deb=$work/pk/${p}_${version}_amd64.deb
+  deb=$pk/${p}_${version}_amd64.deb
   [ -f "$deb" ] || { ls "$work/pk"; fail "no $p package of version $version"; }
   [ "$(dpkg-deb -f "$deb" Version)" = "$version" ] || fail "$p: version $(dpkg-deb -f "$deb" Version), want $version"
   dpkg-deb -x "$deb" "$work/root"
 done
-deps=$(dpkg-deb -f "$work/pk/rrr-stage_${version}_amd64.deb" Depends)
+deps=$(dpkg-deb -f "$pk/rrr-stage_${version}_amd64.deb" Depends)
 for lib in liblcm1 libopencv-core libyaml-cpp libaravis; do
   grep -q "$lib" <<< "$deps" || fail "rrr-stage: no dependency on $lib (dpkg-shlibdeps): $deps"
 done
