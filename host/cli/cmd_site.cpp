@@ -19,6 +19,11 @@ site::Site& the_site() {
   return s;
 }
 
+std::string& the_refusal() {
+  static std::string r;
+  return r;
+}
+
 // What each subcommand takes from the site (docs/site.md). The acquisition settings apply to a
 // camera given as --source aravis:ID; the source itself stays the command line's (IMAGES or
 // --source), as a calibration's frames are.
@@ -85,7 +90,11 @@ void read_site(CLI::App& root, const std::string& given, const Relaxed& relaxed)
       if (c != nullptr && c->parsed()) site::fill_options(*c, the_site(), fills);
     }
   } catch (const site::SiteError& e) {
-    throw UsageError(e.what());
+    // `rrr doctor` reports a refused site as its first check, and goes on with the defaults.
+    CLI::App* doctor = find_command(root, "doctor");
+    if (doctor == nullptr || !doctor->parsed()) throw UsageError(e.what());
+    the_refusal() = e.what();
+    the_site() = site::default_site();
   }
   for (const auto& [c, o] : relaxed) {
     if (c->parsed() && o->count() == 0) {
@@ -101,6 +110,7 @@ void read_site(CLI::App& root, const std::string& given, const Relaxed& relaxed)
 }  // namespace
 
 const site::Site& loaded_site() { return the_site(); }
+const std::string& site_refusal() { return the_refusal(); }
 
 void store_in_state(const std::string& written, const std::string& stored) {
   Input in(written);

@@ -1,6 +1,7 @@
 // A stand-in for rrr-vision on the bus, for rrr doctor's faults that a real process will not
-// show: its heartbeat (RRR_PROCESS) with another version, or stamped by a clock that is off, and
-// its RRR_VISION_STATUS. Arguments: LCM_URL VERSION CLOCK_OFFSET_MS DURATION_S.
+// show: its heartbeat (RRR_PROCESS) with another version, or stamped by a clock that is off, or
+// none at all (VERSION "none": an older build), and its RRR_VISION_STATUS.
+// Arguments: LCM_URL VERSION CLOCK_OFFSET_MS DURATION_S.
 #include <sys/time.h>
 #include <unistd.h>
 
@@ -39,10 +40,11 @@ int main(int argc, char** argv) {
   st.source = "synthetic";
   st.connected = 1;
   st.state = "streaming";
+  const bool heartbeat = hb.version != "none";
   std::cout << "fake rrr-vision ready" << std::endl;
   for (int64_t k = 0; k < ticks; ++k) {  // every 100 ms: both messages at 10 Hz
     hb.utime = now_us() + offset_us;
-    lcm.publish(rrr::channels::kProcess, &hb);
+    if (heartbeat) lcm.publish(rrr::channels::kProcess, &hb);
     st.utime = hb.utime;
     st.seq = k + 1;
     lcm.publish(rrr::channels::kVisionStatus, &st);

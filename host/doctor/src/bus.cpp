@@ -5,12 +5,12 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include "contract.hpp"
 #include "probes.hpp"
 #include "rrr/bridge/bridge_node.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr_msgs/controller_status_t.hpp"
 #include "rrr_msgs/encoder_feedback_t.hpp"
+#include "rrr_msgs/process_info_t.hpp"
 #include "rrr_msgs/serial_bridge_status_t.hpp"
 #include "rrr_msgs/vision_status_t.hpp"
 
@@ -36,7 +36,6 @@ class Listener {
  public:
   explicit Listener(BusReport& r) : r_(r) {}
 
-#ifdef RRR_DOCTOR_HEARTBEAT
   void on_process(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::process_info_t* m) {
     Seen& s = r_.seen[m->name];
     ++s.heartbeats;
@@ -49,7 +48,6 @@ class Listener {
     const int64_t off = rb->recv_utime - m->utime;
     s.min_offset_us = s.min_offset_us ? std::min(*s.min_offset_us, off) : off;
   }
-#endif
   void on_controller(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::controller_status_t* m) {
     Seen& s = status_of("rrr-controller", rb);
     s.boot_id = m->boot_id;
@@ -98,9 +96,7 @@ BusReport listen_bus(const std::string& lcm_url, double listen_s) {
   }
   r.opened = true;
   Listener l(r);
-#ifdef RRR_DOCTOR_HEARTBEAT
   lcm.subscribe(channels::kProcess, &Listener::on_process, &l);
-#endif
   lcm.subscribe(channels::kStatus, &Listener::on_controller, &l);
   lcm.subscribe(channels::kVisionStatus, &Listener::on_vision, &l);
   lcm.subscribe(bridge::kChannelBridgeStatus, &Listener::on_bridge, &l);

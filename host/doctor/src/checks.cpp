@@ -19,6 +19,11 @@ std::string bytes_text(int64_t b) {
   return std::to_string(b) + " bytes";
 }
 
+// A clock's offset (receive time - its stamp) as its lead: "-200.0 ms" when it is behind.
+std::string lead_text(int64_t offset_us) {
+  return (offset_us >= 0 ? "-" : "+") + format_duration_us(std::llabs(offset_us));
+}
+
 }  // namespace
 
 std::string format_check(const Check& c) {
@@ -123,7 +128,8 @@ Check judge_process(const ProcessRole& role, const Seen& s, int64_t now_us, int6
   if (s.heartbeats > 0) {
     figure = (s.version.empty() ? "version unknown" : s.version) + ", pid " + std::to_string(s.pid) +
              (s.hostname.empty() ? "" : " on " + s.hostname) + ", heartbeat " +
-             format_duration_us(now_us - s.last_heartbeat_us) + " ago";
+             format_duration_us(now_us - s.last_heartbeat_us) + " ago" +
+             (s.min_offset_us ? ", clock " + lead_text(*s.min_offset_us) + " from this host's" : "");
   } else {
     figure = "no heartbeat on RRR_PROCESS";
   }
@@ -174,8 +180,7 @@ Check judge_clocks(const std::vector<ClockSample>& samples, const std::string& r
     // Positive: its clock behind the reference's (its stamps look older).
     const int64_t d = s.offset_us - ref;
     worst = std::max<int64_t>(worst, std::llabs(d));
-    figure += std::string(figure.empty() ? "" : ", ") + s.process + " " + (d >= 0 ? "-" : "+") +
-              format_duration_us(std::llabs(d));
+    figure += std::string(figure.empty() ? "" : ", ") + s.process + " " + lead_text(d);
   }
   figure = (figure.empty() ? std::string("only ") + reference : figure) + " against " +
            (have_ref ? reference : std::string("this host")) + " (the gate refuses poses beyond " +

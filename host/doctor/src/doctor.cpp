@@ -4,27 +4,30 @@
 #include <set>
 
 #include "app_common.hpp"
-#include "rrr/vision/aravis_source.hpp"
-#include "contract.hpp"
 #include "probes.hpp"
 #include "rrr/bridge/bridge_node.hpp"
 #include "rrr/core/controller.hpp"
+#include "rrr/version.hpp"
+#include "rrr/vision/aravis_source.hpp"
 
 namespace rrr::doctor {
 
 namespace {
 
-// What each process asks for (host/apps/app_common.hpp) and what it publishes about itself.
+// What each process asks for (host/apps/app_common.hpp), its section of the site's realtime
+// settings, and what it publishes about itself.
 struct ProcessSpec {
   const char* process;
+  const char* site_key;
   apps::RealtimeDefaults rt;
   ProcessRole role;
 };
 const ProcessSpec kProcesses[] = {
-    {"rrr-controller", apps::kControllerRealtime, {"rrr-controller", channels::kStatus, 20000}},
-    {"rrr-stage", apps::kStageRealtime, {"rrr-stage", channels::kEncoder, 1000}},
-    {"rrr-vision", apps::kVisionRealtime, {"rrr-vision", channels::kVisionStatus, 500000}},
-    {"rrr-serial-bridge", apps::kNoRealtime, {"rrr-serial-bridge", bridge::kChannelBridgeStatus, 100000}},
+    {"rrr-controller", "controller", apps::kControllerRealtime, {"rrr-controller", channels::kStatus, 20000}},
+    {"rrr-stage", "stage", apps::kStageRealtime, {"rrr-stage", channels::kEncoder, 1000}},
+    {"rrr-vision", "vision", apps::kVisionRealtime, {"rrr-vision", channels::kVisionStatus, 500000}},
+    {"rrr-serial-bridge", "serial-bridge", apps::kNoRealtime,
+     {"rrr-serial-bridge", bridge::kChannelBridgeStatus, 100000}},
 };
 
 const ProcessSpec* spec_of(const std::string& process) {
@@ -34,6 +37,40 @@ const ProcessSpec* spec_of(const std::string& process) {
   return nullptr;
 }
 
+// A process's real-time settings: its defaults, each one the site gives replaced.
+apps::RealtimeDefaults realtime_of(const DoctorConfig& cfg, const ProcessSpec& s) {
+  apps::RealtimeDefaults rt = s.rt;
+  const auto it = cfg.realtime.find(s.site_key);
+  if (it == cfg.realtime.end()) return rt;
+  rt.cpu = it->second.cpu.value_or(rt.cpu);
+  rt.rt_priority = it->second.rt_priority.value_or(rt.rt_priority);
+  rt.lock_memory = it->second.lock_memory.value_or(rt.lock_memory);
+  return rt;
+}
+
+// The site file: the loader's own refusal (file, key, allowed range), or what was read.
+Check site_check(const DoctorConfig& cfg) {
+  const std::string name = "site file";
+  if (!cfg.site_refusal.empty()) {
+    return Check{Verdict::fail, name, cfg.site_refusal + "; the checks below use the built-in defaults",
+                 "fix that key (docs/site.md lists each key and its range); rrr --site FILE site show once it loads"};
+  }
+  if (cfg.site_file.empty()) {
+    return Check{Verdict::ok, name, "none (no --site, $RRR_SITE, nor /etc/rrr/site.yaml): the built-in defaults", {}};
+  }
+  return Check{Verdict::ok, name, cfg.site_file + " loads", {}};
+}
+
+void file_checks(const DoctorConfig& cfg, bool aravis, const std::function<void(const Check&)>& add) {
+  if (!cfg.camera_file.empty()) add(check_camera_file(cfg.camera_file, aravis));
+  if (!cfg.stage_file.empty()) add(check_stage_file(cfg.stage_file));
+  if (cfg.control_model == "identified") {
+    add(check_identified_model(cfg.identified_model));
+  } else if (!cfg.control_model.empty()) {
+    add(check_control_model(cfg.control_model));
+  }
+}
+
 void limits_checks(const DoctorConfig& cfg, const std::vector<std::string>& expected,
                    const std::function<void(const Check&)>& add) {
   std::vector<RealtimeNeed> needs;
@@ -41,9 +78,10 @@ void limits_checks(const DoctorConfig& cfg, const std::vector<std::string>& expe
   for (const std::string& p : expected) {
     const ProcessSpec* s = spec_of(p);
     if (s == nullptr) continue;
-    const RealtimeNeed need{p, s->rt.rt_priority, s->rt.lock_memory};
+    const apps::RealtimeDefaults rt = realtime_of(cfg, *s);
+    const RealtimeNeed need{p, rt.rt_priority, rt.lock_memory};
     needs.push_back(need);
-    if (const auto g = read_unit_grant(cfg.units_dir, p + ".service")) units.push_back(judge_unit_grant(*g, need, s->rt.cpu));
+    if (const auto g = read_unit_grant(cfg.units_dir, p + ".service")) units.push_back(judge_unit_grant(*g, need, rt.cpu));
   }
   // With the units installed the services take their limits from them: this shell's are then
   // only those of a process started by hand.
@@ -90,6 +128,22 @@ void bus_checks(const DoctorConfig& cfg, const std::vector<std::string>& expecte
 
 }  // namespace
 
+DoctorConfig config_from_site(const site::Site& s, const std::string& refusal) {
+  DoctorConfig c;
+  c.site_file = s.path;
+  c.site_refusal = refusal;
+  c.lcm_url = s.lcm_url;
+  c.camera_source = s.camera_source;
+  c.camera_file = s.camera_file;
+  c.stage_file = s.stage_file;
+  c.control_model = s.control_model;
+  c.identified_model = site::identified_model_path(s);
+  c.serial_device = s.serial_device;
+  c.serial_baud = s.serial_baud;
+  c.realtime = s.realtime;
+  return c;
+}
+
 const char* own_version() { return version(); }
 
 std::vector<std::string> expected_processes(const DoctorConfig& cfg) {
@@ -106,9 +160,8 @@ std::vector<Check> run_checks(const DoctorConfig& cfg, const std::function<void(
     if (on_check) on_check(c);
   };
   const bool aravis = cfg.camera_source.rfind("aravis:", 0) == 0;
-  if (!cfg.camera_file.empty()) add(check_camera_file(cfg.camera_file, aravis));
-  if (!cfg.stage_file.empty()) add(check_stage_file(cfg.stage_file));
-  if (!cfg.control_model.empty()) add(check_control_model(cfg.control_model));
+  add(site_check(cfg));
+  file_checks(cfg, aravis, add);
   if (const auto route = lookup_route(cfg.lcm_url)) add(judge_route(*route));
   int64_t camera_buffer = 0;
   if (aravis && !cfg.camera_file.empty()) {

@@ -1,6 +1,7 @@
 // The files a site names, each read by the loader its process uses: what refuses them here
 // refuses them there.
 #include <exception>
+#include <filesystem>
 
 #include "probes.hpp"
 #include "rrr/stage_model.hpp"
@@ -57,6 +58,20 @@ Check check_control_model(const std::string& name_or_path) {
         return name_or_path + " loads (model " + m.name + ")";
       },
       "name a shipped model (theoretical, modified-1, ...) or a model file that loads");
+}
+
+Check check_identified_model(const std::string& path) {
+  const std::string todo = "identify it: rrr calibrate kinematics --store (docs/site.md), or name another model";
+  if (!std::filesystem::is_regular_file(path)) {
+    return Check{Verdict::fail, "control model", "identified: no identified model at " + path, todo};
+  }
+  return file_check(
+      "control model", path,
+      [&] {
+        const StageModel m = load_model(path);
+        return "identified: " + path + " loads (model " + m.name + ")";
+      },
+      todo);
 }
 
 }  // namespace rrr::doctor

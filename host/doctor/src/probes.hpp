@@ -21,6 +21,8 @@ int64_t wall_us();
 Check check_camera_file(const std::string& path, bool aravis);
 Check check_stage_file(const std::string& path);
 Check check_control_model(const std::string& name_or_path);
+// `identified`: the state folder's model (`path`), which `rrr calibrate kinematics --store` writes.
+Check check_identified_model(const std::string& path);
 
 // ---- the machine -----------------------------------------------------------------------------
 // The group of a udpm:// URL and whether it keeps ttl=0; nothing for another provider.

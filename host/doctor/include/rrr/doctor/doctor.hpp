@@ -6,27 +6,40 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "rrr/doctor/checks.hpp"
+#include "rrr/site/site.hpp"
 
 namespace rrr::doctor {
 
-// What the doctor checks, one struct: from the command line (until the site file holds them).
+// What the doctor checks, one struct: the site's settings (config_from_site), each overridden
+// by the command line's option where one is given.
 struct DoctorConfig {
+  std::string site_file;               // the site file read ("" none: the built-in defaults)
+  std::string site_refusal;            // the site loader's refusal ("" it loaded)
   std::string lcm_url;                 // the bus the processes share
   std::string camera_source;           // "aravis:ID": the camera is opened and its settings read
   std::string camera_file, stage_file; // calibration files: each must parse ("" none named)
-  std::string control_model;           // a shipped model's name or a file ("" none named)
+  std::string control_model;           // a shipped model's name, a file, or "identified" ("" none)
+  std::string identified_model;        // what "identified" names: <state_dir>/models/identified.yaml
   std::string serial_device;           // the firmware's tty ("" none: the x86 controller)
   int serial_baud = 4000000;
+  // The site's realtime.<process> settings ("controller", "vision", ...) over each process's
+  // defaults: the limits it will ask for.
+  std::map<std::string, site::RealtimeSite> realtime;
   // The processes that must be on the bus; empty: rrr-vision, rrr-controller (rrr-serial-bridge
   // with a serial device) and, with the synthetic camera, rrr-stage.
   std::vector<std::string> expect;
   double listen_s = 3;                 // how long to listen on the bus
   std::string units_dir = "/lib/systemd/system";  // where the package installs its units
 };
+
+// The checks a site asks for: its settings, the file it was read from and, when the loader
+// refused it (`refusal` not ""), that refusal with the built-in defaults.
+DoctorConfig config_from_site(const site::Site& s, const std::string& refusal);
 
 // The doctor's own version (rrr::version()): each process's is compared with it.
 const char* own_version();
