@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "rrr/doctor/checks.hpp"
+#include "rrr/doctor/doctor.hpp"
 
 namespace rrr::doctor {
 namespace {
@@ -75,6 +76,16 @@ TEST(DoctorChecks, AProcessIsOkOnlyAliveHealthyAndOnTheSameVersion) {
   Seen sick = s;
   sick.unhealthy = true;
   EXPECT_EQ(judge_process(role, sick, now, 3'000'000, "1.0").verdict, Verdict::fail);
+  // The heartbeat's stamp against the receive time: its clock's lead on this host's.
+  Seen skewed = s;
+  skewed.min_offset_us = 200000;
+  EXPECT_EQ(judge_process(role, skewed, now, 3'000'000, "1.0").figure,
+            "1.0, pid 42, heartbeat 400.0 ms ago, clock -200.0 ms from this host's; RRR_STATUS 10.0 ms ago, boot id 7, "
+            "idle, last reason none");
+  // A status without a heartbeat: an older version, a warning.
+  Seen old = s;
+  old.heartbeats = 0;
+  EXPECT_EQ(judge_process(role, old, now, 3'000'000, "1.0").verdict, Verdict::warn);
   Seen mute = s;
   mute.statuses = 0;
   EXPECT_EQ(judge_process(role, mute, now, 3'000'000, "1.0").verdict, Verdict::fail);
@@ -89,6 +100,30 @@ TEST(DoctorChecks, ClocksBeyondTheGatesAgeFailAndBeyondAMillisecondWarn) {
   EXPECT_EQ(c.figure, "rrr-vision -200.0 ms against rrr-controller (the gate refuses poses beyond 70.0 ms: meas_max_age_us)");
   // No controller: against the doctor's own clock.
   EXPECT_EQ(judge_clocks({{"rrr-vision", -90000}}, "rrr-controller", age).verdict, Verdict::fail);
+}
+
+TEST(DoctorConfig, TheSiteFillsWhatTheDoctorChecks) {
+  site::Site s = site::parse_site(
+      "lcm:\n  url: memq://\ncamera:\n  source: aravis:Cam-1\ncontrol:\n  model: identified\n"
+      "firmware:\n  device: /dev/ttyACM0\n  baud: 115200\nrealtime:\n  controller:\n    rt_priority: 35\n"
+      "state_dir: /srv/rrr\n",
+      "/etc/rrr/site.yaml");
+  const DoctorConfig c = config_from_site(s, "");
+  EXPECT_EQ(c.site_file, "/etc/rrr/site.yaml");
+  EXPECT_EQ(c.lcm_url, "memq://");
+  EXPECT_EQ(c.camera_source, "aravis:Cam-1");
+  EXPECT_EQ(c.control_model, "identified");
+  EXPECT_EQ(c.identified_model, "/srv/rrr/models/identified.yaml");
+  EXPECT_EQ(c.serial_device, "/dev/ttyACM0");
+  EXPECT_EQ(c.serial_baud, 115200);
+  EXPECT_EQ(c.realtime.at("controller").rt_priority, 35);
+  EXPECT_TRUE(c.site_refusal.empty());
+  // No site: the built-in defaults, as the processes take them.
+  const DoctorConfig d = config_from_site(site::default_site(), "F: k: refused");
+  EXPECT_EQ(d.site_refusal, "F: k: refused");
+  EXPECT_EQ(d.camera_source, "synthetic");
+  EXPECT_EQ(d.control_model, "theoretical");
+  EXPECT_EQ(expected_processes(d), (std::vector<std::string>{"rrr-vision", "rrr-controller", "rrr-stage"}));
 }
 
 }  // namespace

@@ -85,9 +85,18 @@ class Listener {
   BusReport& r_;
 };
 
+// Whether one of `expected` or of the processes heard has not yet sent a heartbeat.
+bool heartbeat_missing(const BusReport& r, const std::vector<std::string>& expected) {
+  for (const std::string& p : expected) {
+    const auto it = r.seen.find(p);
+    if (it == r.seen.end() || it->second.heartbeats == 0) return true;
+  }
+  return std::any_of(r.seen.begin(), r.seen.end(), [](const auto& kv) { return kv.second.heartbeats == 0; });
+}
+
 }  // namespace
 
-BusReport listen_bus(const std::string& lcm_url, double listen_s) {
+BusReport listen_bus(const std::string& lcm_url, double listen_s, const std::vector<std::string>& expected) {
   BusReport r;
   lcm::LCM lcm(lcm_url);
   if (!lcm.good()) {
@@ -103,8 +112,12 @@ BusReport listen_bus(const std::string& lcm_url, double listen_s) {
   lcm.subscribe(channels::kEncoder, &Listener::on_encoder, &l)->setQueueCapacity(10000);
   const int64_t start = wall_us();
   const int64_t end = start + static_cast<int64_t>(listen_s * 1e6);
-  for (int64_t now = start; now < end; now = wall_us()) {
-    lcm.handleTimeout(static_cast<int>(std::min<int64_t>(100, (end - now) / 1000 + 1)));
+  // A shorter listen goes on while a process has not yet sent its heartbeat (once per second):
+  // none by then is none at all.
+  const int64_t heartbeat_end = start + kHeartbeatWaitUs;
+  for (int64_t now = start; now < end || (now < heartbeat_end && heartbeat_missing(r, expected)); now = wall_us()) {
+    const int64_t until = now < end ? end : heartbeat_end;
+    lcm.handleTimeout(static_cast<int>(std::min<int64_t>(100, (until - now) / 1000 + 1)));
   }
   r.ended_us = wall_us();
   r.listened_us = r.ended_us - start;

@@ -91,7 +91,7 @@ void limits_checks(const DoctorConfig& cfg, const std::vector<std::string>& expe
 
 void bus_checks(const DoctorConfig& cfg, const std::vector<std::string>& expected,
                 const std::function<void(const Check&)>& add) {
-  const BusReport bus = listen_bus(cfg.lcm_url, cfg.listen_s);
+  const BusReport bus = listen_bus(cfg.lcm_url, cfg.listen_s, expected);
   if (!bus.opened) {
     add(Check{Verdict::fail, "bus", bus.error, "check the LCM URL and the multicast route above"});
     return;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rrr/doctor/checks.hpp"
+#include "rrr/runtime/heartbeat.hpp"
 
 namespace rrr::doctor {
 
@@ -43,7 +44,10 @@ struct BusReport {
   std::optional<bool> bridge_link_up;
   int64_t bridge_frames_from_firmware = 0;
 };
-BusReport listen_bus(const std::string& lcm_url, double listen_s);
+// Listens `listen_s`, and while one of `expected` or of the processes heard has sent no heartbeat
+// yet, until kHeartbeatWaitUs from the start.
+inline constexpr int64_t kHeartbeatWaitUs = runtime::kHeartbeatPeriodUs * 3 / 2;
+BusReport listen_bus(const std::string& lcm_url, double listen_s, const std::vector<std::string>& expected);
 
 // ---- devices ---------------------------------------------------------------------------------
 // The camera opened by its Aravis id, its settings read back; no acquisition is started.
