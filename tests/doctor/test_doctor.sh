@@ -63,8 +63,7 @@ EOF
 }
 
 "$rrr" render --pose 0,0,0 --out "$work/frame.png" > /dev/null 2>&1
-camera_file=$(ls "$work"/*camera*.yaml | head -1)
-stage_file=$(ls "$work"/*stage*.yaml | head -1)
+camera_file=$work/frame-camera.yaml stage_file=$work/frame-stage.yaml  # what render writes beside its frame
 mkdir -p "$work/state"
 base_site="lcm:
   url: udpm://239.255.76.67:7667?ttl=0

@@ -85,13 +85,15 @@ class Listener {
   BusReport& r_;
 };
 
-// Whether one of `expected` or of the processes heard has not yet sent a heartbeat.
-bool heartbeat_missing(const BusReport& r, const std::vector<std::string>& expected) {
+// Whether one of `expected` or of the processes heard has not yet sent both its heartbeat and
+// its status.
+bool one_unheard(const BusReport& r, const std::vector<std::string>& expected) {
+  auto unheard = [](const Seen& s) { return s.heartbeats == 0 || s.statuses == 0; };
   for (const std::string& p : expected) {
     const auto it = r.seen.find(p);
-    if (it == r.seen.end() || it->second.heartbeats == 0) return true;
+    if (it == r.seen.end() || unheard(it->second)) return true;
   }
-  return std::any_of(r.seen.begin(), r.seen.end(), [](const auto& kv) { return kv.second.heartbeats == 0; });
+  return std::any_of(r.seen.begin(), r.seen.end(), [&](const auto& kv) { return unheard(kv.second); });
 }
 
 }  // namespace
@@ -112,10 +114,10 @@ BusReport listen_bus(const std::string& lcm_url, double listen_s, const std::vec
   lcm.subscribe(channels::kEncoder, &Listener::on_encoder, &l)->setQueueCapacity(10000);
   const int64_t start = wall_us();
   const int64_t end = start + static_cast<int64_t>(listen_s * 1e6);
-  // A shorter listen goes on while a process has not yet sent its heartbeat (once per second):
-  // none by then is none at all.
+  // A shorter listen goes on while a process has not yet sent its heartbeat (once per second) or
+  // its status (the slowest, the vision's, twice per second): none by then is none at all.
   const int64_t heartbeat_end = start + kHeartbeatWaitUs;
-  for (int64_t now = start; now < end || (now < heartbeat_end && heartbeat_missing(r, expected)); now = wall_us()) {
+  for (int64_t now = start; now < end || (now < heartbeat_end && one_unheard(r, expected)); now = wall_us()) {
     const int64_t until = now < end ? end : heartbeat_end;
     lcm.handleTimeout(static_cast<int>(std::min<int64_t>(100, (until - now) / 1000 + 1)));
   }

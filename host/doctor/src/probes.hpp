@@ -45,7 +45,7 @@ struct BusReport {
   int64_t bridge_frames_from_firmware = 0;
 };
 // Listens `listen_s`, and while one of `expected` or of the processes heard has sent no heartbeat
-// yet, until kHeartbeatWaitUs from the start.
+// or no status yet, until kHeartbeatWaitUs from the start.
 inline constexpr int64_t kHeartbeatWaitUs = runtime::kHeartbeatPeriodUs * 3 / 2;
 BusReport listen_bus(const std::string& lcm_url, double listen_s, const std::vector<std::string>& expected);
 
