@@ -5,12 +5,12 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include "contract.hpp"
 #include "probes.hpp"
 #include "rrr/bridge/bridge_node.hpp"
 #include "rrr/runtime/channels.hpp"
 #include "rrr_msgs/controller_status_t.hpp"
 #include "rrr_msgs/encoder_feedback_t.hpp"
+#include "rrr_msgs/process_info_t.hpp"
 #include "rrr_msgs/serial_bridge_status_t.hpp"
 #include "rrr_msgs/vision_status_t.hpp"
 
@@ -36,7 +36,6 @@ class Listener {
  public:
   explicit Listener(BusReport& r) : r_(r) {}
 
-#ifdef RRR_DOCTOR_HEARTBEAT
   void on_process(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::process_info_t* m) {
     Seen& s = r_.seen[m->name];
     ++s.heartbeats;
@@ -49,7 +48,6 @@ class Listener {
     const int64_t off = rb->recv_utime - m->utime;
     s.min_offset_us = s.min_offset_us ? std::min(*s.min_offset_us, off) : off;
   }
-#endif
   void on_controller(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::controller_status_t* m) {
     Seen& s = status_of("rrr-controller", rb);
     s.boot_id = m->boot_id;
@@ -87,9 +85,20 @@ class Listener {
   BusReport& r_;
 };
 
+// Whether one of `expected` or of the processes heard has not yet sent both its heartbeat and
+// its status.
+bool one_unheard(const BusReport& r, const std::vector<std::string>& expected) {
+  auto unheard = [](const Seen& s) { return s.heartbeats == 0 || s.statuses == 0; };
+  for (const std::string& p : expected) {
+    const auto it = r.seen.find(p);
+    if (it == r.seen.end() || unheard(it->second)) return true;
+  }
+  return std::any_of(r.seen.begin(), r.seen.end(), [&](const auto& kv) { return unheard(kv.second); });
+}
+
 }  // namespace
 
-BusReport listen_bus(const std::string& lcm_url, double listen_s) {
+BusReport listen_bus(const std::string& lcm_url, double listen_s, const std::vector<std::string>& expected) {
   BusReport r;
   lcm::LCM lcm(lcm_url);
   if (!lcm.good()) {
@@ -98,17 +107,19 @@ BusReport listen_bus(const std::string& lcm_url, double listen_s) {
   }
   r.opened = true;
   Listener l(r);
-#ifdef RRR_DOCTOR_HEARTBEAT
   lcm.subscribe(channels::kProcess, &Listener::on_process, &l);
-#endif
   lcm.subscribe(channels::kStatus, &Listener::on_controller, &l);
   lcm.subscribe(channels::kVisionStatus, &Listener::on_vision, &l);
   lcm.subscribe(bridge::kChannelBridgeStatus, &Listener::on_bridge, &l);
   lcm.subscribe(channels::kEncoder, &Listener::on_encoder, &l)->setQueueCapacity(10000);
   const int64_t start = wall_us();
   const int64_t end = start + static_cast<int64_t>(listen_s * 1e6);
-  for (int64_t now = start; now < end; now = wall_us()) {
-    lcm.handleTimeout(static_cast<int>(std::min<int64_t>(100, (end - now) / 1000 + 1)));
+  // A shorter listen goes on while a process has not yet sent its heartbeat (once per second) or
+  // its status (the slowest, the vision's, twice per second): none by then is none at all.
+  const int64_t heartbeat_end = start + kHeartbeatWaitUs;
+  for (int64_t now = start; now < end || (now < heartbeat_end && one_unheard(r, expected)); now = wall_us()) {
+    const int64_t until = now < end ? end : heartbeat_end;
+    lcm.handleTimeout(static_cast<int>(std::min<int64_t>(100, (until - now) / 1000 + 1)));
   }
   r.ended_us = wall_us();
   r.listened_us = r.ended_us - start;

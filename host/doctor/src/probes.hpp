@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rrr/doctor/checks.hpp"
+#include "rrr/runtime/heartbeat.hpp"
 
 namespace rrr::doctor {
 
@@ -21,6 +22,8 @@ int64_t wall_us();
 Check check_camera_file(const std::string& path, bool aravis);
 Check check_stage_file(const std::string& path);
 Check check_control_model(const std::string& name_or_path);
+// `identified`: the state folder's model (`path`), which `rrr calibrate kinematics --store` writes.
+Check check_identified_model(const std::string& path);
 
 // ---- the machine -----------------------------------------------------------------------------
 // The group of a udpm:// URL and whether it keeps ttl=0; nothing for another provider.
@@ -41,7 +44,10 @@ struct BusReport {
   std::optional<bool> bridge_link_up;
   int64_t bridge_frames_from_firmware = 0;
 };
-BusReport listen_bus(const std::string& lcm_url, double listen_s);
+// Listens `listen_s`, and while one of `expected` or of the processes heard has sent no heartbeat
+// or no status yet, until kHeartbeatWaitUs from the start.
+inline constexpr int64_t kHeartbeatWaitUs = runtime::kHeartbeatPeriodUs * 3 / 2;
+BusReport listen_bus(const std::string& lcm_url, double listen_s, const std::vector<std::string>& expected);
 
 // ---- devices ---------------------------------------------------------------------------------
 // The camera opened by its Aravis id, its settings read back; no acquisition is started.
