@@ -108,6 +108,16 @@ endforeach()
 install(TARGETS ${RRR_EXPORTED_LIBRARIES} EXPORT rrrTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev)
+# Installed static libraries without their debug sections, as Debian ships them (-dev packages).
+install(CODE "
+  file(GLOB _archives \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/librrr_*.a\")
+  foreach(_a \${_archives})
+    execute_process(COMMAND ${CMAKE_STRIP} --strip-debug \${_a} RESULT_VARIABLE _rc)
+    if(NOT _rc EQUAL 0)
+      message(FATAL_ERROR \"strip --strip-debug \${_a} failed\")
+    endif()
+  endforeach()
+" COMPONENT dev)
 install(EXPORT rrrTargets NAMESPACE rrr:: DESTINATION ${RRR_INSTALL_CMAKEDIR} COMPONENT dev)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/rrrConfig.cmake.in
   ${PROJECT_BINARY_DIR}/rrrConfig.cmake INSTALL_DESTINATION ${RRR_INSTALL_CMAKEDIR} PATH_VARS RRR_INSTALL_DATADIR)
