@@ -16,6 +16,7 @@ inline constexpr const char* kEncoder = core::msg::kChannelEncoder;  // encoder_
 inline constexpr const char* kModel = core::msg::kChannelModel;      // control_model_t, host -> controller
 inline constexpr const char* kVisionStatus = "RRR_VISION_STATUS";  // vision_status_t, vision -> host
 inline constexpr const char* kProcess = "RRR_PROCESS";         // process_info_t, every process -> host, 1 Hz
+inline constexpr const char* kVisionPreview = "RRR_VISION_PREVIEW";  // vision_preview_t, vision -> host (rrr-view), a few Hz
 inline constexpr const char* kSimTruth = "RRR_SIM_TRUTH";     // stage_truth_t, stage -> experiment
 inline constexpr const char* kSimScene = "RRR_SIM_SCENE";     // camera_scene_t, stage -> vision
 inline constexpr const char* kSimTick = core::msg::kChannelSimTick;  // sim_tick_t, clock master -> all
