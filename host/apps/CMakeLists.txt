@@ -21,3 +21,8 @@ rrr_strict(rrr-vision)
 add_library(rrr_app_common INTERFACE)
 target_include_directories(rrr_app_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rrr_app_common INTERFACE rrr::runtime rrr::common rrr::site rrr::version CLI11::CLI11)
+
+# The operator's view: the page, the live feed and the move form (host/view).
+add_executable(rrr-view rrr_view_main.cpp)
+target_link_libraries(rrr-view PRIVATE rrr::version rrr::view rrr_app_common rrr::site CLI11::CLI11)
+rrr_strict(rrr-view)

@@ -3,7 +3,7 @@
 # the paper's experiment and the robustness map built on them, and the calibration's stage.
 add_library(rrr_system src/move_client.cpp src/truth_recorder.cpp src/move_driver.cpp src/controller_commands.cpp
                        src/live_move.cpp src/world.cpp src/experiment.cpp src/robustness.cpp
-                       src/calibration_stage.cpp)
+                       src/calibration_stage.cpp src/status_words.cpp)
 add_library(rrr::system ALIAS rrr_system)
 target_include_directories(rrr_system PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rrr_system PUBLIC rrr::controller_node rrr::bridge rrr::sim_node rrr::vision_node rrr::common
