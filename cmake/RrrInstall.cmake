@@ -49,7 +49,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT host)
 
 # ---- the programs ---------------------------------------------------------------------------------
-install(TARGETS rrr rrr-vision rrr-controller rrr-serial-bridge rrr-stage rrr-stall-probe
+install(TARGETS rrr rrr-vision rrr-controller rrr-serial-bridge rrr-stage rrr-view rrr-stall-probe
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT host)
 
 # ---- the firmware: images, the boot record tool and the flashing command ----------------------------

@@ -68,6 +68,7 @@ foreach(entry
     "rrr-controller:host:the controller of the 3-RRR stage on LCM, on this PC"
     "rrr-serial-bridge:host:the controller firmware on a serial line, bridged to LCM"
     "rrr-stage:host:the simulated 3-RRR stage (drives, encoders, mechanism, camera) on LCM"
+    "rrr-view:host:the operator's view of the running stage in a browser, and moving it with a token"
     "rrr-stall-probe:host:wake-up latency of this machine beside steal time and page faults"
     "rrr-boot-record:firmware:the boot record the controller firmware reads from flash"
     "rrr-flash-firmware:firmware:flash the controller firmware to an STM32F405 board")

@@ -30,6 +30,11 @@ packages=(
   help2man lintian
   # loopback tests in a private network namespace
   iproute2 util-linux
+  # the operator's view (rrr-view): cpp-httplib, a small, well-kept HTTP server (threads, SSE
+  # through chunked responses) in Debian; docs/operator-view.md says why this one
+  libcpp-httplib-dev
+  # its browser test: Debian's headless Chromium driven by Selenium through chromium-driver
+  chromium chromium-driver python3-selenium
   # fuzz targets (tests/fuzz): clang and its libFuzzer and sanitizer runtimes
   clang libclang-rt-14-dev
 )

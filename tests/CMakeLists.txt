@@ -16,7 +16,7 @@ target_link_libraries(rrr_gtest_main PUBLIC GTest::gtest)
 # set_tests_properties(NAME PROPERTIES ${RRR_ALONE} ...).
 set(RRR_ALONE ${RRR_ALONE} COST 10000)
 
-foreach(sub common target firmware vision aravis sim calibration host site controller system packaging doctor drives fuzz)
+foreach(sub common target firmware vision aravis sim calibration host site controller system packaging doctor drives view fuzz)
   add_subdirectory(${sub})
 endforeach()
 

@@ -74,6 +74,10 @@ void ViewServer::routes() {
       std::lock_guard<std::mutex> lock(shared_.m);
       ++shared_.counters.refused_malformed;
       refuse(res, 413, "request body over " + std::to_string(kMaxBodyBytes) + " bytes");
+    } else if (res.status == 400) {
+      std::lock_guard<std::mutex> lock(shared_.m);
+      ++shared_.counters.refused_malformed;
+      refuse(res, 400, "malformed HTTP request (a POST needs a Content-Length)");
     } else if (res.status == 404) {
       refuse(res, 404, "no such page" + std::string(p_.read_only ? " (read-only: no commands)" : ""));
     } else {

@@ -1,0 +1,119 @@
+#!/usr/bin/python3
+"""The operator's page in Debian's headless Chromium (Selenium, chromium-driver) against the
+simulated system: it shows the markers and every process's health; a move without the token is
+refused; a move with it converges and its trace appears; Stop ends a move in flight. Screenshots
+of each step go to SHOTS.
+  view_browser.py BASE_URL TOKEN SHOTS"""
+import json
+import sys
+import time
+import urllib.request
+
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
+
+base, token, shots = sys.argv[1], sys.argv[2], sys.argv[3]
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def snapshot():
+    with urllib.request.urlopen(base + "/snapshot.json", timeout=2) as r:
+        return json.load(r)
+
+
+def wait(cond, seconds, what):
+    t0 = time.time()
+    while time.time() - t0 < seconds:
+        try:
+            if cond():
+                print(f"ok   {what} ({time.time() - t0:.1f} s)", flush=True)
+                return True
+        except Exception:  # an element not there yet
+            pass
+        time.sleep(0.2)
+    check(False, f"{what} within {seconds} s")
+    return False
+
+
+def text(id_):
+    return driver.find_element(By.ID, id_).text
+
+
+def shot(name):
+    driver.save_screenshot(f"{shots}/{name}.png")
+    print(f"screenshot {shots}/{name}.png", flush=True)
+
+
+def set_field(id_, value):
+    e = driver.find_element(By.ID, id_)
+    e.clear()
+    e.send_keys(value)
+
+
+opts = webdriver.ChromeOptions()
+opts.binary_location = "/usr/bin/chromium"
+for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1680,1050", "--disable-dev-shm-usage"):
+    opts.add_argument(a)
+driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
+try:
+    driver.get(f"{base}/#token={token}")
+    # Watching: the markers on the frame and their crops, every process heard with its health.
+    wait(lambda: text("feed") == "live", 10, "the live feed is up")
+    wait(lambda: len(driver.find_elements(By.CSS_SELECTOR, "#crops img")) == 3 and driver.execute_script(
+        "return [...document.querySelectorAll('#crops img')].every(i => i.naturalWidth > 0)"), 10,
+        "three marker crops shown")
+    check("marker 2" in text("crops") and "SATURATED" in text("crops"), "the saturated marker is marked")
+    wait(lambda: all(p in text("procs") for p in ("rrr-stage", "rrr-vision", "rrr-controller", "rrr-view")), 10,
+         "the four processes in the health table")
+    check("drives healthy" in text("procs") and "connected" in text("procs"), "their states shown")
+    check(driver.execute_script(
+        "const g=document.getElementById('frame').getContext('2d');"
+        "return g.getImageData(0,0,g.canvas.width,g.canvas.height).data.some(v=>v>200)"), "the frame is drawn")
+    shot("01-watching")
+
+    # A move without the token: refused, counted, nothing sent.
+    driver.execute_script("sessionStorage.clear()")
+    set_field("token", "")
+    before = snapshot()["server"]
+    driver.find_element(By.ID, "move-btn").click()
+    wait(lambda: "refused (401)" in text("answer"), 5, "a move without the token is refused on the page")
+    after = snapshot()["server"]
+    check(after["refused_no_token"] == before["refused_no_token"] + 1 and after["moves_sent"] == before["moves_sent"],
+          "counted as refused, no move sent")
+    shot("02-refused-without-token")
+
+    # With the token: the move converges and its trace appears.
+    set_field("token", token)
+    set_field("x_mm", "30")
+    set_field("y_mm", "60")
+    driver.find_element(By.CSS_SELECTOR, "#model option[value='modified-1']").click()
+    driver.find_element(By.ID, "move-btn").click()
+    wait(lambda: "converged" in text("answer"), 25, "the move with the token converged")
+    st = snapshot()
+    check(len(st["trace"]["points"]) >= 1 and text("trace-facts").startswith("request"),
+          f"its trace appears ({len(st['trace']['points'])} evaluations)")
+    check("converged" in text("stage-kv"), "the stage panel says converged")
+    time.sleep(0.5)
+    shot("03-converged")
+
+    # Stop in flight.
+    set_field("x_mm", "-20")
+    set_field("y_mm", "45")
+    driver.find_element(By.ID, "move-btn").click()
+    wait(lambda: snapshot()["status"]["state"] in ("moving", "settling", "measuring")
+         and snapshot()["status"]["request_id"] != st["status"]["request_id"], 10, "the second move in flight")
+    driver.find_element(By.ID, "stop-btn").click()
+    wait(lambda: snapshot()["status"]["reason"] == "aborted", 5, "Stop ended the move (reason aborted)")
+    wait(lambda: "stopped" in text("answer"), 5, "the page says stopped")
+    shot("04-stopped")
+finally:
+    driver.quit()
+print(f"view_browser: {len(failures)} failed" if failures else "view_browser: passed")
+sys.exit(1 if failures else 0)
