@@ -26,7 +26,8 @@ TEST(ViewTrace, OnePointPerEvaluationOfTheServedMove) {
     take_status(v, s, t += 20000);
   }
   ASSERT_EQ(v.trace.size(), 2u);
-  EXPECT_EQ(v.trace[0].adjustments, 1);
+  EXPECT_EQ(v.trace[0].adjustments, 0);  // the first move's error
+  EXPECT_EQ(v.trace[1].adjustments, 1);
   EXPECT_DOUBLE_EQ(v.trace[0].error_x_um, 250);
   EXPECT_DOUBLE_EQ(v.trace[1].error_x_um, 4);
   take_status(v, status(8, S::STATE_MOVING, 0, 4000), t += 20000);  // another request: a new trace

@@ -66,9 +66,12 @@ try:
     driver.get(f"{base}/#token={token}")
     # Watching: the markers on the frame and their crops, every process heard with its health.
     wait(lambda: text("feed") == "live", 10, "the live feed is up")
-    wait(lambda: len(driver.find_elements(By.CSS_SELECTOR, "#crops img")) == 3 and driver.execute_script(
-        "return [...document.querySelectorAll('#crops img')].every(i => i.naturalWidth > 0)"), 10,
-        "three marker crops shown")
+    wait(lambda: driver.execute_script(
+        "const c=[...document.querySelectorAll('#crops canvas')]; return c.length==3 && c.every(e=>e.width==32)"), 10,
+        "three marker crops shown at full resolution")
+    wait(lambda: driver.execute_script("return +document.getElementById('crop2').dataset.clipped > 0 && "
+                                       "document.getElementById('crop0').dataset.clipped === '0'"), 5,
+         "the clipped pixels of the saturated marker (only) are marked")
     check("marker 2" in text("crops") and "SATURATED" in text("crops"), "the saturated marker is marked")
     wait(lambda: all(p in text("procs") for p in ("rrr-stage", "rrr-vision", "rrr-controller", "rrr-view")), 10,
          "the four processes in the health table")
@@ -84,6 +87,7 @@ try:
     before = snapshot()["server"]
     driver.find_element(By.ID, "move-btn").click()
     wait(lambda: "refused (401)" in text("answer"), 5, "a move without the token is refused on the page")
+    time.sleep(0.5)  # the snapshot is made every 200 ms
     after = snapshot()["server"]
     check(after["refused_no_token"] == before["refused_no_token"] + 1 and after["moves_sent"] == before["moves_sent"],
           "counted as refused, no move sent")

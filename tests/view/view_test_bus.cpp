@@ -30,6 +30,7 @@ void on_signal(int) { g_stop = 1; }
 rrr_msgs::vision_preview_t make_preview(int64_t seq, int64_t t_us) {
   const int w = 1280, h = 960, full = 4095;
   cv::Mat frame(h, w, CV_16UC1, cv::Scalar(60));
+  cv::circle(frame, cv::Point(640, 480), 330, cv::Scalar(420), cv::FILLED);  // the platform, lit
   const double cx[3] = {440, 840, 640}, cy[3] = {360, 360, 660}, peak[3] = {2600, 3100, 6000};
   rrr_msgs::vision_preview_t p;
   p.utime = t_us;
@@ -44,7 +45,7 @@ rrr_msgs::vision_preview_t make_preview(int64_t seq, int64_t t_us) {
     for (int y = static_cast<int>(cy[i]) - 20; y <= cy[i] + 20; ++y) {
       for (int x = static_cast<int>(cx[i]) - 20; x <= cx[i] + 20; ++x) {
         const double r2 = (x - cx[i]) * (x - cx[i]) + (y - cy[i]) * (y - cy[i]);
-        const double v = 60 + peak[i] * std::exp(-r2 / (2 * 4.0 * 4.0));
+        const double v = 420 + peak[i] * std::exp(-r2 / (2 * 5.0 * 5.0));
         frame.at<uint16_t>(y, x) = static_cast<uint16_t>(std::min<double>(v, full));
       }
     }
@@ -63,8 +64,8 @@ rrr_msgs::vision_preview_t make_preview(int64_t seq, int64_t t_us) {
     m.cx_px = cx[i];
     m.cy_px = cy[i];
     m.sigma_px = 0.02 + 0.01 * i;
-    m.peak_dn = static_cast<int32_t>(std::min<double>(60 + peak[i], full));
-    m.saturated = peak[i] + 60 >= full ? 1 : 0;
+    m.peak_dn = static_cast<int32_t>(std::min<double>(420 + peak[i], full));
+    m.saturated = peak[i] + 420 >= full ? 1 : 0;
     m.blob_width_px = 8.0 + (i == 2 ? 3.0 : 0.0);
     m.crop_width = m.crop_height = 32;
     m.crop_x = static_cast<int32_t>(cx[i]) - 16;

@@ -135,6 +135,8 @@ HealthRow health_of(const ViewState& s, const std::string& name, int64_t now_us)
   } else if (name == "rrr-serial-bridge" && s.bridge) {
     r = {s.bridge->msg.link_up ? "link up" : "link down", "", "firmware " + std::to_string(s.bridge->msg.firmware_boot_id),
          age_ms(s.bridge->heard_us, now_us)};
+  } else if (name == "rrr-view") {
+    r.state = "serving";
   }
   return r;
 }
@@ -244,7 +246,7 @@ void take_status(ViewState& s, const S& m, int64_t heard_us) {
     s.evaluations = {};
   }
   if (s.evaluations.step(m.state)) {
-    s.trace.push_back({m.adjustments, m.error_x_nm * 1e-3, m.error_y_nm * 1e-3, m.error_phi_nrad * 1e-3});
+    s.trace.push_back({static_cast<int>(s.trace.size()), m.error_x_nm * 1e-3, m.error_y_nm * 1e-3, m.error_phi_nrad * 1e-3});
   }
 }
 

@@ -31,7 +31,7 @@ struct Heard {
 
 // One evaluation of a move (the first movement's, then one per correction): Fig. 19's points.
 struct TracePoint {
-  int adjustments = 0;  // corrections commanded before this evaluation (0: the first move's error)
+  int adjustments = 0;  // the evaluation's index: 0 after the first move, k after the k-th correction
   double error_x_um = 0, error_y_um = 0, error_phi_urad = 0;
 };
 
