@@ -246,6 +246,9 @@ bool identify(const VisionModel& model, const std::vector<Blob>& blobs, double p
     mk.p_stage_mm = ps[i];
     mk.sigma_px = blobs[i].centroid_sigma_px;
     mk.flux_dn = blobs[i].flux_dn;
+    mk.peak_dn = blobs[i].peak_dn;
+    mk.spot_sigma_px = blobs[i].spot_sigma_px;
+    mk.saturated = blobs[i].saturated;
   };
   auto none_in_range = [&](int all) {
     std::ostringstream o;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 
 #include "rrr/convert/convert.hpp"
@@ -55,7 +56,16 @@ VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision
   status_.source = p_.source_name;
   status_.connected = 1;
   status_.state = "starting";
+  if (!(p_.preview_hz >= 0 && p_.preview_hz <= kMaxPreviewHz)) {
+    throw std::invalid_argument("preview_hz " + std::to_string(p_.preview_hz) + " outside 0.." +
+                                std::to_string(static_cast<int>(kMaxPreviewHz)));
+  }
+  if (p_.preview_hz > 0 && !p_.preview_channel.empty()) {
+    preview_ = std::make_unique<PreviewEncoder>(p_.source_name, static_cast<bool>(p_.wall_clock_us));
+  }
 }
+
+VisionNode::~VisionNode() = default;
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p)
     : VisionNode(lcm, p, std::make_unique<sim::SceneCamera>(lcm, p.camera)) {}
@@ -72,11 +82,41 @@ void VisionNode::tick(int64_t t_us) {
   }
   source_->read_windows(windows_);
   update_status(t_us);
+  publish_preview();
   vision::Frame f;
   if (!source_->next_before(t_us, f)) return;
   int64_t capture_us = 0;
   const vision::Measurement m = measure(f, capture_us, t_us);
   publish(m, capture_us, t_us);
+  offer_preview(f, m, capture_us, t_us);
+}
+
+// The preview encoded since the last tick, if any. Lockstep waits for it (the encoder was given
+// it at an earlier tick), so the tick it goes out at follows the simulated clock alone.
+void VisionNode::publish_preview() {
+  if (!preview_) return;
+  const bool lockstep = !p_.wall_clock_us;
+  if (!preview_->take(preview_msg_, lockstep)) return;
+  lcm_.publish(p_.preview_channel, &preview_msg_);
+  ++previews_sent_;
+}
+
+// After the pose is out, at the preview rate only: a copy of what the preview shows for the
+// encoder, or nothing if it is still busy with the last one (that preview is dropped).
+void VisionNode::offer_preview(vision::Frame& f, const vision::Measurement& m, int64_t capture_us, int64_t t_us) {
+  if (!preview_ || t_us < next_preview_us_ || !f.reason.empty()) return;
+  const auto period_us = static_cast<int64_t>(1e6 / p_.preview_hz);
+  next_preview_us_ += period_us;
+  if (next_preview_us_ <= t_us) next_preview_us_ = t_us + period_us;  // late: none owed
+  PreviewSnapshot* s = preview_->slot();
+  if (s == nullptr) {
+    ++previews_dropped_;
+    return;
+  }
+  if (f.windows_only) source_->complete(f);  // the simulator's camera: the rest of the frame
+  const auto msg = to_message(m, capture_us, seq_, 0);
+  take_snapshot(f.image, p_.model.config.detector.sensor_bits, m, state_.detection, capture_us, seq_, msg.status, *s);
+  preview_->submit();
 }
 
 // A source with a capture stamp of its own in host time (a camera's timestamp, mapped) is

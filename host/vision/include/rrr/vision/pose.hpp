@@ -50,6 +50,9 @@ struct MarkerMeasurement {
   Eigen::Vector2d p_stage_mm{0, 0};
   double sigma_px = 0;                // predicted centroid 1-sigma per coordinate
   double flux_dn = 0;
+  double peak_dn = 0;                 // the blob's brightest pixel (exposure hint for a person)
+  double spot_sigma_px = 0;           // Gaussian width of the spot
+  bool saturated = false;             // some pixel of the blob at full scale
 };
 
 struct Measurement {

@@ -16,6 +16,7 @@
 #include "rrr/runtime/node.hpp"
 #include "rrr/sim/scene_camera.hpp"
 #include "rrr/vision/frame_source.hpp"
+#include "rrr/vision_service/preview.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr_msgs/pose_measurement_t.hpp"
 #include "rrr_msgs/vision_status_t.hpp"
@@ -38,6 +39,11 @@ struct VisionNodeParams {
   std::string status_channel = channels::kVisionStatus;
   int64_t status_period_us = 500'000;
   std::string source_name = "synthetic";   // what vision_status_t.source says
+  // What the camera sees, for a person (vision_preview_t, preview.hpp): at most preview_hz
+  // (0..kMaxPreviewHz; 0: none) of the node's clock, encoded on a thread of its own and published
+  // at a later tick (lockstep: the next one, waiting for the encoder).
+  double preview_hz = 0;
+  std::string preview_channel = channels::kVisionPreview;
   // The simulator's camera, for the constructor without a source only (the in-process World
   // builds its vision service that way); remove both once World passes its own camera.
   sim::SceneCameraParams camera{};
@@ -58,6 +64,7 @@ class VisionNode : public runtime::Node {
   VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision::FrameSource> source);
   // The simulator's camera (p.camera) as the source: see VisionNodeParams::camera.
   VisionNode(lcm::LCM& lcm, VisionNodeParams p);
+  ~VisionNode() override;
   const char* name() const override { return "vision"; }
   int8_t id() const override;
   void tick(int64_t t_us) override;
@@ -67,11 +74,15 @@ class VisionNode : public runtime::Node {
   const rrr_msgs::vision_status_t& status() const { return status_; }
   const vision::Measurement& last() const { return last_; }
   vision::FrameSource& source() { return *source_; }
+  uint64_t previews_sent() const { return previews_sent_; }
+  uint64_t previews_dropped() const { return previews_dropped_; }  // the encoder still busy
 
  private:
   vision::Measurement measure(vision::Frame& f, int64_t& capture_us, int64_t t_us);
   void publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us);
   void update_status(int64_t t_us);
+  void publish_preview();
+  void offer_preview(vision::Frame& f, const vision::Measurement& m, int64_t capture_us, int64_t t_us);
 
   lcm::LCM& lcm_;
   VisionNodeParams p_;
@@ -84,6 +95,10 @@ class VisionNode : public runtime::Node {
   rrr_msgs::vision_status_t status_{};
   int64_t next_status_us_ = 0;
   int64_t next_poll_us_ = 0;
+  std::unique_ptr<PreviewEncoder> preview_;  // null when preview_hz is 0
+  int64_t next_preview_us_ = 0;
+  rrr_msgs::vision_preview_t preview_msg_{};
+  uint64_t previews_sent_ = 0, previews_dropped_ = 0;
 };
 
 }  // namespace rrr::vision_service
