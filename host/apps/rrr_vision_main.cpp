@@ -1,6 +1,7 @@
 // rrr-vision: the vision service. Frames from the synthetic camera (the simulator's scene
 // channel), an industrial camera through Aravis (GigE Vision, USB3 Vision), image files, a video
-// file or a V4L2 device; poses out on RRR_POSE, its health on RRR_VISION_STATUS.
+// file or a V4L2 device; poses out on RRR_POSE, its health on RRR_VISION_STATUS, what the camera
+// sees for a person on RRR_VISION_PREVIEW (--preview-hz).
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -28,6 +29,12 @@ int main(int argc, char** argv) {
   app.add_flag("--no-track", no_track, "Measure every frame over the whole frame");
   app.add_option("--scene-channel", scene_channel, "Channel of the synthetic camera's scenes")->capture_default_str();
   app.add_option("--pose-channel", pose_channel, "Channel the poses are published on")->capture_default_str();
+  double preview_hz = 4;
+  app.add_option("--preview-hz", preview_hz,
+                 "Rate of the preview for the operator's view (reduced frame, marker crops) on " +
+                     std::string(rrr::channels::kVisionPreview) + "; 0: none")
+      ->check(CLI::Range(0.0, rrr::vision_service::kMaxPreviewHz))
+      ->capture_default_str();
   rrr::apps::ReadyInfo ready;
   return rrr::apps::run_app(app, argc, argv, common, ready, [&](lcm::LCM& lcm) -> std::unique_ptr<rrr::runtime::Node> {
     auto p = rrr::vision_service::default_sim_params();
@@ -42,6 +49,7 @@ int main(int argc, char** argv) {
     p.track = !no_track;
     p.pose_channel = pose_channel;
     p.source_name = source;
+    p.preview_hz = preview_hz;
     if (!common.lockstep) p.wall_clock_us = rrr::runtime::wall_clock_us;
     std::unique_ptr<rrr::vision::FrameSource> src;
     const int w = p.model.camera.image_width, h = p.model.camera.image_height;
@@ -64,6 +72,7 @@ int main(int argc, char** argv) {
       throw std::runtime_error("unknown --source '" + source + "'");
     }
     ready.out = {p.pose_channel, p.status_channel};
+    if (p.preview_hz > 0) ready.out.push_back(p.preview_channel);
     ready.what = "source " + source + (source == "files" ? " (" + std::to_string(images.size()) + " images)" : "");
     return std::make_unique<rrr::vision_service::VisionNode>(lcm, p, std::move(src));
   });

@@ -51,6 +51,18 @@ target_link_libraries(rrr_test_vision_status PRIVATE rrr::vision_node rrr::gtest
 rrr_strict(rrr_test_vision_status)
 gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
+# The vision preview for the operator's view: rate in lockstep, images that decode, crops about
+# the markers, saturation, 16-bit crops, 0 Hz and rates out of range; rrr-vision refuses them too.
+add_executable(rrr_test_vision_preview test_vision_preview.cpp)
+target_link_libraries(rrr_test_vision_preview PRIVATE rrr::vision_node rrr::gtest_main)
+rrr_strict(rrr_test_vision_preview)
+gtest_discover_tests(rrr_test_vision_preview DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+foreach(hz 31 -1 x)
+  add_test(NAME vision_preview.cli_refuses_preview_hz_${hz} COMMAND rrr-vision --lcm-url memq:// --preview-hz ${hz} --duration 0.1)
+  set_tests_properties(vision_preview.cli_refuses_preview_hz_${hz} PROPERTIES
+                       PASS_REGULAR_EXPRESSION "rrr-vision: error: --preview-hz: " TIMEOUT 10)
+endforeach()
+
 # The host's procedures without a process spawned: the move client's rules and the controller
 # commands in lockstep (the simulated world, a controller alone, nothing), and the
 # self-calibration procedure on the simulated world.
