@@ -172,10 +172,12 @@ TEST(VisionPreview, TwelveBitCropsAreSixteenBitAndTheFrameIsScaledToEight) {
   ASSERT_FALSE(jpeg.empty());
   EXPECT_EQ(jpeg.type(), CV_8UC1);
   EXPECT_EQ(jpeg.cols, 512);
-  // The LEDs (about 70 % of full well) show bright in the 8-bit frame: scaled by full scale.
+  // Scaled by full scale: the LEDs (about 70 % of full well) bright, the background (about 43 of
+  // 4095 DN) near 3 of 255, not clipped to 255 nor left at 43.
   double brightest = 0;
   cv::minMaxLoc(jpeg, nullptr, &brightest);
   EXPECT_GT(brightest, 100);
+  EXPECT_LT(cv::mean(jpeg)[0], 15);
   expect_markers_and_crops(v, CV_16U);
 }
 
