@@ -28,7 +28,7 @@ rrr_strict(rrr_test_vision_alloc)
 gtest_discover_tests(rrr_test_vision_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 add_executable(rrr_bench_vision bench_vision.cpp)
-target_link_libraries(rrr_bench_vision PRIVATE rrr::vision benchmark::benchmark)
+target_link_libraries(rrr_bench_vision PRIVATE rrr::vision rrr::vision_node benchmark::benchmark)
 set_source_files_properties(bench_vision.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 rrr_strict(rrr_bench_vision)
 

@@ -1,14 +1,26 @@
 // Per-frame cost of the measurement on 2048 x 2048 frames of the default synthetic scene, in one
 // run beside its baseline: whole-frame measurement, tracking mode, and the textbook OpenCV
 // pipeline (cv::threshold, cv::connectedComponentsWithStats, intensity moments per blob) on
-// the same frames with the same threshold. Run with
+// the same frames with the same threshold; and the vision preview's costs: the copy the measuring
+// thread makes for it, its encoding (off that thread), and the vision service's tick with the
+// preview at 0, 4 and 30 Hz (the measuring thread's time per frame, which must not grow). Run with
 //   rrr_bench_vision --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <thread>
+#include <vector>
+
 #include <opencv2/imgproc.hpp>
+
+#include <lcm/lcm-cpp.hpp>
 
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
+#include "rrr/vision_service/preview.hpp"
+#include "rrr/vision_service/vision_node.hpp"
 
 namespace {
 
@@ -117,6 +129,108 @@ void BM_ReadFrameOnce(benchmark::State& state) {
   state.SetBytesProcessed(int64_t(state.iterations()) * 2048 * 2048);
 }
 BENCHMARK(BM_ReadFrameOnce)->Unit(benchmark::kMicrosecond);
+
+// The preview's copy on the measuring thread (every 4th row, three crops), once per preview.
+void BM_PreviewSnapshot(benchmark::State& state) {
+  const Scene& s = scene();
+  MeasureState ms;
+  const Measurement m = measure_frame(s.frames[0], s.model, ms, false);
+  rrr::vision_service::PreviewSnapshot snap;
+  for (auto _ : state) {
+    rrr::vision_service::take_snapshot(s.frames[0], 0, m, ms.detection, 1, 1, 0, snap);
+    benchmark::DoNotOptimize(snap.rows.data);
+  }
+}
+BENCHMARK(BM_PreviewSnapshot)->Unit(benchmark::kMicrosecond);
+
+// Its encoding on the encoder thread: 512 x 512 JPEG, three PNG crops.
+void BM_PreviewEncode(benchmark::State& state) {
+  const Scene& s = scene();
+  MeasureState ms;
+  const Measurement m = measure_frame(s.frames[0], s.model, ms, false);
+  rrr::vision_service::PreviewSnapshot snap;
+  rrr::vision_service::take_snapshot(s.frames[0], 0, m, ms.detection, 1, 1, 0, snap);
+  rrr_msgs::vision_preview_t msg;
+  for (auto _ : state) {
+    rrr::vision_service::encode_preview(snap, "synthetic", msg);
+    benchmark::DoNotOptimize(msg.jpeg.data());
+  }
+  state.counters["jpeg_bytes"] = static_cast<double>(msg.jpeg_size);
+  state.counters["message_bytes"] = static_cast<double>(msg.getEncodedSize());
+}
+BENCHMARK(BM_PreviewEncode)->Unit(benchmark::kMicrosecond);
+
+// One frame after another, as fast as the source gives them.
+class BenchCamera : public FrameSource {
+ public:
+  bool next(Frame& out) override {
+    out = Frame{};
+    out.image = scene().frames[n_++ % scene().frames.size()];
+    return true;
+  }
+
+ private:
+  size_t n_ = 0;
+};
+
+// The poses' processing_us (frame delivered to pose published, the service's pose latency).
+struct PoseLatencies {
+  std::vector<double> us;
+  void on_pose(const lcm::ReceiveBuffer*, const std::string&, const rrr_msgs::pose_measurement_t* m) {
+    us.push_back(static_cast<double>(m->processing_us));
+  }
+  double quantile(double q) {
+    if (us.empty()) return 0;
+    std::sort(us.begin(), us.end());
+    return us[static_cast<size_t>(q * static_cast<double>(us.size() - 1))];
+  }
+};
+
+// The vision service's tick (tracking measurement, pose out, then the preview's copy at its rate)
+// in real-time mode, frames 10 ms apart on the node's clock, the preview at range(0) Hz encoded
+// meanwhile on its thread. range(1) 1: paced, the frames also 10 ms apart in real time (a 100 fps
+// camera; the wait is not timed), so the encoder runs at the preview rate; 0: back to back, the
+// encoder then busy all the time beside the measuring thread (its worst case).
+void BM_VisionTickWithPreview(benchmark::State& state) {
+  const Scene& s = scene();
+  lcm::LCM lcm("memq://");
+  PoseLatencies lat;
+  lcm.subscribe(rrr::channels::kPose, &PoseLatencies::on_pose, &lat);
+  auto p = rrr::vision_service::default_sim_params();
+  p.model = s.model;
+  p.wall_clock_us = [] {
+    using namespace std::chrono;
+    return duration_cast<microseconds>(steady_clock::now().time_since_epoch()).count();
+  };
+  p.status_channel.clear();
+  p.preview_hz = static_cast<double>(state.range(0));
+  const bool paced = state.range(1) != 0;
+  rrr::vision_service::VisionNode node(lcm, p, std::make_unique<BenchCamera>());
+  int64_t t_us = 0;
+  for (auto _ : state) {
+    node.tick(t_us += 10'000);
+    if (paced) {
+      state.PauseTiming();
+      while (lcm.handleTimeout(0) > 0) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      state.ResumeTiming();
+    } else {
+      while (lcm.handleTimeout(0) > 0) {
+      }
+    }
+  }
+  if (node.last().status != MeasureStatus::ok) state.SkipWithError("measurement failed");
+  state.counters["previews"] = static_cast<double>(node.previews_sent());
+  state.counters["dropped"] = static_cast<double>(node.previews_dropped());
+  state.counters["pose_us_median"] = lat.quantile(0.5);
+  state.counters["pose_us_p99"] = lat.quantile(0.99);
+}
+BENCHMARK(BM_VisionTickWithPreview)
+    ->ArgsProduct({{0, 4, 30}, {1}})
+    ->Iterations(300)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_VisionTickWithPreview)->ArgsProduct({{0, 4, 30}, {0}})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
