@@ -108,7 +108,7 @@ fi
 # 2. The site's faults. A bad key: the loader's own refusal, and the rest checked on the defaults.
 site bad_key 'camera:' '  source: synthetic' '  exposur_us: 100'
 doctor bad_key $check_failed "$rrr" --site "$work/bad_key.yaml" doctor --listen-s 0.5 --units-dir "$units"
-has bad_key "^FAIL  site file: $work/bad_key\.yaml: camera\.exposur_us: unknown key \(allowed: source, exposure_us, gain, frame_rate_hz, calibration\); the checks below use the built-in defaults$"
+has bad_key "^FAIL  site file: $work/bad_key\.yaml: camera\.exposur_us: unknown key \(allowed: source, exposure_us, gain, frame_rate_hz, calibration, preview_hz\); the checks below use the built-in defaults$"
 fails_only bad_key 'site file'
 has bad_key '^  -> fix that key'
 # A calibration file the site names that is not there: the loader refuses it too.

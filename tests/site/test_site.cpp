@@ -78,6 +78,8 @@ TEST_F(SiteTest, EachRefusalNamesTheFileTheKeyAndTheAllowedRange) {
       {"camera:\n  exposure_us: 0\n", "camera.exposure_us", "0 is out of range", "a number > 0, us"},
       {"camera:\n  gain: -1\n", "camera.gain", "-1 is out of range", "a number >= 0"},
       {"camera:\n  frame_rate_hz: .nan\n", "camera.frame_rate_hz", "is not a number", "a number > 0, Hz"},
+      {"camera:\n  preview_hz: 31\n", "camera.preview_hz", "31 is out of range", "a number 0..30, Hz"},
+      {"camera:\n  preview_hz: -1\n", "camera.preview_hz", "-1 is out of range", "a number 0..30, Hz"},
       {"camera:\n  source: usb\n", "camera.source", "'usb' is not a camera source", "synthetic, aravis:ID"},
       {"camera:\n  source: 'aravis:'\n", "camera.source", "is not a camera source", "aravis:ID"},
       {"lcm:\n  url: 239.255.76.67:7667\n", "lcm.url", "is not an LCM URL", "udpm://ADDR:PORT?ttl=0, memq://"},
@@ -119,6 +121,7 @@ camera:
   exposure_us: 2500
   gain: 0
   frame_rate_hz: 40
+  preview_hz: 2.5
   calibration: cal/camera.yaml
 stage:
   calibration: ./stage.yaml
@@ -137,6 +140,7 @@ state_dir: state
   EXPECT_EQ(*s.exposure_us, 2500);
   EXPECT_EQ(*s.gain, 0);
   EXPECT_EQ(*s.frame_rate_hz, 40);
+  EXPECT_EQ(*s.preview_hz, 2.5);
   // Relative paths are the site file's folder's.
   EXPECT_EQ(s.camera_file, dir_ + "/cal/camera.yaml");
   EXPECT_EQ(s.stage_file, dir_ + "/stage.yaml");

@@ -23,7 +23,7 @@ for p in "${pids[@]:1}"; do wait "$p" 2>/dev/null || true; done
 pids=()
 
 java -cp "$lcmjar:$jar:$classes" DecodeLog "$jar" "$work/run.lcmlog" | tee "$work/decoded.txt"
-for ch in RRR_POSE RRR_MOVE RRR_STATUS RRR_SERVO RRR_ENCODER RRR_MODEL RRR_SIM_TRUTH RRR_SIM_SCENE RRR_VISION_STATUS; do
+for ch in RRR_POSE RRR_MOVE RRR_STATUS RRR_SERVO RRR_ENCODER RRR_MODEL RRR_SIM_TRUTH RRR_SIM_SCENE RRR_VISION_STATUS RRR_VISION_PREVIEW; do
   grep -q "^$ch " "$work/decoded.txt" || fail "no $ch events in the log"
 done
 

@@ -21,7 +21,7 @@ namespace {
 const std::vector<std::pair<std::string, std::vector<std::string>>>& sections() {
   static const std::vector<std::pair<std::string, std::vector<std::string>>> s = {
       {"lcm", {"url"}},
-      {"camera", {"source", "exposure_us", "gain", "frame_rate_hz", "calibration"}},
+      {"camera", {"source", "exposure_us", "gain", "frame_rate_hz", "calibration", "preview_hz"}},
       {"stage", {"calibration"}},
       {"control", {"model"}},
       {"firmware", {"device", "baud"}},
@@ -171,6 +171,11 @@ void Reader::read_camera(const YAML::Node& c) {
   if (const YAML::Node n = c["gain"]) site_.gain = number(n, "camera.gain", 0, false, "a number >= 0, the camera's units");
   if (const YAML::Node n = c["frame_rate_hz"])
     site_.frame_rate_hz = number(n, "camera.frame_rate_hz", 0, true, "a number > 0, Hz");
+  if (const YAML::Node n = c["preview_hz"]) {
+    const std::string allowed = "a number 0..30, Hz (0: no preview)";
+    site_.preview_hz = number(n, "camera.preview_hz", 0, false, allowed);
+    if (*site_.preview_hz > 30) fail("camera.preview_hz", n.Scalar() + " is out of range", allowed);
+  }
   if (const YAML::Node n = c["calibration"]) site_.camera_file = calibration_file(n, "camera.calibration", "camera");
 }
 

@@ -58,6 +58,7 @@ std::optional<std::string> file_value(const Site& s, const std::string& key) {
   if (key == "camera.gain") return number_text(*s.gain);
   if (key == "camera.frame_rate_hz") return number_text(*s.frame_rate_hz);
   if (key == "camera.calibration") return s.camera_file;
+  if (key == "camera.preview_hz") return number_text(*s.preview_hz);
   if (key == "stage.calibration") return s.stage_file;
   if (key == "control.model") return s.control_model;
   if (key == "firmware.device") return s.serial_device;
@@ -78,7 +79,8 @@ std::vector<OptionFill> process_fills(const std::string& process) {
                        {"--stage", "stage.calibration"},
                        {"--exposure-us", "camera.exposure_us"},
                        {"--gain", "camera.gain"},
-                       {"--frame-rate-hz", "camera.frame_rate_hz"}});
+                       {"--frame-rate-hz", "camera.frame_rate_hz"},
+                       {"--preview-hz", "camera.preview_hz"}});
   } else if (process == "controller") {
     f.push_back({"--model", "control.model"});
   } else if (process == "serial-bridge") {

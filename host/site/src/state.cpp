@@ -66,6 +66,7 @@ std::string describe(const Site& s) {
   line("camera.exposure_us", num(s.exposure_us));
   line("camera.gain", num(s.gain));
   line("camera.frame_rate_hz", num(s.frame_rate_hz));
+  line("camera.preview_hz", s.preview_hz ? num(s.preview_hz) : std::string("4 (rrr-vision's)"));
   line("camera.calibration", s.camera_file.empty() ? "(the synthetic camera's)" : s.camera_file);
   line("stage.calibration", s.stage_file.empty() ? "(the synthetic scene's)" : s.stage_file);
   line("control.model", s.control_model == "identified" ? "identified (" + identified_model_path(s) + ")"

@@ -6,6 +6,10 @@
 #include <cstring>
 #include <utility>
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/sysinfo.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -203,9 +207,28 @@ bool PreviewEncoder::pending() const {
   return state_ != State::idle;
 }
 
+namespace {
+
+// The thread inherits the service's SCHED_FIFO priority and CPU (--rt-priority, --cpu, applied
+// before the node is made): at that priority on that core, an encoding would hold the next frame
+// up for its whole length. The encoder gives both up (lowering one's own policy needs no
+// privilege); on the measuring core it then runs only while the measuring thread sleeps.
+void leave_the_measuring_core() {
+  sched_param sp{};
+  sp.sched_priority = 0;
+  pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+  cpu_set_t all;
+  CPU_ZERO(&all);
+  for (int c = 0; c < get_nprocs_conf() && c < CPU_SETSIZE; ++c) CPU_SET(c, &all);
+  pthread_setaffinity_np(pthread_self(), sizeof all, &all);
+}
+
+}  // namespace
+
 // The snapshot is the encoder's alone while the state is `filled`: the measuring thread touches
 // it only after take() has set it back to idle.
 void PreviewEncoder::run() {
+  leave_the_measuring_core();
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     cv_.wait(lock, [&] { return stop_ || state_ == State::filled; });

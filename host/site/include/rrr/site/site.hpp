@@ -34,6 +34,7 @@ struct Site {
   std::string lcm_url;        // lcm.url
   std::string camera_source;  // camera.source: synthetic | aravis:ID | video:PATH | device:PATH
   std::optional<double> exposure_us, gain, frame_rate_hz;  // camera.*: acquisition settings
+  std::optional<double> preview_hz;  // camera.preview_hz: rrr-vision --preview-hz, 0..30
   std::string camera_file;    // camera.calibration (absolute; "" none)
   std::string stage_file;     // stage.calibration (absolute; "" none)
   std::string control_model;  // control.model: a shipped name, a file (absolute), or "identified"
