@@ -22,9 +22,12 @@ foreach(case no_token stop_without_token wrong_token wrong_token_field foreign_h
   set_tests_properties(view.${case} PROPERTIES TIMEOUT 30)
 endforeach()
 
-# The Must-show: the page in Debian's headless Chromium, driven by Selenium.
-set(_shots ${CMAKE_CURRENT_BINARY_DIR}/screenshots)
-add_test(NAME view.browser_shows_moves_and_stops
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_view_browser.sh
-                 $<TARGET_FILE_DIR:rrr-view> $<TARGET_FILE:view_test_bus> ${_shots})
-set_tests_properties(view.browser_shows_moves_and_stops PROPERTIES TIMEOUT 90 ${RRR_ALONE})
+# The Must-show: the page in Debian's headless Chromium, driven by Selenium, with the vision
+# service's preview, and with the synthetic one (a saturated marker) instead.
+foreach(preview vision synthetic)
+  add_test(NAME view.browser_shows_moves_and_stops_${preview}
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_view_browser.sh
+                   ${preview} $<TARGET_FILE_DIR:rrr-view> $<TARGET_FILE:view_test_bus>
+                   ${CMAKE_CURRENT_BINARY_DIR}/screenshots_${preview})
+  set_tests_properties(view.browser_shows_moves_and_stops_${preview} PROPERTIES TIMEOUT 90 ${RRR_ALONE})
+endforeach()

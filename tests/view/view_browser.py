@@ -3,7 +3,8 @@
 simulated system: it shows the markers and every process's health; a move without the token is
 refused; a move with it converges and its trace appears; Stop ends a move in flight. Screenshots
 of each step go to SHOTS.
-  view_browser.py BASE_URL TOKEN SHOTS"""
+  view_browser.py BASE_URL TOKEN SHOTS PREVIEW
+PREVIEW `synthetic` (view_test_bus's, marker 2 saturated) also checks the saturation marks."""
 import json
 import sys
 import time
@@ -13,7 +14,7 @@ from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 
-base, token, shots = sys.argv[1], sys.argv[2], sys.argv[3]
+base, token, shots, preview = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 failures = []
 
 
@@ -69,17 +70,20 @@ try:
     wait(lambda: driver.execute_script(
         "const c=[...document.querySelectorAll('#crops canvas')]; return c.length==3 && c.every(e=>e.width==32)"), 10,
         "three marker crops shown at full resolution")
-    wait(lambda: driver.execute_script("return +document.getElementById('crop2').dataset.clipped > 0 && "
+    if preview == "synthetic":
+      wait(lambda: driver.execute_script("return +document.getElementById('crop2').dataset.clipped > 0 && "
                                        "document.getElementById('crop0').dataset.clipped === '0'"), 5,
          "the clipped pixels of the saturated marker (only) are marked")
-    check("marker 2" in text("crops") and "SATURATED" in text("crops"), "the saturated marker is marked")
+      check("SATURATED" in text("crops"), "the saturated marker is said to be")
+    else:
+      check(all(f"marker {i}" in text("crops") for i in range(3)), "the crops name markers 0, 1, 2")
     wait(lambda: all(p in text("procs") for p in ("rrr-stage", "rrr-vision", "rrr-controller", "rrr-view")), 10,
          "the four processes in the health table")
     check("drives healthy" in text("procs") and "connected" in text("procs"), "their states shown")
     check(driver.execute_script(
         "const g=document.getElementById('frame').getContext('2d');"
         "return g.getImageData(0,0,g.canvas.width,g.canvas.height).data.some(v=>v>200)"), "the frame is drawn")
-    shot("01-watching")
+    shot(f"01-watching-{preview}")
 
     # A move without the token: refused, counted, nothing sent.
     driver.execute_script("sessionStorage.clear()")
