@@ -29,23 +29,21 @@ function(rrr_git_version out_var)
                       OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
       set(_v "${PROJECT_VERSION}+${_n}.g${_hash}")
     endif()
-    foreach(_what HEAD packed-refs)
+    # Configuration is redone when HEAD, the branch it is on, or the packed refs move.
+    set(_watch HEAD packed-refs)
+    execute_process(COMMAND ${GIT_EXECUTABLE} symbolic-ref -q HEAD
+                    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE _ref
+                    RESULT_VARIABLE _src OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(_src EQUAL 0)
+      list(APPEND _watch ${_ref})
+    endif()
+    foreach(_what ${_watch})
       execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --path-format=absolute --git-path ${_what}
                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE _p OUTPUT_STRIP_TRAILING_WHITESPACE)
       if(EXISTS ${_p})
         set_property(DIRECTORY ${PROJECT_SOURCE_DIR} APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_p})
       endif()
     endforeach()
-    execute_process(COMMAND ${GIT_EXECUTABLE} symbolic-ref -q HEAD
-                    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE _ref
-                    RESULT_VARIABLE _src OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-    if(_src EQUAL 0)
-      execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --path-format=absolute --git-path ${_ref}
-                      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE _p OUTPUT_STRIP_TRAILING_WHITESPACE)
-      if(EXISTS ${_p})
-        set_property(DIRECTORY ${PROJECT_SOURCE_DIR} APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_p})
-      endif()
-    endif()
   endif()
   set(${out_var} ${_v} PARENT_SCOPE)
 endfunction()
