@@ -31,3 +31,13 @@ foreach(preview vision synthetic)
                    ${CMAKE_CURRENT_BINARY_DIR}/screenshots_${preview})
   set_tests_properties(view.browser_shows_moves_and_stops_${preview} PROPERTIES TIMEOUT 90 ${RRR_ALONE})
 endforeach()
+
+# The same page with the controller firmware (QEMU behind rrr-serial-bridge) as the controller.
+if(RRR_BUILD_MCU_IMAGE)
+  get_property(rrr_view_fw GLOBAL PROPERTY RRR_MCU_FIRMWARE)
+  add_test(NAME view.browser_shows_moves_and_stops_firmware
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/in_netns.sh ${CMAKE_CURRENT_SOURCE_DIR}/test_view_browser.sh
+                   firmware $<TARGET_FILE_DIR:rrr-view> $<TARGET_FILE:view_test_bus>
+                   ${CMAKE_CURRENT_BINARY_DIR}/screenshots_firmware ${rrr_view_fw})
+  set_tests_properties(view.browser_shows_moves_and_stops_firmware PROPERTIES TIMEOUT 120 ${RRR_ALONE})
+endif()

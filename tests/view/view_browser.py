@@ -4,7 +4,12 @@ simulated system: it shows the markers and every process's health; a move withou
 refused; a move with it converges and its trace appears; Stop ends a move in flight. Screenshots
 of each step go to SHOTS.
   view_browser.py BASE_URL TOKEN SHOTS PREVIEW
-PREVIEW `synthetic` (view_test_bus's, marker 2 saturated) also checks the saturation marks."""
+PREVIEW `synthetic` (view_test_bus's, marker 2 saturated) also checks the saturation marks.
+PREVIEW `firmware`: the controller is the firmware under QEMU behind rrr-serial-bridge; the page
+shows it the same way (the bridge's health and serial-line counters, the move's status and
+trace, Stop). Under QEMU on the real clock a live move may end without converging (QEMU misses
+servo ticks: docs/core-and-firmware.md), so there the move must end and be reported, with its
+trace, whatever its end."""
 import json
 import sys
 import time
@@ -77,9 +82,13 @@ try:
       check("SATURATED" in text("crops"), "the saturated marker is said to be")
     else:
       check(all(f"marker {i}" in text("crops") for i in range(3)), "the crops name markers 0, 1, 2")
-    wait(lambda: all(p in text("procs") for p in ("rrr-stage", "rrr-vision", "rrr-controller", "rrr-view")), 10,
+    controller = "rrr-serial-bridge" if preview == "firmware" else "rrr-controller"
+    wait(lambda: all(p in text("procs") for p in ("rrr-stage", "rrr-vision", controller, "rrr-view")), 15,
          "the four processes in the health table")
     check("drives healthy" in text("procs") and "connected" in text("procs"), "their states shown")
+    if preview == "firmware":
+        wait(lambda: "link up" in text("procs"), 10, "the firmware's serial link shown up")
+        check("bridge: CRC errors" in text("counters"), "the serial line's counters shown")
     check(driver.execute_script(
         "const g=document.getElementById('frame').getContext('2d');"
         "return g.getImageData(0,0,g.canvas.width,g.canvas.height).data.some(v=>v>200)"), "the frame is drawn")
@@ -102,12 +111,20 @@ try:
     set_field("x_mm", "30")
     set_field("y_mm", "60")
     driver.find_element(By.CSS_SELECTOR, "#model option[value='modified-1']").click()
+    prev_request = (snapshot().get("status") or {}).get("request_id")
     driver.find_element(By.ID, "move-btn").click()
-    wait(lambda: "converged" in text("answer"), 25, "the move with the token converged")
+    if preview == "firmware":
+        wait(lambda: snapshot()["status"]["state"] not in ("moving", "settling", "measuring", "idle")
+             and snapshot()["status"]["request_id"] != prev_request
+             and len(snapshot()["trace"]["points"]) >= 1, 40, "the move with the token ended, its end reported")
+        print("firmware move ended: " + text("answer"), flush=True)
+    else:
+        wait(lambda: "converged" in text("answer"), 25, "the move with the token converged")
     st = snapshot()
     check(len(st["trace"]["points"]) >= 1 and text("trace-facts").startswith("request"),
           f"its trace appears ({len(st['trace']['points'])} evaluations)")
-    check("converged" in text("stage-kv"), "the stage panel says converged")
+    if preview != "firmware":
+        check("converged" in text("stage-kv"), "the stage panel says converged")
     time.sleep(0.5)
     shot("03-converged")
 
