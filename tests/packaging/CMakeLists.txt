@@ -49,10 +49,11 @@ set_tests_properties(packaging.install_and_consumer PROPERTIES TIMEOUT 300 COST 
 set(rrr_debs ${CMAKE_CURRENT_BINARY_DIR}/debs)
 add_test(NAME packaging.packages_built_and_lintian_clean
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/make_packages.sh ${PROJECT_BINARY_DIR} ${rrr_debs})
-set_tests_properties(packaging.packages_built_and_lintian_clean PROPERTIES TIMEOUT 600 FIXTURES_SETUP rrr_debs ${RRR_ALONE})
+# CPU work with no timing in it: beside the other rows (COST: started early).
+set_tests_properties(packaging.packages_built_and_lintian_clean PROPERTIES TIMEOUT 600 FIXTURES_SETUP rrr_debs COST 40)
 add_test(NAME packaging.packages_run_with_the_trees_hidden
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_packages.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${RRR_VERSION} ${rrr_debs})
 set_tests_properties(packaging.packages_run_with_the_trees_hidden PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED rrr_debs ${RRR_ALONE})
 add_test(NAME packaging.upgrade_keeps_the_identified_model
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_upgrade.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${RRR_VERSION} ${rrr_debs})
-set_tests_properties(packaging.upgrade_keeps_the_identified_model PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED rrr_debs ${RRR_ALONE})
+set_tests_properties(packaging.upgrade_keeps_the_identified_model PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED rrr_debs COST 20)
