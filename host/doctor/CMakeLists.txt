@@ -13,6 +13,6 @@ add_library(rrr::doctor ALIAS rrr_doctor)
 target_include_directories(rrr_doctor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rrr_doctor PUBLIC rrr::site
                                   PRIVATE rrr_app_common rrr::runtime rrr::core rrr::bridge rrr::firmware_link
-                                          rrr::vision rrr::vision_aravis rrr::common rrr::version rrr::lcmtypes
+                                          rrr::vision rrr::vision_aravis rrr::common rrr::version rrr::lcmtypes rrr::system
                                           PkgConfig::ARAVIS)
 rrr_strict(rrr_doctor)

@@ -8,6 +8,7 @@
 #include "probes.hpp"
 #include "rrr/bridge/bridge_node.hpp"
 #include "rrr/runtime/channels.hpp"
+#include "rrr/system/status_words.hpp"
 #include "rrr_msgs/controller_status_t.hpp"
 #include "rrr_msgs/encoder_feedback_t.hpp"
 #include "rrr_msgs/process_info_t.hpp"
@@ -17,20 +18,6 @@
 namespace rrr::doctor {
 
 namespace {
-
-const char* controller_state(int8_t s) {
-  static const char* const names[] = {"idle", "moving", "settling", "measuring", "converged", "failed", "hold"};
-  return s >= 0 && s < 7 ? names[s] : "unknown state";
-}
-
-const char* stop_reason(int8_t r) {
-  static const char* const names[] = {"none",           "converged",       "max adjustments",     "unreachable",
-                                      "singular",       "measurement stale", "no pose",          "aborted",
-                                      "feedback lost",  "bad request",     "following error",     "settle time-out",
-                                      "implausible error", "profile refused", "invalid parameters", "no model",
-                                      "controller stalled", "no progress"};
-  return r >= 0 && r < 18 ? names[r] : "unknown reason";
-}
 
 class Listener {
  public:
@@ -51,7 +38,7 @@ class Listener {
   void on_controller(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::controller_status_t* m) {
     Seen& s = status_of("rrr-controller", rb);
     s.boot_id = m->boot_id;
-    s.state = std::string(controller_state(m->state)) + ", last reason " + stop_reason(m->stop_reason);
+    s.state = std::string(system::state_name(m->state)) + ", last reason " + system::reason_name(m->stop_reason);
     s.unhealthy = false;
   }
   void on_vision(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::vision_status_t* m) {
