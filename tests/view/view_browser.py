@@ -110,8 +110,8 @@ try:
     set_field("x_mm", "30")
     set_field("y_mm", "60")
     driver.find_element(By.CSS_SELECTOR, "#model option[value='modified-1']").click()
-    prev_request = (snapshot().get("status") or {}).get("request_id")
     if preview == "firmware":
+        prev_request = (snapshot().get("status") or {}).get("request_id")
         # The page's move with the token goes out to the firmware (RRR_MOVE, counted as sent).
         # Whether the firmware then serves it is not checked here: live under QEMU on a loaded
         # machine the firmware refuses the vision's poses as stale and its statuses carry stamps
