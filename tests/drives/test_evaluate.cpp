@@ -103,6 +103,21 @@ TEST(Evaluate, ADriveThatNeverHoldsAndLateReadingsAreTheirOwnFaults) {
   EXPECT_EQ(not_met(r, options()), "setpoint-to-feedback latency");
 }
 
+// The drive holds 20 ms after the last setpoint (t = 100 ms), but the check ran late and took
+// the readings of 100..150 ms in one burst at 150 ms: the drive's own timestamps place the hold.
+TEST(Evaluate, ACheckThatRanLateDoesNotMakeTheDriveLateToHold) {
+  const auto record = [](int64_t held_at_us) {
+    dc::Record r = healthy();
+    for (dc::Reading& x : r.readings) {
+      if (x.utime > 100000 && x.utime < held_at_us) x.fe[0] = 500;
+      if (x.utime > 100000 && x.utime < 150000) x.t_us = 150000;
+    }
+    return r;
+  };
+  EXPECT_EQ(not_met(record(120000), options()), "");
+  EXPECT_EQ(not_met(record(145000), options()), "hold when setpoints stop");  // really 45 ms late
+}
+
 TEST(Evaluate, WithoutFeedbackOnlyTheFeedbackIsAFinding) {
   const auto v = dc::evaluate(dc::Record{}, options());
   ASSERT_EQ(v.size(), 10u);

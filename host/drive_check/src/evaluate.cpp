@@ -2,6 +2,7 @@
 // what the check sent and read.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 
@@ -137,11 +138,22 @@ int64_t span_counts(const std::vector<int32_t>& v) {
 
 // One silence: when the drive began to hold (its following error within the settle tolerance,
 // less the latency of the readings) and how far it moved once it should have been holding.
+// The reading that shows the hold is placed by the drive's own timestamp, aligned to the check's
+// clock by the least-delayed reading of that boot: a check process that ran late on a busy PC
+// (its readings arriving in a burst) does not make the drive look late to hold.
 struct HoldFigures {
   int64_t began_us = -1;
   int64_t drift_counts = 0;
   int64_t watched_us = 0;
 };
+int64_t least_arrival_delay_us(const Record& r, int64_t boot_id) {
+  int64_t least = INT64_MAX;
+  for (const Reading& x : r.readings) {
+    if (x.boot_id == boot_id) least = std::min(least, x.t_us - x.utime);
+  }
+  return least;
+}
+
 HoldFigures hold_figures(const Record& r, const HoldTrial& h, const Requirements& q, int64_t latency_us) {
   HoldFigures f;
   const int64_t lat = std::max<int64_t>(latency_us, 0);
@@ -150,7 +162,10 @@ HoldFigures hold_figures(const Record& r, const HoldTrial& h, const Requirements
   int64_t first_us = 0, last_us = 0;
   for (const Reading& x : r.readings) {
     if (x.t_us <= h.t_last_us || x.t_us > h.t_end_us) continue;
-    if (f.began_us < 0 && std::abs(x.fe[h.drive]) <= q.settle_counts) f.began_us = std::max<int64_t>(0, x.t_us - h.t_last_us - lat);
+    if (f.began_us < 0 && std::abs(x.fe[h.drive]) <= q.settle_counts) {
+      const int64_t taken_us = std::min(x.t_us, x.utime + least_arrival_delay_us(r, x.boot_id));
+      f.began_us = std::max<int64_t>(0, taken_us - h.t_last_us - lat);
+    }
     if (x.t_us >= from_us) {
       if (after.empty()) first_us = x.t_us;
       last_us = x.t_us;
