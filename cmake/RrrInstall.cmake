@@ -70,7 +70,7 @@ endif()
 set(RRR_EXPORTED_LIBRARIES
   rrr_core_messages rrr_core rrr_wire rrr_shell rrr_version rrr_common
   rrr_lcmtypes rrr_runtime rrr_controller_node rrr_firmware_link rrr_bridge
-  rrr_vision rrr_calibration rrr_convert rrr_records rrr_sim rrr_sim_node rrr_sim_camera rrr_vision_node)
+  rrr_vision rrr_vision_kernels rrr_calibration rrr_convert rrr_records rrr_sim rrr_sim_node rrr_sim_camera rrr_vision_node)
 
 # Include folders of the source and build trees are the build's; installed, every header is under
 # P/include. Each such folder's headers are installed as they are laid out there.

@@ -153,7 +153,7 @@ set(CPACK_DEBIAN_FIRMWARE_PACKAGE_ARCHITECTURE amd64)
 set(CPACK_DEBIAN_DEV_PACKAGE_NAME rrr-stage-dev)
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
-    "rrr-stage (= ${RRR_VERSION}), libeigen3-dev, libyaml-cpp-dev, libopencv-dev, libceres-dev, liblcm-dev")
+    "rrr-stage (= ${RRR_VERSION}), libeigen3-dev, libyaml-cpp-dev, libopencv-dev, libhwy-dev, libceres-dev, liblcm-dev")
 set(CPACK_DEBIAN_DEV_DESCRIPTION "3-RRR stage controller: headers and static libraries
 The control core (fixed point, allocation free), the shared kinematics
 and the host layers of the stage controller as static libraries with

@@ -13,6 +13,8 @@ packages=(
   zlib1g-dev
   # kinematic self-calibration: nonlinear least squares with automatic derivatives
   libceres-dev
+  # the detector's vector loops: Google Highway, portable SIMD with run-time dispatch
+  libhwy-dev
   # industrial cameras (GigE Vision, USB3 Vision) through Aravis; its pkg-config file needs
   # libusb's, and aravis-tools has arv-viewer-0.8 and the fake GigE camera
   libaravis-dev aravis-tools libusb-1.0-0-dev

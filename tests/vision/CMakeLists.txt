@@ -27,8 +27,14 @@ target_link_libraries(rrr_test_vision_alloc PRIVATE rrr::vision rrr_test_alloc_c
 rrr_strict(rrr_test_vision_alloc)
 gtest_discover_tests(rrr_test_vision_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
+# Frames of LEDs made without the project's renderer (its own pixels, Poisson and read noise).
+add_library(rrr_test_independent_frames STATIC independent_frames.cpp)
+target_include_directories(rrr_test_independent_frames PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rrr_test_independent_frames PUBLIC rrr::vision)
+rrr_strict(rrr_test_independent_frames)
+
 add_executable(rrr_bench_vision bench_vision.cpp)
-target_link_libraries(rrr_bench_vision PRIVATE rrr::vision rrr::vision_node benchmark::benchmark)
+target_link_libraries(rrr_bench_vision PRIVATE rrr::vision rrr::vision_node rrr_test_independent_frames benchmark::benchmark)
 set_source_files_properties(bench_vision.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 rrr_strict(rrr_bench_vision)
 

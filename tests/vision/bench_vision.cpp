@@ -9,6 +9,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <map>
+#include <string>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -17,6 +20,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "independent_frames.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
 #include "rrr/vision_service/preview.hpp"
@@ -26,6 +30,9 @@ namespace {
 
 using namespace rrr::vision;
 
+constexpr rrr::Pose kStill{23.0, -41.0, 0.07};
+
+// The service's scene: the project's renderer, for the preview and tick benchmarks.
 struct Scene {
   RenderConfig cfg = default_render_config();
   VisionModel model;
@@ -35,7 +42,7 @@ struct Scene {
     model.stage = true_stage_calibration(cfg);
     model.config.detector.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
     // A static platform seen with independent noise, as the servo loop sees it between moves.
-    for (std::uint64_t k = 0; k < 4; ++k) frames.push_back(render_frame(cfg, {23.0, -41.0, 0.07}, 300 + k));
+    for (std::uint64_t k = 0; k < 4; ++k) frames.push_back(render_frame(cfg, kStill, 300 + k));
   }
 };
 
@@ -44,35 +51,94 @@ const Scene& scene() {
   return s;
 }
 
+// The measured scene: frames from independent_frames.hpp (not the project's renderer), 8- or
+// 16-bit, the LEDs where the project's camera sees them at the still pose.
+struct IndependentScene {
+  VisionModel model;
+  std::vector<cv::Mat> frames;
+  explicit IndependentScene(int bits) {
+    RenderConfig cfg = default_render_config();
+    cfg.sensor.bit_depth = bits;
+    const testing::IndependentSensor sensor = testing::at_bit_depth(testing::IndependentSensor{}, bits);
+    model.camera = true_camera_calibration(cfg);
+    model.stage = true_stage_calibration(cfg);
+    model.config.detector.gain_e_per_dn = sensor.gain_e_per_dn;
+    model.config.detector.sensor_bits = bits;
+    const auto centres = marker_image_truth(cfg, kStill);
+    for (std::uint64_t k = 0; k < 4; ++k)
+      frames.push_back(testing::independent_frame(sensor, centres, model.camera.image_width, model.camera.image_height, 900 + k));
+  }
+};
+
+const IndependentScene& independent(int bits) {
+  static const IndependentScene s8(8), s16(16);
+  return bits == 8 ? s8 : s16;
+}
+
+// range(0): bits; range(1): 1 vector scan (Highway, the default), 0 the scalar one.
 void BM_WholeFrameMeasurement(benchmark::State& state) {
-  const Scene& s = scene();
+  const IndependentScene& s = independent(static_cast<int>(state.range(0)));
+  VisionModel model = s.model;
+  model.config.detector.vector_scan = state.range(1) != 0;
   MeasureState ms;
   size_t k = 0;
   for (auto _ : state) {
-    const Measurement m = measure_frame(s.frames[k++ % s.frames.size()], s.model, ms, false);
+    const Measurement m = measure_frame(s.frames[k++ % s.frames.size()], model, ms, false);
     if (m.status != MeasureStatus::ok) state.SkipWithError("measurement failed");
     benchmark::DoNotOptimize(m.X_stage_platform);
   }
-  state.SetBytesProcessed(int64_t(state.iterations()) * 2048 * 2048);
+  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(s.frames[0].total() * s.frames[0].elemSize()));
 }
-BENCHMARK(BM_WholeFrameMeasurement)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WholeFrameMeasurement)->ArgsProduct({{8, 16}, {1, 0}})->Unit(benchmark::kMicrosecond);
 
 void BM_TrackingMeasurement(benchmark::State& state) {
-  const Scene& s = scene();
+  const IndependentScene& s = independent(static_cast<int>(state.range(0)));
+  VisionModel model = s.model;
+  model.config.detector.vector_scan = state.range(1) != 0;
   MeasureState ms;
-  measure_frame(s.frames[0], s.model, ms, true);
+  measure_frame(s.frames[0], model, ms, true);
   size_t k = 1;
   for (auto _ : state) {
-    const Measurement m = measure_frame(s.frames[k++ % s.frames.size()], s.model, ms, true);
+    const Measurement m = measure_frame(s.frames[k++ % s.frames.size()], model, ms, true);
     if (m.status != MeasureStatus::ok || !m.tracked) state.SkipWithError("tracking failed");
     benchmark::DoNotOptimize(m.X_stage_platform);
   }
 }
-BENCHMARK(BM_TrackingMeasurement)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TrackingMeasurement)->ArgsProduct({{8, 16}, {1, 0}})->Unit(benchmark::kMicrosecond);
 
 // The baseline: what the paper's pipeline looks like written with OpenCV's building blocks.
+template <typename T>
+int opencv_pipeline(const cv::Mat& f, double thr, double bg, cv::Mat& bin, cv::Mat& labels, cv::Mat& stats,
+                    cv::Mat& centroids, double& sum_u) {
+  cv::threshold(f, bin, thr, 255, cv::THRESH_BINARY);
+  if (bin.depth() != CV_8U) bin.convertTo(bin, CV_8U);
+  const int n = cv::connectedComponentsWithStats(bin, labels, stats, centroids, 8, CV_32S);
+  int found = 0;
+  for (int c = 1; c < n; ++c) {
+    const int area = stats.at<int>(c, cv::CC_STAT_AREA);
+    if (area < 12 || area > 2500) continue;
+    const int x0 = stats.at<int>(c, cv::CC_STAT_LEFT), y0 = stats.at<int>(c, cv::CC_STAT_TOP);
+    const int w = stats.at<int>(c, cv::CC_STAT_WIDTH), h = stats.at<int>(c, cv::CC_STAT_HEIGHT);
+    double m0 = 0, mu = 0, mv = 0;
+    for (int y = y0; y < y0 + h; ++y) {
+      const int* lab = labels.ptr<int>(y);
+      const T* px = f.ptr<T>(y);
+      for (int x = x0; x < x0 + w; ++x)
+        if (lab[x] == c) {
+          const double v = px[x] - bg;
+          m0 += v;
+          mu += v * x;
+          mv += v * y;
+        }
+    }
+    sum_u += mu / m0 + mv / m0;
+    ++found;
+  }
+  return found;
+}
+
 void BM_OpenCvBaseline(benchmark::State& state) {
-  const Scene& s = scene();
+  const IndependentScene& s = independent(static_cast<int>(state.range(0)));
   MeasureState ms;
   const double thr = measure_frame(s.frames[0], s.model, ms, false).threshold_dn;
   const double bg = ms.background_dn;
@@ -80,55 +146,41 @@ void BM_OpenCvBaseline(benchmark::State& state) {
   size_t k = 0;
   for (auto _ : state) {
     const cv::Mat& f = s.frames[k++ % s.frames.size()];
-    cv::threshold(f, bin, thr, 255, cv::THRESH_BINARY);
-    const int n = cv::connectedComponentsWithStats(bin, labels, stats, centroids, 8, CV_32S);
-    int found = 0;
     double sum_u = 0;
-    for (int c = 1; c < n; ++c) {
-      const int area = stats.at<int>(c, cv::CC_STAT_AREA);
-      if (area < 12 || area > 2500) continue;
-      const int x0 = stats.at<int>(c, cv::CC_STAT_LEFT), y0 = stats.at<int>(c, cv::CC_STAT_TOP);
-      const int w = stats.at<int>(c, cv::CC_STAT_WIDTH), h = stats.at<int>(c, cv::CC_STAT_HEIGHT);
-      double m0 = 0, mu = 0, mv = 0;
-      for (int y = y0; y < y0 + h; ++y) {
-        const int* lab = labels.ptr<int>(y);
-        const std::uint8_t* px = f.ptr<std::uint8_t>(y);
-        for (int x = x0; x < x0 + w; ++x)
-          if (lab[x] == c) {
-            const double v = px[x] - bg;
-            m0 += v;
-            mu += v * x;
-            mv += v * y;
-          }
-      }
-      sum_u += mu / m0 + mv / m0;
-      ++found;
-    }
+    const int found = f.depth() == CV_8U ? opencv_pipeline<std::uint8_t>(f, thr, bg, bin, labels, stats, centroids, sum_u)
+                                         : opencv_pipeline<std::uint16_t>(f, thr, bg, bin, labels, stats, centroids, sum_u);
     if (found != 3) state.SkipWithError("baseline did not find three blobs");
     benchmark::DoNotOptimize(sum_u);
   }
-  state.SetBytesProcessed(int64_t(state.iterations()) * 2048 * 2048);
+  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(s.frames[0].total() * s.frames[0].elemSize()));
 }
-BENCHMARK(BM_OpenCvBaseline)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OpenCvBaseline)->Arg(8)->Arg(16)->Unit(benchmark::kMicrosecond);
 
-// The floor: one read of the frame (sum of all pixels, vectorised).
-void BM_ReadFrameOnce(benchmark::State& state) {
-  const Scene& s = scene();
+// The floor: one read of every range(1)-th row of the frame (sum of its pixels, vectorised by
+// the compiler): 4 is the coarse scan's stride, 1 the whole frame.
+template <typename T>
+std::uint64_t sum_rows(const cv::Mat& f, int stride) {
+  std::uint64_t acc = 0;
+  for (int y = 0; y < f.rows; y += stride) {
+    const T* p = f.ptr<T>(y);
+    std::uint32_t r = 0;
+    for (int x = 0; x < f.cols; ++x) r += p[x];
+    acc += r;
+  }
+  return acc;
+}
+
+void BM_ReadRows(benchmark::State& state) {
+  const IndependentScene& s = independent(static_cast<int>(state.range(0)));
+  const int stride = static_cast<int>(state.range(1));
   size_t k = 0;
   for (auto _ : state) {
     const cv::Mat& f = s.frames[k++ % s.frames.size()];
-    std::uint64_t acc = 0;
-    for (int y = 0; y < f.rows; ++y) {
-      const std::uint8_t* p = f.ptr<std::uint8_t>(y);
-      std::uint32_t r = 0;
-      for (int x = 0; x < f.cols; ++x) r += p[x];
-      acc += r;
-    }
-    benchmark::DoNotOptimize(acc);
+    benchmark::DoNotOptimize(f.depth() == CV_8U ? sum_rows<std::uint8_t>(f, stride) : sum_rows<std::uint16_t>(f, stride));
   }
-  state.SetBytesProcessed(int64_t(state.iterations()) * 2048 * 2048);
+  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(s.frames[0].total() * s.frames[0].elemSize()) / stride);
 }
-BENCHMARK(BM_ReadFrameOnce)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReadRows)->ArgsProduct({{8, 16}, {1, 4}})->Unit(benchmark::kMicrosecond);
 
 // The preview's copy on the measuring thread (every 4th row, three crops), once per preview.
 void BM_PreviewSnapshot(benchmark::State& state) {
@@ -232,12 +284,51 @@ BENCHMARK(BM_VisionTickWithPreview)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_VisionTickWithPreview)->ArgsProduct({{0, 4, 30}, {0}})->Unit(benchmark::kMicrosecond);
 
+// The console's lines, then the ratios of the medians (or of the single runs without
+// repetitions): the OpenCV pipeline over the whole-frame measurement, per bit depth, and the
+// measurement's own figures against the targets.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      if (r.run_type == Run::RT_Iteration && r.repetitions > 1) continue;
+      if (r.run_type == Run::RT_Aggregate && !median) continue;
+      us_[r.run_name.str()] = r.GetAdjustedRealTime();  // microseconds: every benchmark's unit
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    for (const char* bits : {"8", "16"}) {
+      const double whole = find("BM_WholeFrameMeasurement/" + std::string(bits) + "/1");
+      const double whole_scalar = find("BM_WholeFrameMeasurement/" + std::string(bits) + "/0");
+      const double track = find("BM_TrackingMeasurement/" + std::string(bits) + "/1");
+      const double cv = find("BM_OpenCvBaseline/" + std::string(bits));
+      if (whole > 0 && cv > 0)
+        std::printf("%s-bit: whole frame %.1f us (target <= 150), tracking %.2f us (target <= 15), OpenCV %.0f us: "
+                    "OpenCV / whole frame = %.1f x (target >= 40)",
+                    bits, whole, track, cv, cv / whole);
+      if (whole > 0 && whole_scalar > 0) std::printf(", scalar / vector = %.2f x", whole_scalar / whole);
+      if (whole > 0 && cv > 0) std::printf("\n");
+    }
+  }
+
+ private:
+  double find(const std::string& name) const {
+    const auto it = us_.find(name);
+    return it == us_.end() ? 0 : it->second;
+  }
+  std::map<std::string, double> us_;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   cv::setNumThreads(1);  // one core, for the baseline as for ours
   benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
   return 0;
 }

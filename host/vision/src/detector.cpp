@@ -4,9 +4,8 @@
 #include <cmath>
 #include <cstdint>
 
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
+
+#include "scan_kernels.hpp"
 
 namespace rrr::vision {
 
@@ -23,44 +22,16 @@ double full_scale(const DetectorConfig& cfg) {
   return full_scale_dn(cv::DataType<T>::depth, cfg.sensor_bits);
 }
 
-// Index of the first pixel above `thr` in row[0, n), or n. SSE2 saturating subtraction tests
-// 64 pixels (8-bit) or 32 pixels (16-bit) per step: the scan runs at memory speed.
-int first_above(const std::uint8_t* row, int n, int thr) {
-  int i = 0;
-#ifdef __SSE2__
-  const __m128i t = _mm_set1_epi8(static_cast<char>(static_cast<std::uint8_t>(thr)));
-  const __m128i z = _mm_setzero_si128();
-  for (; i + 64 <= n; i += 64) {
-    const __m128i a = _mm_subs_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i)), t);
-    const __m128i b = _mm_subs_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i + 16)), t);
-    const __m128i c = _mm_subs_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i + 32)), t);
-    const __m128i d = _mm_subs_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i + 48)), t);
-    const __m128i m = _mm_or_si128(_mm_or_si128(a, b), _mm_or_si128(c, d));
-    if (_mm_movemask_epi8(_mm_cmpeq_epi8(m, z)) != 0xFFFF) break;
-  }
-#endif
-  for (; i < n; ++i)
-    if (row[i] > thr) return i;
-  return n;
+// Index of the first pixel above `thr` in row[0, n), or n; the vector loop (scan_kernels.hpp:
+// four vectors per test, at memory speed) or the scalar one.
+template <typename T>
+int first_above(const T* row, int n, int thr, bool vector_code) {
+  return vector_code ? kernels::first_above(row, n, thr) : kernels::scalar::first_above(row, n, thr);
 }
 
-int first_above(const std::uint16_t* row, int n, int thr) {
-  int i = 0;
-#ifdef __SSE2__
-  const __m128i t = _mm_set1_epi16(static_cast<short>(static_cast<std::uint16_t>(thr)));
-  const __m128i z = _mm_setzero_si128();
-  for (; i + 32 <= n; i += 32) {
-    const __m128i a = _mm_subs_epu16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i)), t);
-    const __m128i b = _mm_subs_epu16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i + 8)), t);
-    const __m128i c = _mm_subs_epu16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i + 16)), t);
-    const __m128i d = _mm_subs_epu16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i + 24)), t);
-    const __m128i m = _mm_or_si128(_mm_or_si128(a, b), _mm_or_si128(c, d));
-    if (_mm_movemask_epi8(_mm_cmpeq_epi8(m, z)) != 0xFFFF) break;
-  }
-#endif
-  for (; i < n; ++i)
-    if (row[i] > thr) return i;
-  return n;
+template <typename T>
+T row_max(const T* row, int n, bool vector_code) {
+  return vector_code ? kernels::row_max(row, n) : kernels::scalar::row_max(row, n);
 }
 
 // Background median and noise from a sparse grid sample (every 16th pixel of every 16th row),
@@ -103,34 +74,53 @@ void estimate_background(const cv::Mat& f, double full_scale_dn, DetectScratch& 
     noise = std::max(noise, 0.3);
     return;
   }
+  // 16-bit: the samples are gathered with a histogram of their high bytes, whose block of 256
+  // counts holding the median then bounds every window of the clipped passes below: within
+  // +-150 counts of the median (pass 0 +-6, then 5 sigma of the pass before, and a sigma is no
+  // larger than its window's half-width: 6 -> 30 -> 150). One histogram of the three blocks
+  // about it gives the median and every pass's sums exactly (integer sums: the same figures as
+  // summing the samples one by one, as a sort would), with no sort and no pass over the samples
+  // per window.
   s.samples.clear();
+  std::uint32_t high[256] = {};
+  std::uint32_t at_full_scale = 0;
+  const int fs = static_cast<int>(full_scale_dn);
   for (int y = 8; y < f.rows; y += 16) {
     const T* row = f.ptr<T>(y);
-    for (int x = 8; x < f.cols; x += 16) s.samples.push_back(row[x]);
+    for (int x = 8; x < f.cols; x += 16) {
+      const int v = row[x];
+      s.samples.push_back(v);
+      ++high[v >> 8];
+      at_full_scale += v >= fs;
+    }
   }
   if (s.samples.empty()) {
     median = noise = saturated_fraction = 0;
     return;
   }
   const auto n = s.samples.size();
-  const int fs = static_cast<int>(full_scale_dn);
-  saturated_fraction = static_cast<double>(std::count_if(s.samples.begin(), s.samples.end(),
-                                                         [fs](int v) { return v >= fs; })) /
-                       static_cast<double>(n);
-  std::nth_element(s.samples.begin(), s.samples.begin() + static_cast<long>(n / 2), s.samples.end());
-  median = s.samples[n / 2];
-  // Clipped standard deviation about the median: robust to the bright blobs, and unlike the
-  // MAD it does not collapse to zero on a quantised, nearly noise-free 8-bit background.
+  saturated_fraction = static_cast<double>(at_full_scale) / static_cast<double>(n);
+  std::size_t below = 0;  // samples under the median's block
+  int block = 0;
+  while (below + high[block] <= n / 2) below += high[block++];
+  const int base = 256 * (block - 1);  // the fine histogram: blocks block-1 .. block+1
+  std::uint32_t fine[768] = {};
+  for (int v : s.samples)
+    if (static_cast<unsigned>(v - base) < 768u) ++fine[v - base];
+  std::size_t rank = below - (block > 0 ? high[block - 1] : 0);
+  int med = 0;
+  while ((rank += fine[med]) <= n / 2) ++med;
+  median = base + med;
   double lo = median - 6, hi = median + 6;
   for (int pass = 0; pass < 3; ++pass) {
     double acc = 0, acc2 = 0;
-    size_t m = 0;
-    for (int v : s.samples)
-      if (v >= lo && v <= hi) {
-        acc += v;
-        acc2 += double(v) * v;
-        ++m;
-      }
+    std::size_t m = 0;
+    for (int v = std::max(base, int(std::ceil(lo))); v <= std::min(base + 767, int(std::floor(hi))); ++v) {
+      const std::uint32_t c = fine[v - base];
+      m += c;
+      acc += double(c) * v;
+      acc2 += double(c) * (double(v) * v);
+    }
     const double mean = m ? acc / double(m) : median;
     noise = m > 1 ? std::sqrt(std::max(0.0, acc2 / double(m) - mean * mean)) : 0;
     const double half = std::max(5 * noise, 3.0);
@@ -270,7 +260,8 @@ struct SpotFit {
 };
 template <typename T>
 bool fit_gaussian_spot(const cv::Mat& f, int jx, int jy, int half_px, double background_dn, double sigma_px,
-                       double amplitude_dn, double noise_var, double inv_gain, int iterations, SpotFit& fit) {
+                       double amplitude_dn, double noise_var, double inv_gain, int iterations, bool vector_code,
+                       SpotFit& fit) {
   double gx[128], gy[128], dx[128], dy[128];  // Gaussian and offset per column / row
   const int n = 2 * half_px + 1;
   if (n > 128) return false;
@@ -282,33 +273,16 @@ bool fit_gaussian_spot(const cv::Mat& f, int jx, int jy, int half_px, double bac
       gx[k] = std::exp(-0.5 * dx[k] * dx[k] * is2);
       gy[k] = std::exp(-0.5 * dy[k] * dy[k] * is2);
     }
-    double amp_num = 0, amp_den = 0;      // weighted least squares of the amplitude
-    double score_x = 0, score_y = 0;      // the score in the centre
-    double slope_x = 0, slope_y = 0;      // its slope (Gauss-Newton)
-    fit.fisher_x = fit.fisher_y = 0;
-    for (int r = 0; r < n; ++r) {
-      const T* row = f.ptr<T>(jy - half_px + r) + (jx - half_px);
-      for (int c = 0; c < n; ++c) {
-        const double g = gx[c] * gy[r];
-        const double mu = amplitude_dn * g;
-        const double inv_var = 1.0 / (noise_var + std::max(mu, 0.0) * inv_gain);
-        const double w = g * inv_var;
-        const double d = row[c] - background_dn;
-        amp_num += w * d;
-        amp_den += w * g;
-        const double res = d - mu;
-        const double dx2 = dx[c] * dx[c], dy2 = dy[r] * dy[r];
-        score_x += w * res * dx[c];
-        score_y += w * res * dy[r];
-        // d mu / d c = mu * delta / sigma^2.
-        const double wmu = w * mu;
-        slope_x += wmu * dx2;
-        slope_y += wmu * dy2;
-        const double info = inv_var * mu * mu;
-        fit.fisher_x += info * dx2;
-        fit.fisher_y += info * dy2;
-      }
-    }
+    const kernels::FitWindow window{gx, gy, dx, dy, n, amplitude_dn, background_dn, noise_var, inv_gain};
+    const T* top_left = f.ptr<T>(jy - half_px) + (jx - half_px);
+    const long stride_px = static_cast<long>(f.step1());
+    const kernels::FitSums sums = vector_code ? kernels::fit_sums(top_left, stride_px, window)
+                                              : kernels::scalar::fit_sums(top_left, stride_px, window);
+    const double amp_num = sums.amp_num, amp_den = sums.amp_den;  // weighted least squares of the amplitude
+    const double score_x = sums.score_x, score_y = sums.score_y;  // the score in the centre
+    double slope_x = sums.slope_x, slope_y = sums.slope_y;        // its slope (Gauss-Newton)
+    fit.fisher_x = sums.fisher_x;
+    fit.fisher_y = sums.fisher_y;
     slope_x *= is2;
     slope_y *= is2;
     fit.fisher_x *= is2 * is2;
@@ -355,7 +329,7 @@ bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
   const double inv_gain = cfg.gain_e_per_dn > 0 ? 1.0 / cfg.gain_e_per_dn : 0.0;
   const double amplitude_dn = spot.flux_dn / (2 * 3.14159265358979 * spot.sigma_px * spot.sigma_px);
   if (!fit_gaussian_spot<T>(f, jx, jy, fit_half_px, background_dn, spot.sigma_px, amplitude_dn, noise * noise,
-                            inv_gain, cfg.refine_iterations, fit))
+                            inv_gain, cfg.refine_iterations, cfg.vector_scan, fit))
     return false;
   if (std::abs(fit.cx - jx) > 1.5 || std::abs(fit.cy - jy) > 1.5) return false;
   b.p_image_px = {fit.cx, fit.cy};
@@ -420,7 +394,7 @@ void detect_t(const cv::Mat& f, const DetectorConfig& cfg, DetectScratch& s, Det
     const T* row = f.ptr<T>(y);
     int x = 0;
     while (x < f.cols) {
-      x += first_above(row + x, f.cols - x, thr);
+      x += first_above(row + x, f.cols - x, thr, cfg.vector_scan);
       if (x >= f.cols) break;
       bool seen = false;
       for (const auto& d : s.done)
@@ -458,14 +432,12 @@ void windows_t(const cv::Mat& f, const DetectorConfig& cfg, const std::vector<cv
   const cv::Rect frame(0, 0, f.cols, f.rows);
   for (size_t k = 0; k < windows.size(); ++k) {
     const cv::Rect w = windows[k] & frame;
-    // Brightest pixel of the window, then its region.
-    // Row maxima first (a branch-free loop the compiler vectorises), then the column.
+    // Brightest pixel of the window, then its region: row maxima first (vector code), then the
+    // column.
     int bx = -1, by = -1;
     T best = static_cast<T>(thr);
     for (int y = w.y; y < w.y + w.height; ++y) {
-      const T* row = f.ptr<T>(y) + w.x;
-      T m = 0;
-      for (int x = 0; x < w.width; ++x) m = std::max(m, row[x]);
+      const T m = row_max(f.ptr<T>(y) + w.x, w.width, cfg.vector_scan);
       if (m > best) {
         best = m;
         by = y;

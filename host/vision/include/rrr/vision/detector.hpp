@@ -48,6 +48,10 @@ struct DetectorConfig {
   // saturation checks and the scale of min_contrast_dn8.
   int sensor_bits = 0;
   int refine_iterations = 8;
+  // The scan loops (the coarse scan, the windows' row maxima, the fit's sums) in vector code
+  // (Google Highway, the best instruction set of the running CPU) or in plain scalar code. The
+  // two give the same detections; false is the reference the vector code is tested against.
+  bool vector_scan = true;
 };
 
 struct Blob {

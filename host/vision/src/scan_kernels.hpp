@@ -1,0 +1,52 @@
+// The detector's per-pixel loops, each in two versions: vector code through Google Highway,
+// compiled for every instruction set Highway targets on this architecture (SSE2 to AVX-512 on
+// x86, NEON and SVE on aarch64) and chosen at run time for the CPU, and the plain scalar code
+// the vector code is tested against. Raw pointers and counts only: no OpenCV, no allocation.
+#pragma once
+
+#include <cstdint>
+
+namespace rrr::vision::kernels {
+
+// Index of the first pixel of row[0, n) above thr (any int: below 0 every pixel is above,
+// beyond full scale none), or n.
+int first_above(const std::uint8_t* row, int n, int thr);
+int first_above(const std::uint16_t* row, int n, int thr);
+// Largest pixel of row[0, n), n >= 1.
+std::uint8_t row_max(const std::uint8_t* row, int n);
+std::uint16_t row_max(const std::uint16_t* row, int n);
+
+// The Gaussian spot fit's sums over its n x n window (detector.cpp, fit_gaussian_spot), whose
+// top-left pixel is `top_left` and rows `stride_px` apart. Per pixel (r, c), with g = gx[c] gy[r],
+// mu = amplitude g, inv_var = 1 / (noise_var + max(mu, 0) inv_gain), w = g inv_var,
+// d = pixel - background:
+//   amp_num += w d, amp_den += w g, score_x += w (d - mu) dx[c], score_y += w (d - mu) dy[r],
+//   slope_x += w mu dx[c]^2, slope_y += w mu dy[r]^2, fisher_x += inv_var mu^2 dx[c]^2,
+//   fisher_y += inv_var mu^2 dy[r]^2.
+// The scalar version adds pixel by pixel, row by row; the vector one lane-wise: the same sums
+// to rounding.
+struct FitSums {
+  double amp_num = 0, amp_den = 0, score_x = 0, score_y = 0;
+  double slope_x = 0, slope_y = 0, fisher_x = 0, fisher_y = 0;
+};
+struct FitWindow {
+  const double *gx, *gy, *dx, *dy;  // per column / row, n each
+  int n = 0;
+  double amplitude_dn = 0, background_dn = 0, noise_var = 0, inv_gain = 0;
+};
+FitSums fit_sums(const std::uint8_t* top_left, long stride_px, const FitWindow& w);
+FitSums fit_sums(const std::uint16_t* top_left, long stride_px, const FitWindow& w);
+
+namespace scalar {
+int first_above(const std::uint8_t* row, int n, int thr);
+int first_above(const std::uint16_t* row, int n, int thr);
+std::uint8_t row_max(const std::uint8_t* row, int n);
+std::uint16_t row_max(const std::uint16_t* row, int n);
+FitSums fit_sums(const std::uint8_t* top_left, long stride_px, const FitWindow& w);
+FitSums fit_sums(const std::uint16_t* top_left, long stride_px, const FitWindow& w);
+}  // namespace scalar
+
+// The instruction set the vector code runs with on this CPU ("AVX2", "AVX3", "NEON", ...).
+const char* vector_target();
+
+}  // namespace rrr::vision::kernels
