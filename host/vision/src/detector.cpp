@@ -30,8 +30,11 @@ int first_above(const T* row, int n, int thr, bool vector_code) {
 }
 
 template <typename T>
-T row_max(const T* row, int n, bool vector_code) {
-  return vector_code ? kernels::row_max(row, n) : kernels::scalar::row_max(row, n);
+T window_max(const cv::Mat& f, const cv::Rect& w, bool vector_code) {
+  const T* top_left = f.ptr<T>(w.y) + w.x;
+  const long stride_px = static_cast<long>(f.step1());
+  return vector_code ? kernels::window_max(top_left, stride_px, w.width, w.height)
+                     : kernels::scalar::window_max(top_left, stride_px, w.width, w.height);
 }
 
 // Background median and noise from a sparse grid sample (every 16th pixel of every 16th row),
@@ -140,24 +143,31 @@ struct Region {
   double sxx = 0, syy = 0, sxy = 0, cx = 0, cy = 0;  // geometric moments (shape check)
 };
 
-// 8-connected flood fill of pixels above thr from (sx, sy), limited to `lim`.
+// 8-connected flood fill of pixels above thr from (sx, sy), limited to `lim`. The visited map
+// has a border of one cell about `lim` marked "outside", so a neighbour needs one look-up, not a
+// bounds test; pixels are visited in the same order either way.
 template <typename T>
 Region flood(const cv::Mat& f, int seed_x, int seed_y, double thr, double bg, const cv::Rect& lim,
              double fs, DetectScratch& s) {
+  constexpr unsigned char kOpen = 0, kSeen = 1, kOutside = 2;
   Region r;
-  s.visited.assign(static_cast<size_t>(lim.area()), 0);
+  const int vw = lim.width + 2;
+  s.visited.assign(static_cast<size_t>(vw) * static_cast<size_t>(lim.height + 2), kOpen);
+  std::fill_n(s.visited.begin(), vw, kOutside);
+  std::fill_n(s.visited.end() - vw, vw, kOutside);
+  for (int k = 1; k <= lim.height; ++k) s.visited[size_t(k) * vw] = s.visited[size_t(k) * vw + vw - 1] = kOutside;
+  const T* px = f.ptr<T>(0);
+  const long stride_px = static_cast<long>(f.step1());
+  auto cell = [&](int x, int y) { return static_cast<long>(y - lim.y + 1) * vw + (x - lim.x + 1); };
   s.stack.clear();
-  auto mark = [&](int x, int y) -> unsigned char& {
-    return s.visited[static_cast<size_t>((y - lim.y) * lim.width + (x - lim.x))];
-  };
   s.stack.emplace_back(seed_x, seed_y);
-  mark(seed_x, seed_y) = 1;
+  s.visited[size_t(cell(seed_x, seed_y))] = kSeen;
   r.x0 = r.x1 = seed_x;
   r.y0 = r.y1 = seed_y;
   while (!s.stack.empty()) {
     const auto [x, y] = s.stack.back();
     s.stack.pop_back();
-    const double v = f.ptr<T>(y)[x];
+    const double v = px[y * stride_px + x];
     ++r.area;
     r.peak = std::max(r.peak, v);
     if (v >= fs) r.saturated = true;
@@ -173,18 +183,18 @@ Region flood(const cv::Mat& f, int seed_x, int seed_y, double thr, double bg, co
     r.x1 = std::max(r.x1, x);
     r.y0 = std::min(r.y0, y);
     r.y1 = std::max(r.y1, y);
+    const long c = cell(x, y);
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = x + dx, ny = y + dy;
-        if (!lim.contains({nx, ny})) {
-          if (nx >= 0 && ny >= 0 && nx < f.cols && ny < f.rows && f.ptr<T>(ny)[nx] > thr)
-            r.touches_window = true;
+        unsigned char& m = s.visited[size_t(c + dy * vw + dx)];
+        if (m == kOutside) {
+          if (nx >= 0 && ny >= 0 && nx < f.cols && ny < f.rows && px[ny * stride_px + nx] > thr) r.touches_window = true;
           continue;
         }
-        unsigned char& m = mark(nx, ny);
-        if (m) continue;
-        m = 1;
-        if (f.ptr<T>(ny)[nx] > thr) s.stack.emplace_back(nx, ny);
+        if (m == kSeen) continue;
+        m = kSeen;
+        if (px[ny * stride_px + nx] > thr) s.stack.emplace_back(nx, ny);
       }
     if (r.area > lim.area()) break;
   }
@@ -261,10 +271,21 @@ struct SpotFit {
 template <typename T>
 bool fit_gaussian_spot(const cv::Mat& f, int jx, int jy, int half_px, double background_dn, double sigma_px,
                        double amplitude_dn, double noise_var, double inv_gain, int iterations, bool vector_code,
-                       SpotFit& fit) {
-  double gx[128], gy[128], dx[128], dy[128];  // Gaussian and offset per column / row
+                       std::vector<double>& window_dn, SpotFit& fit) {
+  constexpr int kMaxN = 128, kMaxLanes = 32;
   const int n = 2 * half_px + 1;
-  if (n > 128) return false;
+  if (n > kMaxN) return false;
+  // The window, background removed, once for every iteration: rows padded with zeros to whole
+  // vectors (as are gx and dx), so the vector code has no remainder.
+  const int lanes = vector_code ? std::min(kernels::fit_lanes(), kMaxLanes) : 1;
+  const long stride = (n + lanes - 1) / lanes * lanes;
+  window_dn.assign(static_cast<size_t>(stride) * static_cast<size_t>(n), 0.0);
+  for (int r = 0; r < n; ++r) {
+    const T* row = f.ptr<T>(jy - half_px + r) + (jx - half_px);
+    double* out = window_dn.data() + r * stride;
+    for (int c = 0; c < n; ++c) out[c] = row[c] - background_dn;
+  }
+  double gx[kMaxN + kMaxLanes] = {}, dx[kMaxN + kMaxLanes] = {}, gy[kMaxN], dy[kMaxN];  // per column / row
   for (int it = 0; it < iterations; ++it) {
     const double is2 = 1.0 / (sigma_px * sigma_px);
     for (int k = 0; k < n; ++k) {
@@ -273,11 +294,8 @@ bool fit_gaussian_spot(const cv::Mat& f, int jx, int jy, int half_px, double bac
       gx[k] = std::exp(-0.5 * dx[k] * dx[k] * is2);
       gy[k] = std::exp(-0.5 * dy[k] * dy[k] * is2);
     }
-    const kernels::FitWindow window{gx, gy, dx, dy, n, amplitude_dn, background_dn, noise_var, inv_gain};
-    const T* top_left = f.ptr<T>(jy - half_px) + (jx - half_px);
-    const long stride_px = static_cast<long>(f.step1());
-    const kernels::FitSums sums = vector_code ? kernels::fit_sums(top_left, stride_px, window)
-                                              : kernels::scalar::fit_sums(top_left, stride_px, window);
+    const kernels::FitWindow window{gx, dx, gy, dy, window_dn.data(), stride, n, amplitude_dn, noise_var, inv_gain};
+    const kernels::FitSums sums = vector_code ? kernels::fit_sums(window) : kernels::scalar::fit_sums(window);
     const double amp_num = sums.amp_num, amp_den = sums.amp_den;  // weighted least squares of the amplitude
     const double score_x = sums.score_x, score_y = sums.score_y;  // the score in the centre
     double slope_x = sums.slope_x, slope_y = sums.slope_y;        // its slope (Gauss-Newton)
@@ -305,7 +323,7 @@ bool fit_gaussian_spot(const cv::Mat& f, int jx, int jy, int half_px, double bac
 // more.
 template <typename T>
 bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorConfig& cfg,
-            const cv::Rect& bounds, Blob& b) {
+            const cv::Rect& bounds, DetectScratch& s, Blob& b) {
   auto inside = [&](int x0, int y0, int x1, int y1) {
     return x0 >= bounds.x && y0 >= bounds.y && x1 < bounds.x + bounds.width && y1 < bounds.y + bounds.height;
   };
@@ -329,7 +347,7 @@ bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
   const double inv_gain = cfg.gain_e_per_dn > 0 ? 1.0 / cfg.gain_e_per_dn : 0.0;
   const double amplitude_dn = spot.flux_dn / (2 * 3.14159265358979 * spot.sigma_px * spot.sigma_px);
   if (!fit_gaussian_spot<T>(f, jx, jy, fit_half_px, background_dn, spot.sigma_px, amplitude_dn, noise * noise,
-                            inv_gain, cfg.refine_iterations, cfg.vector_scan, fit))
+                            inv_gain, cfg.refine_iterations, cfg.vector_scan, s.fit_window_dn, fit))
     return false;
   if (std::abs(fit.cx - jx) > 1.5 || std::abs(fit.cy - jy) > 1.5) return false;
   b.p_image_px = {fit.cx, fit.cy};
@@ -348,7 +366,7 @@ bool refine(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
 // Classifies a region and, if it is marker-like, refines it into out.blobs.
 template <typename T>
 void accept(const cv::Mat& f, const Region& reg, double noise, const DetectorConfig& cfg,
-            const cv::Rect& bounds, Detection& out) {
+            const cv::Rect& bounds, DetectScratch& s, Detection& out) {
   ++out.bright_regions;
   if (reg.touches_window || reg.area > cfg.max_area_px ||
       reg.x1 - reg.x0 + 1 > cfg.max_extent_px || reg.y1 - reg.y0 + 1 > cfg.max_extent_px) {
@@ -364,7 +382,7 @@ void accept(const cv::Mat& f, const Region& reg, double noise, const DetectorCon
     return;
   }
   Blob b;
-  if (!refine<T>(f, reg, noise, cfg, bounds, b)) {
+  if (!refine<T>(f, reg, noise, cfg, bounds, s, b)) {
     ++out.rejected_edge;
     return;
   }
@@ -411,7 +429,7 @@ void detect_t(const cv::Mat& f, const DetectorConfig& cfg, DetectScratch& s, Det
       s.done.push_back(reg.touches_window ? lim
                                           : cv::Rect(reg.x0, reg.y0, reg.x1 - reg.x0 + 1,
                                                      reg.y1 - reg.y0 + 1));
-      accept<T>(f, reg, noise, cfg, cv::Rect(0, 0, f.cols, f.rows), out);
+      accept<T>(f, reg, noise, cfg, cv::Rect(0, 0, f.cols, f.rows), s, out);
       if (static_cast<int>(out.blobs.size()) > cfg.max_candidates ||
           out.bright_regions > 8 * cfg.max_candidates) {
         out.too_many = true;
@@ -432,24 +450,19 @@ void windows_t(const cv::Mat& f, const DetectorConfig& cfg, const std::vector<cv
   const cv::Rect frame(0, 0, f.cols, f.rows);
   for (size_t k = 0; k < windows.size(); ++k) {
     const cv::Rect w = windows[k] & frame;
-    // Brightest pixel of the window, then its region: row maxima first (vector code), then the
-    // column.
+    // Brightest pixel of the window, then its region: the first pixel at the window's maximum,
+    // row by row (the first row holding it, the first column there).
     int bx = -1, by = -1;
-    T best = static_cast<T>(thr);
-    for (int y = w.y; y < w.y + w.height; ++y) {
-      const T m = row_max(f.ptr<T>(y) + w.x, w.width, cfg.vector_scan);
-      if (m > best) {
-        best = m;
-        by = y;
-      }
-    }
-    if (by >= 0) {
-      const T* row = f.ptr<T>(by);
-      for (int x = w.x; x < w.x + w.width; ++x)
-        if (row[x] == best) {
-          bx = x;
+    if (!w.empty()) {
+      const int best = window_max<T>(f, w, cfg.vector_scan);
+      for (int y = w.y; best > thr && y < w.y + w.height; ++y) {
+        const int x = first_above(f.ptr<T>(y) + w.x, w.width, best - 1, cfg.vector_scan);
+        if (x < w.width) {
+          bx = w.x + x;
+          by = y;
           break;
         }
+      }
     }
     out.blobs.emplace_back();
     if (bx < 0) continue;
@@ -458,7 +471,7 @@ void windows_t(const cv::Mat& f, const DetectorConfig& cfg, const std::vector<cv
     const Region reg = flood<T>(f, bx, by, thr, bg, w, fs, s);
     const size_t before = out.blobs.size();
     out.blobs.pop_back();
-    accept<T>(f, reg, noise, cfg, w, out);
+    accept<T>(f, reg, noise, cfg, w, s, out);
     if (out.blobs.size() == before) {
       found[k] = true;
     } else {

@@ -44,51 +44,49 @@ int FirstAbove(const T* HWY_RESTRICT row, int n, int thr) {
 int FirstAboveU8(const std::uint8_t* row, int n, int thr) { return FirstAbove(row, n, thr); }
 int FirstAboveU16(const std::uint16_t* row, int n, int thr) { return FirstAbove(row, n, thr); }
 
-// Lane-wise maximum over the row (the last vector overlapping the one before: a maximum does
-// not mind), then over the lanes.
+// Lane-wise maximum over the window (the last vector of each row overlapping the one before: a
+// maximum does not mind), then over the lanes once.
 template <typename T>
-T RowMax(const T* HWY_RESTRICT row, int n) {
+T WindowMax(const T* HWY_RESTRICT top_left, long stride_px, int width, int height) {
   const hn::ScalableTag<T> d;
   const int N = static_cast<int>(hn::Lanes(d));
-  if (n < N) {
-    T m = row[0];
-    for (int i = 1; i < n; ++i) m = std::max(m, row[i]);
+  if (width < N) {
+    T m = top_left[0];
+    for (int r = 0; r < height; ++r)
+      for (int c = 0; c < width; ++c) m = std::max(m, top_left[r * stride_px + c]);
     return m;
   }
-  auto acc = hn::LoadU(d, row + n - N);
-  for (int i = 0; i + N < n; i += N) acc = hn::Max(acc, hn::LoadU(d, row + i));
+  auto acc = hn::LoadU(d, top_left);
+  for (int r = 0; r < height; ++r) {
+    const T* row = top_left + r * stride_px;
+    acc = hn::Max(acc, hn::LoadU(d, row + width - N));
+    for (int i = 0; i + N < width; i += N) acc = hn::Max(acc, hn::LoadU(d, row + i));
+  }
   HWY_ALIGN T lanes[hn::MaxLanes(d)];
   hn::Store(acc, d, lanes);
   T m = lanes[0];
   for (int k = 1; k < N; ++k) m = std::max(m, lanes[k]);
   return m;
 }
-std::uint8_t RowMaxU8(const std::uint8_t* row, int n) { return RowMax(row, n); }
-std::uint16_t RowMaxU16(const std::uint16_t* row, int n) { return RowMax(row, n); }
+std::uint8_t WindowMaxU8(const std::uint8_t* p, long stride, int w, int h) { return WindowMax(p, stride, w, h); }
+std::uint16_t WindowMaxU16(const std::uint16_t* p, long stride, int w, int h) { return WindowMax(p, stride, w, h); }
 
-// The fit's eight sums, lane-wise over the columns in vectors of doubles, the remainder of each
-// row pixel by pixel; reduced over the lanes once per window.
-template <typename T>
-FitSums FitWindowSums(const T* HWY_RESTRICT top_left, long stride_px, const FitWindow& w) {
+// The fit's eight sums, lane-wise over whole padded rows, reduced over the lanes once.
+FitSums FitWindowSums(const FitWindow& w) {
   const hn::ScalableTag<double> df;
-  const hn::Rebind<std::int32_t, decltype(df)> di;
-  const hn::Rebind<T, decltype(df)> dt;
-  const int N = static_cast<int>(hn::Lanes(df));
-  const auto zero = hn::Zero(df), bg = hn::Set(df, w.background_dn), nv = hn::Set(df, w.noise_var),
-             ig = hn::Set(df, w.inv_gain), amp = hn::Set(df, w.amplitude_dn), one = hn::Set(df, 1.0);
+  const long N = static_cast<long>(hn::Lanes(df));
+  const auto zero = hn::Zero(df), nv = hn::Set(df, w.noise_var), ig = hn::Set(df, w.inv_gain),
+             amp = hn::Set(df, w.amplitude_dn), one = hn::Set(df, 1.0);
   auto an = zero, ad = zero, sx = zero, sy = zero, lx = zero, ly = zero, fx = zero, fy = zero;
-  FitSums s;
   for (int r = 0; r < w.n; ++r) {
-    const T* row = top_left + r * stride_px;
+    const double* HWY_RESTRICT row = w.d_dn + r * w.d_stride;
     const auto gy = hn::Set(df, w.gy[r]), dy = hn::Set(df, w.dy[r]), dy2 = hn::Mul(dy, dy);
-    int c = 0;
-    for (; c + N <= w.n; c += N) {
+    for (long c = 0; c < w.d_stride; c += N) {
       const auto g = hn::Mul(hn::LoadU(df, w.gx + c), gy);
       const auto mu = hn::Mul(amp, g);
-      const auto inv_var = hn::Div(one, hn::Add(nv, hn::Mul(hn::Max(mu, zero), ig)));
+      const auto inv_var = hn::Div(one, hn::MulAdd(hn::Max(mu, zero), ig, nv));
       const auto wt = hn::Mul(g, inv_var);
-      const auto px = hn::PromoteTo(df, hn::PromoteTo(di, hn::LoadU(dt, row + c)));
-      const auto d = hn::Sub(px, bg);
+      const auto d = hn::LoadU(df, row + c);
       const auto dx = hn::LoadU(df, w.dx + c), dx2 = hn::Mul(dx, dx);
       const auto wres = hn::Mul(wt, hn::Sub(d, mu));
       const auto wmu = hn::Mul(wt, mu);
@@ -102,34 +100,21 @@ FitSums FitWindowSums(const T* HWY_RESTRICT top_left, long stride_px, const FitW
       fx = hn::MulAdd(info, dx2, fx);
       fy = hn::MulAdd(info, dy2, fy);
     }
-    for (; c < w.n; ++c) {
-      const double g = w.gx[c] * w.gy[r], mu = w.amplitude_dn * g;
-      const double inv_var = 1.0 / (w.noise_var + std::max(mu, 0.0) * w.inv_gain);
-      const double wt = g * inv_var, d = row[c] - w.background_dn, res = d - mu;
-      const double dx2 = w.dx[c] * w.dx[c], dyr2 = w.dy[r] * w.dy[r];
-      s.amp_num += wt * d;
-      s.amp_den += wt * g;
-      s.score_x += wt * res * w.dx[c];
-      s.score_y += wt * res * w.dy[r];
-      s.slope_x += wt * mu * dx2;
-      s.slope_y += wt * mu * dyr2;
-      s.fisher_x += inv_var * mu * mu * dx2;
-      s.fisher_y += inv_var * mu * mu * dyr2;
-    }
   }
   const auto sum = [&](decltype(zero) v) { return hn::GetLane(hn::SumOfLanes(df, v)); };
-  s.amp_num += sum(an);
-  s.amp_den += sum(ad);
-  s.score_x += sum(sx);
-  s.score_y += sum(sy);
-  s.slope_x += sum(lx);
-  s.slope_y += sum(ly);
-  s.fisher_x += sum(fx);
-  s.fisher_y += sum(fy);
+  FitSums s;
+  s.amp_num = sum(an);
+  s.amp_den = sum(ad);
+  s.score_x = sum(sx);
+  s.score_y = sum(sy);
+  s.slope_x = sum(lx);
+  s.slope_y = sum(ly);
+  s.fisher_x = sum(fx);
+  s.fisher_y = sum(fy);
   return s;
 }
-FitSums FitSumsU8(const std::uint8_t* p, long stride, const FitWindow& w) { return FitWindowSums(p, stride, w); }
-FitSums FitSumsU16(const std::uint16_t* p, long stride, const FitWindow& w) { return FitWindowSums(p, stride, w); }
+
+int FitLanes() { return static_cast<int>(hn::Lanes(hn::ScalableTag<double>())); }
 
 const char* TargetName() { return hwy::TargetName(HWY_TARGET); }
 
@@ -142,22 +127,22 @@ namespace rrr::vision::kernels {
 
 HWY_EXPORT(FirstAboveU8);
 HWY_EXPORT(FirstAboveU16);
-HWY_EXPORT(RowMaxU8);
-HWY_EXPORT(RowMaxU16);
-HWY_EXPORT(FitSumsU8);
-HWY_EXPORT(FitSumsU16);
+HWY_EXPORT(WindowMaxU8);
+HWY_EXPORT(WindowMaxU16);
+HWY_EXPORT(FitWindowSums);
+HWY_EXPORT(FitLanes);
 HWY_EXPORT(TargetName);
 
 int first_above(const std::uint8_t* row, int n, int thr) { return HWY_DYNAMIC_DISPATCH(FirstAboveU8)(row, n, thr); }
 int first_above(const std::uint16_t* row, int n, int thr) { return HWY_DYNAMIC_DISPATCH(FirstAboveU16)(row, n, thr); }
-std::uint8_t row_max(const std::uint8_t* row, int n) { return HWY_DYNAMIC_DISPATCH(RowMaxU8)(row, n); }
-std::uint16_t row_max(const std::uint16_t* row, int n) { return HWY_DYNAMIC_DISPATCH(RowMaxU16)(row, n); }
-FitSums fit_sums(const std::uint8_t* p, long stride, const FitWindow& w) {
-  return HWY_DYNAMIC_DISPATCH(FitSumsU8)(p, stride, w);
+std::uint8_t window_max(const std::uint8_t* p, long stride, int w, int h) {
+  return HWY_DYNAMIC_DISPATCH(WindowMaxU8)(p, stride, w, h);
 }
-FitSums fit_sums(const std::uint16_t* p, long stride, const FitWindow& w) {
-  return HWY_DYNAMIC_DISPATCH(FitSumsU16)(p, stride, w);
+std::uint16_t window_max(const std::uint16_t* p, long stride, int w, int h) {
+  return HWY_DYNAMIC_DISPATCH(WindowMaxU16)(p, stride, w, h);
 }
+FitSums fit_sums(const FitWindow& w) { return HWY_DYNAMIC_DISPATCH(FitWindowSums)(w); }
+int fit_lanes() { return HWY_DYNAMIC_DISPATCH(FitLanes)(); }
 const char* vector_target() { return HWY_DYNAMIC_DISPATCH(TargetName)(); }
 
 namespace scalar {
@@ -171,24 +156,24 @@ int first_above_t(const T* row, int n, int thr) {
 }
 
 template <typename T>
-T row_max_t(const T* row, int n) {
-  T m = row[0];
-  for (int i = 1; i < n; ++i) m = std::max(m, row[i]);
+T window_max_t(const T* top_left, long stride_px, int width, int height) {
+  T m = top_left[0];
+  for (int r = 0; r < height; ++r)
+    for (int c = 0; c < width; ++c) m = std::max(m, top_left[r * stride_px + c]);
   return m;
 }
 
 // Pixel by pixel, row by row: the order of the detector's original loop.
-template <typename T>
-FitSums fit_sums_t(const T* top_left, long stride_px, const FitWindow& w) {
+FitSums fit_sums_scalar(const FitWindow& w) {
   FitSums s;
   for (int r = 0; r < w.n; ++r) {
-    const T* row = top_left + r * stride_px;
+    const double* row = w.d_dn + r * w.d_stride;
     for (int c = 0; c < w.n; ++c) {
       const double g = w.gx[c] * w.gy[r];
       const double mu = w.amplitude_dn * g;
       const double inv_var = 1.0 / (w.noise_var + std::max(mu, 0.0) * w.inv_gain);
       const double wt = g * inv_var;
-      const double d = row[c] - w.background_dn;
+      const double d = row[c];
       s.amp_num += wt * d;
       s.amp_den += wt * g;
       const double res = d - mu;
@@ -210,10 +195,9 @@ FitSums fit_sums_t(const T* top_left, long stride_px, const FitWindow& w) {
 
 int first_above(const std::uint8_t* row, int n, int thr) { return first_above_t(row, n, thr); }
 int first_above(const std::uint16_t* row, int n, int thr) { return first_above_t(row, n, thr); }
-std::uint8_t row_max(const std::uint8_t* row, int n) { return row_max_t(row, n); }
-std::uint16_t row_max(const std::uint16_t* row, int n) { return row_max_t(row, n); }
-FitSums fit_sums(const std::uint8_t* p, long stride, const FitWindow& w) { return fit_sums_t(p, stride, w); }
-FitSums fit_sums(const std::uint16_t* p, long stride, const FitWindow& w) { return fit_sums_t(p, stride, w); }
+std::uint8_t window_max(const std::uint8_t* p, long stride, int w, int h) { return window_max_t(p, stride, w, h); }
+std::uint16_t window_max(const std::uint16_t* p, long stride, int w, int h) { return window_max_t(p, stride, w, h); }
+FitSums fit_sums(const FitWindow& w) { return fit_sums_scalar(w); }
 
 }  // namespace scalar
 }  // namespace rrr::vision::kernels

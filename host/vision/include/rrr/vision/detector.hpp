@@ -85,6 +85,7 @@ struct DetectScratch {
   std::vector<std::pair<int, int>> stack;
   std::vector<int> samples;
   std::vector<cv::Rect> done;
+  std::vector<double> fit_window_dn;  // the spot fit's window, background removed, padded rows
 };
 
 // Whole-frame detection: background estimate, coarse scan, local components, refinement.
