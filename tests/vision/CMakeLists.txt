@@ -33,6 +33,17 @@ target_include_directories(rrr_test_independent_frames PUBLIC ${CMAKE_CURRENT_SO
 target_link_libraries(rrr_test_independent_frames PUBLIC rrr::vision)
 rrr_strict(rrr_test_independent_frames)
 
+# The detector's vector code against its scalar reference, and against the figures the detector
+# gave before it had vector code.
+add_executable(rrr_test_scan_kernels test_scan_kernels.cpp)
+target_include_directories(rrr_test_scan_kernels PRIVATE ${PROJECT_SOURCE_DIR}/host/vision/src)
+target_link_libraries(rrr_test_scan_kernels PRIVATE rrr::vision rrr_vision_kernels rrr_test_independent_frames
+                      rrr::gtest_main)
+target_compile_definitions(rrr_test_scan_kernels PRIVATE
+  RRR_DETECTOR_GOLDEN="${CMAKE_CURRENT_SOURCE_DIR}/golden/detector_before_highway.txt")
+rrr_strict(rrr_test_scan_kernels)
+gtest_discover_tests(rrr_test_scan_kernels TEST_PREFIX vision. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 add_executable(rrr_bench_vision bench_vision.cpp)
 target_link_libraries(rrr_bench_vision PRIVATE rrr::vision rrr::vision_node rrr_test_independent_frames benchmark::benchmark)
 set_source_files_properties(bench_vision.cpp PROPERTIES COMPILE_OPTIONS "-O3")

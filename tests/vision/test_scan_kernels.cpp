@@ -1,0 +1,167 @@
+// The detector's vector code against its scalar reference: each kernel on random rows, windows
+// and fits (every length and offset about the vector widths, thresholds at and beyond the ends
+// of the pixel range), then the whole detector on the same frames both ways; and the detector's
+// figures against those it gave before it had vector code (golden/, written by the scalar
+// detector of the commit before, on the same frames).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "detector_frames.hpp"
+#include "scan_kernels.hpp"
+
+namespace k = rrr::vision::kernels;
+namespace vt = rrr::vision::testing;
+
+namespace {
+
+template <typename T>
+std::vector<T> random_pixels(std::mt19937& rng, size_t n, int hi) {
+  std::uniform_int_distribution<int> u(0, hi);
+  std::vector<T> v(n);
+  for (T& x : v) x = static_cast<T>(u(rng));
+  return v;
+}
+
+template <typename T>
+void first_above_agrees() {
+  std::mt19937 rng(11);
+  constexpr int kMax = std::numeric_limits<T>::max();
+  for (int trial = 0; trial < 400; ++trial) {
+    const int n = trial % 300;
+    // A dark row with a few bright pixels, so the first one above lands anywhere.
+    std::vector<T> row = random_pixels<T>(rng, size_t(n) + 64, kMax / 16);
+    for (int b = 0; b < trial % 4; ++b) row[rng() % (size_t(n) + 1)] = static_cast<T>(rng() % (kMax + 1));
+    for (int offset : {0, 1, 7}) {
+      if (offset > n) continue;
+      for (int thr : {-5, -1, 0, kMax / 16 - 1, kMax / 2, kMax - 1, kMax, kMax + 3}) {
+        ASSERT_EQ(k::first_above(row.data() + offset, n - offset, thr),
+                  k::scalar::first_above(row.data() + offset, n - offset, thr))
+            << "n " << n << " offset " << offset << " thr " << thr;
+      }
+    }
+  }
+}
+
+template <typename T>
+void window_max_agrees() {
+  std::mt19937 rng(12);
+  constexpr int kMax = std::numeric_limits<T>::max();
+  const int stride = 200;
+  std::vector<T> img = random_pixels<T>(rng, size_t(stride) * 150, kMax / 8);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int w = 1 + int(rng() % 140), h = 1 + int(rng() % 100);
+    const int x = int(rng() % size_t(stride - w + 1)), y = int(rng() % size_t(150 - h + 1));
+    if (trial % 3 == 0) img[size_t(y + int(rng() % size_t(h))) * stride + size_t(x + int(rng() % size_t(w)))] = T(kMax - trial % 5);
+    const T* p = img.data() + size_t(y) * stride + size_t(x);
+    ASSERT_EQ(k::window_max(p, stride, w, h), k::scalar::window_max(p, stride, w, h)) << w << " x " << h;
+  }
+}
+
+}  // namespace
+
+TEST(ScanKernels, FirstAboveAgreesWithScalar8And16Bit) {
+  first_above_agrees<std::uint8_t>();
+  first_above_agrees<std::uint16_t>();
+}
+
+TEST(ScanKernels, WindowMaxAgreesWithScalar8And16Bit) {
+  window_max_agrees<std::uint8_t>();
+  window_max_agrees<std::uint16_t>();
+}
+
+// Random spots in padded windows of every size the detector uses: the eight sums to 1e-12 of
+// their scale.
+TEST(ScanKernels, FitSumsAgreeWithScalar) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int lanes = k::fit_lanes();
+  EXPECT_GE(lanes, 1);
+  for (int n = 9; n <= 41; n += 2) {
+    const long stride = (n + lanes - 1) / lanes * lanes;
+    const size_t nn = static_cast<size_t>(n), ns = static_cast<size_t>(stride);
+    std::vector<double> gx(ns, 0.0), dx(ns, 0.0), gy(nn), dy(nn);
+    std::vector<double> d(ns * nn, 0.0);
+    const double cx = 0.3 * u(rng), cy = 0.3 * u(rng), sigma = 1.5 + 0.5 * (u(rng) + 1);
+    for (int c = 0; c < n; ++c) {
+      dx[size_t(c)] = c - n / 2 - cx;
+      dy[size_t(c)] = c - n / 2 - cy;
+      gx[size_t(c)] = std::exp(-0.5 * dx[size_t(c)] * dx[size_t(c)] / (sigma * sigma));
+      gy[size_t(c)] = std::exp(-0.5 * dy[size_t(c)] * dy[size_t(c)] / (sigma * sigma));
+    }
+    for (int r = 0; r < n; ++r)
+      for (int c = 0; c < n; ++c) d[size_t(r * stride + c)] = 150 * gx[size_t(c)] * gy[size_t(r)] + 3 * u(rng);
+    const k::FitWindow w{gx.data(), dx.data(), gy.data(), dy.data(), d.data(), stride, n, 150.0, 0.25, 1.0 / 38};
+    const k::FitSums v = k::fit_sums(w), s = k::scalar::fit_sums(w);
+    const auto near = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(1.0, std::abs(b)); };
+    EXPECT_TRUE(near(v.amp_num, s.amp_num) && near(v.amp_den, s.amp_den) && near(v.score_x, s.score_x) &&
+                near(v.score_y, s.score_y) && near(v.slope_x, s.slope_x) && near(v.slope_y, s.slope_y) &&
+                near(v.fisher_x, s.fisher_x) && near(v.fisher_y, s.fisher_y))
+        << "n " << n << ": score_x " << v.score_x << " vs " << s.score_x;
+  }
+}
+
+namespace {
+
+// Token by token: words and counts equal, every other number within tol.
+void expect_same_figures(const std::string& got, const std::string& want, double tol, const std::string& what) {
+  std::istringstream g(got), w(want);
+  std::string a, b;
+  int n = 0;
+  while (w >> b) {
+    ASSERT_TRUE(static_cast<bool>(g >> a)) << what << ": ends after " << n << " figures";
+    ++n;
+    char* end = nullptr;
+    const double x = std::strtod(b.c_str(), &end);
+    if (*end != '\0') {
+      ASSERT_EQ(a, b) << what;
+      continue;
+    }
+    ASSERT_NEAR(std::strtod(a.c_str(), nullptr), x, tol) << what << ", figure " << n;
+  }
+  EXPECT_FALSE(static_cast<bool>(g >> a)) << what << ": more figures than expected";
+  EXPECT_GT(n, 0) << what;
+}
+
+const std::vector<vt::DetectorCase>& cases() {
+  static const std::vector<vt::DetectorCase> c = vt::detector_cases();
+  return c;
+}
+
+}  // namespace
+
+// The same frames through the vector and the scalar detector: the same detections, centroids
+// and every other figure within 1e-9.
+TEST(ScanKernels, TheDetectorGivesTheSameFiguresWithVectorAndScalarCode) {
+  std::printf("vector code: %s, %d doubles per vector\n", k::vector_target(), k::fit_lanes());
+  for (size_t i = 0; i < cases().size(); ++i)
+    expect_same_figures(vt::detector_figures(cases()[i], true), vt::detector_figures(cases()[i], false), 1e-9,
+                        "frame " + std::to_string(i));
+}
+
+#if defined(__x86_64__)
+// Before the vector code (written by the scalar detector of the commit before it): the same
+// figures, centroids within 1e-9 px, from both versions. x86-64 only: the frames' noise comes from
+// the C++ library's random distributions, and another architecture's compiler may fuse the
+// scalar code's multiply-adds.
+TEST(ScanKernels, TheDetectorGivesTheFiguresItGaveBeforeItsVectorCode) {
+  std::ifstream in(RRR_DETECTOR_GOLDEN);
+  ASSERT_TRUE(in.good()) << RRR_DETECTOR_GOLDEN;
+  std::stringstream want;
+  want << in.rdbuf();
+  std::string vector_figures, scalar_figures;
+  for (const vt::DetectorCase& c : cases()) {
+    vector_figures += vt::detector_figures(c, true);
+    scalar_figures += vt::detector_figures(c, false);
+  }
+  expect_same_figures(vector_figures, want.str(), 1e-9, "vector code against the golden file");
+  expect_same_figures(scalar_figures, want.str(), 1e-9, "scalar code against the golden file");
+}
+#endif
