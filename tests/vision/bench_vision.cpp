@@ -14,6 +14,7 @@
 #include <string>
 #include <memory>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -289,6 +290,8 @@ BENCHMARK(BM_VisionTickWithPreview)->ArgsProduct({{0, 4, 30}, {0}})->Unit(benchm
 // measurement's own figures against the targets.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
+  // Colours only on a terminal (a reporter of one's own does not read --benchmark_color).
+  RatioReporter() : ConsoleReporter(isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& r : runs) {
