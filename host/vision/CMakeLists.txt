@@ -12,6 +12,7 @@ add_library(rrr_vision
   src/calibration.cpp
   src/frame_source.cpp
   src/photon_transfer.cpp
+  src/online_gain.cpp
 )
 add_library(rrr::vision ALIAS rrr_vision)
 target_include_directories(rrr_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

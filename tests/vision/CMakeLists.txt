@@ -8,6 +8,7 @@ add_executable(rrr_test_vision
   test_frame_source.cpp
   test_calibration_files.cpp
   test_photon_transfer.cpp
+  test_online_gain.cpp
 )
 target_link_libraries(rrr_test_vision PRIVATE rrr::vision rrr::common rrr::gtest_main)
 # The calibration-file tests also replay the fuzz target's seeds (regressions included).

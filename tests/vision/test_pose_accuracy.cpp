@@ -10,44 +10,19 @@
 #include "rrr/vision/photon_transfer.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
+#include "windowed_frames.hpp"
 
 namespace rrr::vision {
 namespace {
 
-// Renders only windows around the markers into a full-size frame. test_renderer.cpp proves a
-// window's pixels equal the full frame's, so this is the full frame wherever the windows reach,
-// and tracking mode reads nothing outside them.
-struct WindowedFrames {
-  RenderConfig cfg;
-  cv::Mat frame;
-  std::vector<cv::Rect> rois;
-  // full_first: start from a whole rendered frame; otherwise from black outside the windows
-  // (the first, whole-frame detection then sees a darker background, which only its threshold
-  // uses: the centroid takes its background from a ring around each blob).
-  WindowedFrames(const RenderConfig& c, const Pose& pose, bool full_first) : cfg(c) {
-    frame = full_first ? render_frame(cfg, pose, 12345)
-                       : cv::Mat(cfg.camera.image_height, cfg.camera.image_width, CV_8U, cv::Scalar(0));
-    for (const auto& p : marker_image_truth(cfg, pose))
-      rois.emplace_back(int(p.x()) - 40, int(p.y()) - 40, 81, 81);
-  }
-  const cv::Mat& render(const Pose& pose, std::uint64_t seed) {
-    for (const auto& r : rois) render_frame(cfg, pose, seed, r).copyTo(frame(r));
-    return frame;
-  }
-};
+using test::Stats;
+using test::WindowedFrames;
 
 VisionModel true_model(const RenderConfig& cfg) {
   VisionModel m{true_camera_calibration(cfg), true_stage_calibration(cfg), MeasureConfig{}};
   m.config.detector.gain_e_per_dn = cfg.sensor.gain_e_per_dn;
   return m;
 }
-
-struct Stats {
-  double n = 0, s = 0, ss = 0;
-  void add(double x) { n += 1; s += x; ss += x * x; }
-  double mean() const { return s / n; }
-  double sd() const { return std::sqrt(std::max(0.0, ss / n - mean() * mean()) * n / (n - 1)); }
-};
 
 TEST(PoseAccuracy, ThousandStaticFramesRepeatabilityAndCentroidVsCramerRao) {
   const RenderConfig cfg = default_render_config();

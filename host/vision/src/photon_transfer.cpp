@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "photon_transfer_line.hpp"
 #include "rrr/vision/detector.hpp"
 
 namespace rrr::vision {
@@ -74,99 +75,31 @@ Background find_background(const std::vector<PixelStats>& px, size_t n_frames) {
   return {bg_mean, bg_var, bg_mean + 6 * std::sqrt(bg_var / double(n_frames)) + 0.5};
 }
 
-struct Bin {
-  double n = 0, sm = 0, sv = 0;  // pixels, sum of their means, sum of their variances
-};
-
 // The points of the line: 64 bins of the signal's levels above the cut, then the background's
 // one point last. `signal_px` counts the signal pixels, `hi_dn` is the highest level.
-std::vector<Bin> level_points(const std::vector<PixelStats>& px, const Background& bgd, int& signal_px, double& hi_dn) {
-  Bin bg;
+std::vector<detail::PtcPoint> level_points(const std::vector<PixelStats>& px, const Background& bgd, double dof,
+                                           int& signal_px, double& hi_dn) {
+  detail::PtcPoint bg;
   hi_dn = bgd.cut_dn;
   for (const auto& p : px)
     if (p.mean_dn <= bgd.cut_dn) {
-      if (p.mean_dn >= 2 * bgd.mean_dn - bgd.cut_dn) {
-        bg.n += 1;
-        bg.sm += p.mean_dn;
-        bg.sv += p.var_dn2;
-      }
+      if (p.mean_dn >= 2 * bgd.mean_dn - bgd.cut_dn) bg.add(p.mean_dn, p.var_dn2, dof);
     } else {
       hi_dn = std::max(hi_dn, p.mean_dn);
     }
   constexpr int kBins = 64;
-  std::vector<Bin> bins(kBins);
+  std::vector<detail::PtcPoint> bins(kBins);
   const double width = (hi_dn - bgd.cut_dn) / kBins;
   signal_px = 0;
   if (width > 0)
     for (const auto& p : px)
       if (p.mean_dn > bgd.cut_dn) {
         const int k = std::min(kBins - 1, int((p.mean_dn - bgd.cut_dn) / width));
-        bins[size_t(k)].n += 1;
-        bins[size_t(k)].sm += p.mean_dn;
-        bins[size_t(k)].sv += p.var_dn2;
+        bins[size_t(k)].add(p.mean_dn, p.var_dn2, dof);
         ++signal_px;
       }
   bins.push_back(bg);
   return bins;
-}
-
-// Weighted least squares of var = a + b mean over the points, weights the inverse variance of
-// each point's mean variance, 2 var^2 / (n dof), from the line of the previous pass. Fills the
-// estimate, or its reason.
-void fit_variance_line(const std::vector<Bin>& bins, const Background& bgd, double fs, double dof, GainEstimate& g) {
-  const Bin& bg = bins.back();
-  double a = bg.n > 0 ? bg.sv / bg.n : bgd.var_dn2, b = 0;
-  double info_b = 0;
-  int used_px = 0;
-  double mmin = 0, mmax = 0;
-  int above_1dn = 0;  // points whose variance is at least 1 DN^2
-  for (const auto& bn : bins) above_1dn += bn.n >= 3 && bn.sv / bn.n >= 1.0;
-  for (int pass = 0; pass < 4; ++pass) {
-    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-    used_px = 0;
-    mmin = 1e300;
-    mmax = -1e300;
-    for (const auto& bn : bins) {
-      if (bn.n < 3) continue;
-      const double x = bn.sm / bn.n, y = bn.sv / bn.n;
-      const double pred = pass == 0 ? y : std::max(a + b * x, 1e-6);
-      // Within 4 sigma of full scale some frames would clip unseen: the variance is short there.
-      if (x + 4 * std::sqrt(std::max(pred, 0.0)) >= fs || x - 4 * std::sqrt(std::max(pred, 0.0)) <= 0) continue;
-      // Below 1 DN of noise the quantisation makes the variance a step function of the level,
-      // not the line (an 8-bit background at 0.4 DN): such points are left out when the line
-      // has enough above them, and otherwise keep the weight of a 1 DN^2 one, no more.
-      if (pass > 0 && pred < 1.0 && above_1dn >= 8) continue;
-      const double wv = std::max(pred, 1.0);
-      const double w = bn.n * dof / (2 * wv * wv);
-      sw += w;
-      sx += w * x;
-      sy += w * y;
-      sxx += w * x * x;
-      sxy += w * x * y;
-      used_px += int(bn.n);
-      mmin = std::min(mmin, x);
-      mmax = std::max(mmax, x);
-    }
-    const double det = sw * sxx - sx * sx;
-    if (!(det > 0)) {
-      g.reason = "photon transfer: too few levels for a line";
-      return;
-    }
-    b = (sw * sxy - sx * sy) / det;
-    a = (sy - b * sx) / sw;
-    info_b = det / sw;  // 1 / var(b)
-  }
-  if (!(b > 0)) {
-    g.reason = "photon transfer: the variance does not grow with the level";
-    return;
-  }
-  g.ok = true;
-  g.gain_e_per_dn = 1 / b;
-  g.gain_rel_sigma = 1 / std::sqrt(info_b) / b;
-  g.offset_var_dn2 = a;
-  g.mean_min_dn = mmin;
-  g.mean_max_dn = mmax;
-  g.pixels = used_px;
 }
 
 }  // namespace
@@ -189,14 +122,84 @@ GainEstimate estimate_gain_photon_transfer(const std::vector<cv::Mat>& frames, i
   const Background bgd = find_background(px, frames.size());
   int signal_px = 0;
   double hi_dn = 0;
-  const std::vector<Bin> bins = level_points(px, bgd, signal_px, hi_dn);
+  const double dof = double(frames.size() - 1);
+  const std::vector<detail::PtcPoint> bins = level_points(px, bgd, dof, signal_px, hi_dn);
   if (signal_px < 50 || hi_dn - bgd.mean_dn < 10 * std::sqrt(bgd.var_dn2)) {
     g.reason = "photon transfer: no spread of levels (" + std::to_string(signal_px) +
                " pixels above the background): the scene needs its LEDs on";
     return g;
   }
-  fit_variance_line(bins, bgd, fs, double(frames.size() - 1), g);
+  detail::PtcLine line;
+  if (const char* why = detail::fit_ptc_line(bins.data(), bins.size(), bgd.var_dn2, fs, line)) {
+    g.reason = why;
+    return g;
+  }
+  g.ok = true;
+  g.gain_e_per_dn = line.gain_e_per_dn;
+  g.gain_rel_sigma = line.gain_rel_sigma;
+  g.offset_var_dn2 = line.offset_var_dn2;
+  g.mean_min_dn = line.mean_min_dn;
+  g.mean_max_dn = line.mean_max_dn;
+  g.pixels = line.pixels;
   return g;
 }
 
 }  // namespace rrr::vision
+
+namespace rrr::vision::detail {
+
+// Weights: the inverse variance of each point's mean variance, 2 var^2 / dof, from the line of
+// the previous pass.
+const char* fit_ptc_line(const PtcPoint* points, std::size_t n, double background_var_dn2, double fs, PtcLine& out) {
+  if (n == 0) return "photon transfer: too few levels for a line";
+  const PtcPoint& bg = points[n - 1];
+  double a = bg.dof > 0 ? bg.sv / bg.dof : background_var_dn2, b = 0;
+  double info_b = 0;
+  int used_px = 0;
+  double mmin = 0, mmax = 0;
+  int above_1dn = 0;  // points whose variance is at least 1 DN^2
+  for (std::size_t i = 0; i < n; ++i) above_1dn += points[i].px >= 3 && points[i].sv / points[i].dof >= 1.0;
+  for (int pass = 0; pass < 4; ++pass) {
+    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    used_px = 0;
+    mmin = 1e300;
+    mmax = -1e300;
+    for (std::size_t i = 0; i < n; ++i) {
+      const PtcPoint& bn = points[i];
+      if (bn.px < 3) continue;
+      const double x = bn.sm / bn.dof, y = bn.sv / bn.dof;
+      const double pred = pass == 0 ? y : std::max(a + b * x, 1e-6);
+      // Within 4 sigma of full scale some frames would clip unseen: the variance is short there.
+      if (x + 4 * std::sqrt(std::max(pred, 0.0)) >= fs || x - 4 * std::sqrt(std::max(pred, 0.0)) <= 0) continue;
+      // Below 1 DN of noise the quantisation makes the variance a step function of the level,
+      // not the line (an 8-bit background at 0.4 DN): such points are left out when the line
+      // has enough above them, and otherwise keep the weight of a 1 DN^2 one, no more.
+      if (pass > 0 && pred < 1.0 && above_1dn >= 8) continue;
+      const double wv = std::max(pred, 1.0);
+      const double w = bn.dof / (2 * wv * wv);
+      sw += w;
+      sx += w * x;
+      sy += w * y;
+      sxx += w * x * x;
+      sxy += w * x * y;
+      used_px += int(bn.px);
+      mmin = std::min(mmin, x);
+      mmax = std::max(mmax, x);
+    }
+    const double det = sw * sxx - sx * sx;
+    if (!(det > 0)) return "photon transfer: too few levels for a line";
+    b = (sw * sxy - sx * sy) / det;
+    a = (sy - b * sx) / sw;
+    info_b = det / sw;  // 1 / var(b)
+  }
+  if (!(b > 0)) return "photon transfer: the variance does not grow with the level";
+  out.gain_e_per_dn = 1 / b;
+  out.gain_rel_sigma = 1 / std::sqrt(info_b) / b;
+  out.offset_var_dn2 = a;
+  out.mean_min_dn = mmin;
+  out.mean_max_dn = mmax;
+  out.pixels = used_px;
+  return nullptr;
+}
+
+}  // namespace rrr::vision::detail
