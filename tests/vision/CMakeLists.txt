@@ -23,7 +23,7 @@ gtest_discover_tests(rrr_test_vision DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120
 add_library(rrr_test_alloc_counter STATIC alloc_counter.cpp)
 target_include_directories(rrr_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 rrr_strict(rrr_test_alloc_counter)
-add_executable(rrr_test_vision_alloc test_detector_alloc.cpp)
+add_executable(rrr_test_vision_alloc test_detector_alloc.cpp test_online_gain_alloc.cpp)
 target_link_libraries(rrr_test_vision_alloc PRIVATE rrr::vision rrr_test_alloc_counter rrr::gtest_main)
 rrr_strict(rrr_test_vision_alloc)
 gtest_discover_tests(rrr_test_vision_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

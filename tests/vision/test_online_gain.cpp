@@ -40,6 +40,7 @@ struct RunResult {
   std::int64_t n_usable = -1;  // frames until the estimate was usable
   double gain = 0, rel_sigma = 0;
   double worst_ratio = 0;      // centroid sd / CRB, worst of the markers' u and v
+  int segments = 0;
 };
 
 // Frames of one still pose: the estimate fed after every measurement and, once usable (if
@@ -50,7 +51,9 @@ RunResult run(int bits, bool use_estimate, std::uint64_t seed0) {
   const Pose truth{-50.0, 60.0, -0.1};
   const auto uv_true = marker_image_truth(cfg, truth);
   VisionModel model = model_without_gain(cfg);
-  WindowedFrames wf(cfg, truth, false);
+  // A whole frame first: the tracking windows take the noise from it (outside them a black
+  // frame would say 0 DN, which spoils the 12- and 16-bit weights: 1.2-1.3 x the bound).
+  WindowedFrames wf(cfg, truth, true);
   MeasureState st;
   OnlineGain og;
   RunResult r;
@@ -73,15 +76,16 @@ RunResult run(int bits, bool use_estimate, std::uint64_t seed0) {
   }
   r.gain = og.result().gain_e_per_dn;
   r.rel_sigma = og.result().gain_rel_sigma;
+  r.segments = og.result().segments;
   for (int i = 0; i < 3; ++i) {
     const double crb = centroid_crb_px(cfg, truth, i);
     r.worst_ratio = std::max({r.worst_ratio, eu[i].sd() / crb, ev[i].sd() / crb});
   }
   std::printf("%2d bits, renderer gain %.4f e-/DN, %s: usable after %lld frames; after 1,000 more %.4f e-/DN "
-              "(%+.2f %%, sigma %.2f %%); centroid worst %.3f x CRB\n",
+              "(%+.2f %%, sigma %.2f %%, %d segment(s)); centroid worst %.3f x CRB\n",
               bits, cfg.sensor.gain_e_per_dn, use_estimate ? "estimate used" : "gain left unknown",
               static_cast<long long>(r.n_usable), r.gain, 100 * (r.gain / cfg.sensor.gain_e_per_dn - 1),
-              100 * r.rel_sigma, r.worst_ratio);
+              100 * r.rel_sigma, r.segments, r.worst_ratio);
   return r;
 }
 
@@ -94,6 +98,7 @@ TEST_P(OnlineGainBits, UsableOnStaticFramesThenCentroidWithinTenPercentOfCramerR
   EXPECT_LE(r.n_usable, bits == 8 ? 200 : 40);
   EXPECT_NEAR(r.gain / sensor(bits).sensor.gain_e_per_dn, 1.0, 0.05);
   EXPECT_LE(r.worst_ratio, 1.1);
+  EXPECT_EQ(r.segments, 1);  // one still pose: no step seen where there is none
 }
 
 // The twin: the same frames with the gain left unknown. The centroid is worse than 1.1 x the

@@ -56,15 +56,23 @@ void OnlineGain::restart() {
   result_ = OnlineGainResult{};
 }
 
+// Within still_k_sigma of the segment's mean position, the sigma the larger of the predicted
+// one and the scatter seen so far in the segment (the prediction is poor while the gain is
+// unknown); the first frames, too few for a scatter, within first_tolerance_px.
 bool OnlineGain::still_at(const Measurement& m) const {
   if (int(std::min<size_t>(m.marker.size(), kMaxMarkers)) != markers_) return false;
+  const double n = double(n_);
   for (int k = 0; k < markers_; ++k) {
     const MarkerMeasurement& mk = m.marker[size_t(k)];
     if (mk.found != found_[k]) return false;
     if (!mk.found) continue;
-    const double tol = std::max(cfg_.still_min_tolerance_px, cfg_.still_k_sigma * mk.sigma_px);
-    const double du = mk.p_image_px.x() - sum_u_[k] / double(n_), dv = mk.p_image_px.y() - sum_v_[k] / double(n_);
-    if (!(std::hypot(du, dv) <= tol)) return false;
+    const double mu = sum_u_[k] / n, mv = sum_v_[k] / n;
+    double tol = std::max(cfg_.first_tolerance_px, cfg_.still_k_sigma * mk.sigma_px);
+    if (n_ >= 4) {
+      const double var = (sum_uu_[k] - n * mu * mu + sum_vv_[k] - n * mv * mv) / (2 * (n - 1));
+      tol = std::max(cfg_.min_tolerance_px, cfg_.still_k_sigma * std::max(mk.sigma_px, std::sqrt(std::max(var, 0.0))));
+    }
+    if (!(std::hypot(mk.p_image_px.x() - mu, mk.p_image_px.y() - mv) <= tol)) return false;
   }
   return true;
 }
@@ -88,7 +96,7 @@ bool OnlineGain::open_segment(const cv::Mat& frame, const Measurement& m, int se
   for (int k = 0; k < markers_; ++k) {
     const MarkerMeasurement& mk = m.marker[size_t(k)];
     found_[k] = mk.found;
-    sum_u_[k] = sum_v_[k] = 0;
+    sum_u_[k] = sum_v_[k] = sum_uu_[k] = sum_vv_[k] = 0;
     if (!mk.found) continue;
     const int half = std::clamp(int(std::lround(cfg_.crop_k_sigma * mk.spot_sigma_px)), 3, kMaxCropHalfPx);
     const cv::Rect r(int(std::lround(mk.p_image_px.x())) - half, int(std::lround(mk.p_image_px.y())) - half,
@@ -230,8 +238,11 @@ const OnlineGainResult& OnlineGain::update(const cv::Mat& frame, const Measureme
     accumulate<std::uint16_t>(frame);
   for (int k = 0; k < markers_; ++k)
     if (found_[k]) {
-      sum_u_[k] += m.marker[size_t(k)].p_image_px.x();
-      sum_v_[k] += m.marker[size_t(k)].p_image_px.y();
+      const double u = m.marker[size_t(k)].p_image_px.x(), v = m.marker[size_t(k)].p_image_px.y();
+      sum_u_[k] += u;
+      sum_v_[k] += v;
+      sum_uu_[k] += u * u;
+      sum_vv_[k] += v * v;
     }
   ++n_;
   ++result_.frames;

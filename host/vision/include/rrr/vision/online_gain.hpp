@@ -23,15 +23,20 @@ struct OnlineGainConfig {
   // that far off (docs/vision.md, "The running gain estimate").
   double usable_rel_sigma = 0.05;
   int min_frames = 16;
-  // Still: every identified marker within still_k_sigma of its predicted centroid 1-sigma
-  // (Measurement's sigma_px), and at least still_min_tolerance_px, of its mean position over
-  // the segment so far. Farther: a new still segment starts there.
+  // Still: every identified marker within still_k_sigma sigmas of its mean position over the
+  // segment so far, the sigma the larger of its predicted centroid 1-sigma (Measurement's
+  // sigma_px) and the scatter seen in the segment (from its 4th frame on; before, within
+  // first_tolerance_px), and never less than min_tolerance_px. Farther: a new segment starts.
+  // A step under the tolerance inflates the variance of the spot's steep pixels: a caller
+  // that knows when the platform holds says so (Motion).
   double still_k_sigma = 5;
-  double still_min_tolerance_px = 0.02;
+  double first_tolerance_px = 0.1;
+  double min_tolerance_px = 0.005;
   // Crop about each marker: +-crop_k_sigma spot sigmas, clamped to [3, kMaxCropHalfPx].
   double crop_k_sigma = 3.5;
-  // Refit every this many still frames (the fit's cost is a pass over the crops' sums).
-  int fit_every_frames = 1;
+  // Refit every this many still frames: a fit is a pass over the crops' sums and costs about
+  // 12 us, the sums alone under 1 us a frame (tests/vision/test_online_gain_alloc.cpp prints it).
+  int fit_every_frames = 8;
 };
 
 // Where the estimate stands (OnlineGain::state()).
@@ -101,7 +106,8 @@ class OnlineGain {
   std::int64_t n_ = 0;                 // frames in it
   int markers_ = 0;
   bool found_[kMaxMarkers] = {};
-  double sum_u_[kMaxMarkers] = {}, sum_v_[kMaxMarkers] = {};
+  double sum_u_[kMaxMarkers] = {}, sum_v_[kMaxMarkers] = {};   // positions, px
+  double sum_uu_[kMaxMarkers] = {}, sum_vv_[kMaxMarkers] = {}; // and their squares
   std::vector<Crop> crops_;            // markers', then the background patch last
   std::vector<std::uint64_t> s_, ss_;  // per pixel: sum and sum of squares of the counts
   std::vector<std::uint8_t> clipped_;  // per pixel: at 0 or full scale in some frame
