@@ -51,6 +51,13 @@ target_link_libraries(rrr_test_vision_status PRIVATE rrr::vision_node rrr::gtest
 rrr_strict(rrr_test_vision_status)
 gtest_discover_tests(rrr_test_vision_status DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 
+# The vision service's running gain estimate: used once usable, a disagreeing camera file's gain
+# reported, restarted by a change of the camera's gain setting.
+add_executable(rrr_test_vision_gain test_vision_gain.cpp)
+target_link_libraries(rrr_test_vision_gain PRIVATE rrr::vision_node rrr::gtest_main)
+rrr_strict(rrr_test_vision_gain)
+gtest_discover_tests(rrr_test_vision_gain DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+
 # The vision preview for the operator's view: rate in lockstep, images that decode, crops about
 # the markers, saturation, 16-bit crops, 0 Hz and rates out of range; rrr-vision refuses them too.
 add_executable(rrr_test_vision_preview test_vision_preview.cpp)

@@ -90,6 +90,8 @@ bool SyntheticSource::next(Frame& out) {
   out.index = n_;
   out.name = "synthetic:" + std::to_string(n_);
   out.image = render_frame(cfg_, pose_at_(n_), seed0_ + static_cast<std::uint64_t>(n_));
+  out.sensor_bits = cfg_.sensor.bit_depth > 8 && cfg_.sensor.bit_depth < 16 ? cfg_.sensor.bit_depth : 0;
+  out.camera_gain = cfg_.sensor.gain_e_per_dn;
   ++n_;
   return true;
 }

@@ -544,6 +544,11 @@ struct AravisSource::Impl {
     out.exposure_us.reset();
     out.windows_only = false;
     out.capture_wall_us = host_ns != 0 ? std::optional<std::int64_t>(wall_ns / 1000) : std::nullopt;
+    {
+      // The gain the last (re)open set or read back: a change restarts the running gain estimate.
+      std::lock_guard<std::mutex> lk(m);
+      out.camera_gain = last_readback.gain;
+    }
     held = b;
     held_generation = generation;
     return true;

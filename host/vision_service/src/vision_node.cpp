@@ -1,6 +1,7 @@
 #include "rrr/vision_service/vision_node.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -52,8 +53,15 @@ rrr_msgs::pose_measurement_t to_message(const vision::Measurement& m, int64_t ca
 }
 
 VisionNode::VisionNode(lcm::LCM& lcm, VisionNodeParams p, std::unique_ptr<vision::FrameSource> source)
-    : lcm_(lcm), p_(std::move(p)), source_(std::move(source)), configured_bits_(p_.model.config.detector.sensor_bits) {
+    : lcm_(lcm),
+      p_(std::move(p)),
+      source_(std::move(source)),
+      configured_bits_(p_.model.config.detector.sensor_bits),
+      file_gain_(p_.model.config.detector.gain_e_per_dn),
+      gain_(p_.gain_estimate) {
   status_.source = p_.source_name;
+  status_.gain_file_e_per_dn = file_gain_;
+  set_gain_status();
   status_.connected = 1;
   status_.state = "starting";
   if (!(p_.preview_hz >= 0 && p_.preview_hz <= kMaxPreviewHz)) {
@@ -88,6 +96,7 @@ void VisionNode::tick(int64_t t_us) {
   int64_t capture_us = 0;
   const vision::Measurement m = measure(f, capture_us, t_us);
   publish(m, capture_us, t_us);
+  update_gain(f, m);
   offer_preview(f, m, capture_us, t_us);
 }
 
@@ -154,6 +163,43 @@ vision::Measurement VisionNode::measure(vision::Frame& f, int64_t& capture_us, i
     stamp();
   }
   return vision::measure_frame(f.image, p_.model, state_, p_.track);
+}
+
+// After the pose is out: the frame into the running gain estimate, which sets the centroid
+// weights' gain from the next frame on once usable. A windows_only frame holds only the
+// tracking windows, which the estimate's crops must lie in.
+void VisionNode::update_gain(const vision::Frame& f, const vision::Measurement& m) {
+  if (!p_.estimate_gain || !f.reason.empty()) return;
+  if (f.camera_gain && camera_gain_ && *f.camera_gain != *camera_gain_) {
+    gain_.restart();
+    ++status_.gain_restarts;
+    file_gain_ = 0;  // the file's gain was of the old setting
+    p_.model.config.detector.gain_e_per_dn = 0;
+  }
+  if (f.camera_gain) camera_gain_ = f.camera_gain;
+  const auto& r = gain_.update(f.image, m, p_.model.config.detector.sensor_bits, vision::Motion::unknown,
+                               f.windows_only ? &windows_ : nullptr);
+  if (r.usable()) p_.model.config.detector.gain_e_per_dn = r.gain_e_per_dn;
+  set_gain_status();
+}
+
+// vision_status_t's gain fields from the estimate and the starting gain.
+void VisionNode::set_gain_status() {
+  const vision::OnlineGainResult& r = gain_.result();
+  status_.gain_e_per_dn = p_.model.config.detector.gain_e_per_dn;
+  status_.gain_estimate_e_per_dn = r.gain_e_per_dn;
+  status_.gain_estimate_rel_sigma = r.gain_rel_sigma;
+  status_.gain_estimate_frames = r.frames;
+  if (r.usable() && file_gain_ > 0) {
+    const double s = std::hypot(r.gain_rel_sigma * r.gain_e_per_dn, p_.file_gain_rel_sigma * file_gain_);
+    status_.gain_source = std::abs(r.gain_e_per_dn - file_gain_) > 3 * s ? "disagrees with file" : "measured";
+  } else if (r.usable()) {
+    status_.gain_source = "measured";
+  } else if (file_gain_ > 0) {
+    status_.gain_source = "file";
+  } else {
+    status_.gain_source = p_.estimate_gain ? "estimating" : "none";
+  }
 }
 
 void VisionNode::publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us) {

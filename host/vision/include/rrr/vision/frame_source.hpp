@@ -37,6 +37,10 @@ struct Frame {
   // Bits per pixel the sensor delivers in a CV_16U frame (12 for Mono12, right-aligned); 0 if
   // the source does not say (the container's depth).
   int sensor_bits = 0;
+  // The camera's gain setting when the frame was taken, in the camera's own units (GenICam Gain
+  // or GainRaw; the synthetic camera's e- per count), if the source knows it. A change restarts
+  // the vision service's running gain estimate (online_gain.hpp).
+  std::optional<double> camera_gain;
 };
 
 // A camera's health as its source counts it, for the vision service's status. Counters only
@@ -118,6 +122,9 @@ class SyntheticSource : public FrameSource {
   SyntheticSource(RenderConfig cfg, std::function<Pose(std::int64_t)> pose_at, std::uint64_t seed0,
                   std::int64_t count = -1);
   bool next(Frame& out) override;
+  // The sensor's gain from the next frame on (what a camera's gain setting changes); every
+  // frame says it in Frame::camera_gain.
+  void set_gain_e_per_dn(double gain) { cfg_.sensor.gain_e_per_dn = gain; }
 
  private:
   RenderConfig cfg_;

@@ -16,6 +16,7 @@
 #include "rrr/runtime/node.hpp"
 #include "rrr/sim/scene_camera.hpp"
 #include "rrr/vision/frame_source.hpp"
+#include "rrr/vision/online_gain.hpp"
 #include "rrr/vision_service/preview.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr_msgs/pose_measurement_t.hpp"
@@ -26,7 +27,17 @@ namespace rrr::vision_service {
 struct VisionNodeParams {
   // Camera and stage calibration, measurement config. model.config.detector.sensor_bits 0: each
   // frame's Frame::sensor_bits (the source's word); otherwise it wins over the source's.
+  // model.config.detector.gain_e_per_dn is the starting gain (rrr-vision: the camera file's;
+  // 0: none), used until the running estimate is usable.
   vision::VisionModel model{};
+  // The running gain estimate (online_gain.hpp) from the frames of a still platform: once
+  // usable it sets the centroid weights' gain; a change of the camera's gain setting
+  // (Frame::camera_gain) restarts it, and the gain is then unknown until it is usable again.
+  bool estimate_gain = true;
+  vision::OnlineGainConfig gain_estimate{};
+  // The starting gain's relative 1-sigma, for the disagreement test (vision_status_t's
+  // "disagrees with file": beyond 3 combined sigmas). `rrr calibrate stage` gives 1.5-5 %.
+  double file_gain_rel_sigma = 0.03;
   bool track = true;                   // tracking mode after the first full-frame find
   // Wall clock for real-time runs (capture stamp when a frame arrives, processing time);
   // empty in lockstep, where both follow the simulated clock.
@@ -73,6 +84,7 @@ class VisionNode : public runtime::Node {
   uint64_t frames() const { return static_cast<uint64_t>(status_.frames_measured); }
   const rrr_msgs::vision_status_t& status() const { return status_; }
   const vision::Measurement& last() const { return last_; }
+  const vision::OnlineGainResult& gain_estimate() const { return gain_.result(); }
   vision::FrameSource& source() { return *source_; }
   uint64_t previews_sent() const { return previews_sent_; }
   uint64_t previews_dropped() const { return previews_dropped_; }  // the encoder still busy
@@ -81,6 +93,8 @@ class VisionNode : public runtime::Node {
   vision::Measurement measure(vision::Frame& f, int64_t& capture_us, int64_t t_us);
   void publish(const vision::Measurement& m, int64_t capture_us, int64_t t_us);
   void update_status(int64_t t_us);
+  void update_gain(const vision::Frame& f, const vision::Measurement& m);
+  void set_gain_status();
   void publish_preview();
   void offer_preview(vision::Frame& f, const vision::Measurement& m, int64_t capture_us, int64_t t_us);
 
@@ -90,7 +104,10 @@ class VisionNode : public runtime::Node {
   vision::MeasureState state_;
   vision::Measurement last_;
   std::vector<cv::Rect> windows_;
-  int configured_bits_ = 0;  // p.model.config.detector.sensor_bits as given: 0 = the source's
+  int configured_bits_ = 0;
+  double file_gain_ = 0;  // the starting gain as given
+  vision::OnlineGain gain_;
+  std::optional<double> camera_gain_;  // the camera's gain setting of the last frame  // p.model.config.detector.sensor_bits as given: 0 = the source's
   int64_t seq_ = 0;
   rrr_msgs::vision_status_t status_{};
   int64_t next_status_us_ = 0;
