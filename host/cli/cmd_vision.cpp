@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "commands.hpp"
 #include "rrr/vision/calibration.hpp"
 #include "rrr/vision/frame_source.hpp"
+#include "rrr/vision/online_gain.hpp"
 #include "rrr/vision/pose.hpp"
 #include "rrr/vision/renderer.hpp"
 #include "site_cli.hpp"
@@ -184,6 +186,42 @@ struct MeasureArgs {
   double gain = -1, threshold = -1;
   long frames = -1;
   std::vector<std::string> images;
+  // The running gain estimate: on when neither --gain-e-per-dn nor the camera file gives a gain,
+  // or asked for; off when refused.
+  bool estimate_gain = false, no_estimate_gain = false;
+};
+
+// The running gain estimate over the frames measure reads (online_gain.hpp), as rrr-vision
+// makes it: once usable it sets the centroid weights' gain for the frames after.
+struct MeasureGain {
+  bool on = false;
+  double given_e_per_dn = 0;  // --gain-e-per-dn or the camera file's; 0: none
+  OnlineGain og;
+  bool said_usable = false;
+  void add(const Frame& f, const Measurement& m, VisionModel& model) {
+    if (!on || !f.reason.empty()) return;
+    const OnlineGainResult& r = og.update(f.image, m, model.config.detector.sensor_bits);
+    if (!r.usable()) return;
+    model.config.detector.gain_e_per_dn = r.gain_e_per_dn;
+    if (said_usable) return;
+    said_usable = true;
+    std::cerr << "measure: gain estimate usable after " << r.frames << " still frames (" << f.name << "): "
+              << fmt(r.gain_e_per_dn, "%.4f") << " e-/DN +- " << fmt(100 * r.gain_rel_sigma, "%.2f")
+              << " %, used from the next frame on\n";
+  }
+  void report() const {
+    if (!on) return;
+    const OnlineGainResult& r = og.result();
+    std::cerr << "measure: gain estimate " << (r.gain_e_per_dn > 0 ? fmt(r.gain_e_per_dn, "%.4f") : std::string("none"))
+              << " e-/DN +- " << fmt(100 * r.gain_rel_sigma, "%.2f") << " % from " << r.frames << " still frames in "
+              << r.segments << " segment(s): " << (r.usable() ? "usable" : "not usable (too few still frames)") << "\n";
+    if (!r.usable() || given_e_per_dn <= 0) return;
+    // The given gain's own 1-sigma is taken as 3 % (what rrr calibrate stage gives), as rrr-vision does.
+    const double s = std::hypot(r.gain_rel_sigma * r.gain_e_per_dn, 0.03 * given_e_per_dn);
+    if (std::abs(r.gain_e_per_dn - given_e_per_dn) > 3 * s)
+      std::cerr << "measure: the gain estimate disagrees with the given " << fmt(given_e_per_dn, "%.4f")
+                << " e-/DN (beyond 3 combined sigmas)\n";
+  }
 };
 
 std::string row(const std::string& name, const Measurement& m) {
@@ -216,6 +254,9 @@ void run_measure(const MeasureArgs& a) {
     throw UsageError(a.stage + ": marker_layout must hold 3 markers for this command's CSV");
   model.config.detector.gain_e_per_dn = a.gain >= 0 ? a.gain : model.camera.gain_e_per_dn;
   model.config.detector.sensor_bits = model.camera.sensor_bits;
+  MeasureGain gain;
+  gain.given_e_per_dn = model.config.detector.gain_e_per_dn;
+  gain.on = !a.no_estimate_gain && (a.estimate_gain || gain.given_e_per_dn <= 0);
   if (a.threshold >= 0) {
     model.config.detector.fixed_threshold = true;
     model.config.detector.threshold_dn = a.threshold;
@@ -265,6 +306,7 @@ void run_measure(const MeasureArgs& a) {
     } else {
       m = measure_frame(f.image, model, state, a.track);
     }
+    gain.add(f, m, model);
     if (m.status != MeasureStatus::no_pose) ++ok;
     csv << row(f.name, m) << "\n";
     ++n;
@@ -275,6 +317,7 @@ void run_measure(const MeasureArgs& a) {
   else
     write_file_atomic(a.out, csv.str());
   std::cerr << "measure: " << n << " frames, " << ok << " with a pose\n";
+  gain.report();
   if (!a.plot.empty()) {
     std::vector<std::string> args = {"--csv", a.out, "--out", a.plot};
     if (!std::isnan(a.true_x_mm) && !std::isnan(a.true_y_mm)) {
@@ -539,6 +582,11 @@ void register_vision_commands(CLI::App& app) {
   c_m->add_option("--stage", ma->stage, "Stage calibration (OpenCV YAML)")->required();
   c_m->add_flag("--track", ma->track, "Tracking mode: search windows around the last positions");
   c_m->add_option("--gain-e-per-dn", ma->gain, "Sensor gain for the centroid weights (default: camera file)");
+  auto* est = c_m->add_flag("--estimate-gain", ma->estimate_gain,
+                            "The sensor's gain estimated from still frames (photon transfer) and used once usable "
+                            "(default: when neither --gain-e-per-dn nor the camera file gives one)");
+  c_m->add_flag("--no-estimate-gain", ma->no_estimate_gain, "No gain estimate, whatever the camera file says")
+      ->excludes(est);
   c_m->add_option("--threshold", ma->threshold, "Fixed threshold, counts (default: automatic)");
   c_m->add_option("--video", ma->video, "Video file or V4L2 device (/dev/videoN) instead of IMAGES");
   c_m->add_option("--source", ma->source, "aravis:ID: an industrial camera instead of IMAGES (needs --frames)");

@@ -38,6 +38,12 @@ add_test(NAME vision_cli_render_measure
          COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_render_measure
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_measure.cmake)
 set_tests_properties(vision_cli_render_measure PROPERTIES TIMEOUT 60)
+# The running gain estimate over recorded still frames: usable, printed, a camera file's gain
+# 30 % off said to disagree, none without need or with --no-estimate-gain.
+add_test(NAME vision_cli_measure_gain
+         COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_measure_gain
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_measure_gain.cmake)
+set_tests_properties(vision_cli_measure_gain PROPERTIES TIMEOUT 120)
 # 12-bit frames through `rrr calibrate stage` (gain measured from the home frames) and measure.
 add_test(NAME vision_cli_calibrate_stage_12bit
          COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_stage_12bit

@@ -2,6 +2,8 @@
 // their receive times and the lower envelope of (receive time - stamp) for the clock check.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <string>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -18,6 +20,19 @@
 namespace rrr::doctor {
 
 namespace {
+
+// ", gain 38.2 e-/DN (measured, +-0.8 % from 1200 still frames)": what the centroid weights use.
+std::string vision_gain_words(const rrr_msgs::vision_status_t& m) {
+  if (m.gain_source.empty()) return "";  // a service from before the gain estimate
+  char b[160];
+  if (m.gain_estimate_e_per_dn > 0)
+    std::snprintf(b, sizeof b, ", gain %.4g e-/DN (%s; estimate %.4g +-%.1f %% from %lld still frames)", m.gain_e_per_dn,
+                  m.gain_source.c_str(), m.gain_estimate_e_per_dn, 100 * m.gain_estimate_rel_sigma,
+                  static_cast<long long>(m.gain_estimate_frames));
+  else
+    std::snprintf(b, sizeof b, ", gain %.4g e-/DN (%s)", m.gain_e_per_dn, m.gain_source.c_str());
+  return b;
+}
 
 class Listener {
  public:
@@ -43,7 +58,8 @@ class Listener {
   }
   void on_vision(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::vision_status_t* m) {
     Seen& s = status_of("rrr-vision", rb);
-    s.state = m->source + " " + m->state + ", " + std::to_string(m->frames_measured) + " frames measured";
+    s.state = m->source + " " + m->state + ", " + std::to_string(m->frames_measured) + " frames measured" +
+              vision_gain_words(*m);
     s.unhealthy = m->connected == 0;
   }
   void on_bridge(const lcm::ReceiveBuffer* rb, const std::string&, const rrr_msgs::serial_bridge_status_t* m) {

@@ -202,7 +202,12 @@ void write_counters(JsonWriter& j, const ViewState& s, const CommandCounters& c)
     const rrr_msgs::vision_status_t& v = s.vision->msg;
     j.field("vision: frames without a pose", v.no_pose)
         .field("camera: incomplete frames", v.frames_incomplete)
-        .field("camera: reconnects", v.reconnects);
+        .field("camera: reconnects", v.reconnects)
+        .field("vision: gain source", v.gain_source)
+        .field("vision: gain, e-/DN", v.gain_e_per_dn)
+        .field("vision: gain estimate, e-/DN", v.gain_estimate_e_per_dn)
+        .field("vision: gain estimate 1-sigma, %", 100 * v.gain_estimate_rel_sigma)
+        .field("vision: gain estimate still frames", v.gain_estimate_frames);
   }
   j.field("view: undecodable messages", s.undecodable)
       .field("view: commands refused",
