@@ -8,6 +8,7 @@ add_executable(rrr_test_vision
   test_frame_source.cpp
   test_calibration_files.cpp
   test_photon_transfer.cpp
+  test_online_gain.cpp
 )
 target_link_libraries(rrr_test_vision PRIVATE rrr::vision rrr::common rrr::gtest_main)
 # The calibration-file tests also replay the fuzz target's seeds (regressions included).
@@ -22,7 +23,7 @@ gtest_discover_tests(rrr_test_vision DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120
 add_library(rrr_test_alloc_counter STATIC alloc_counter.cpp)
 target_include_directories(rrr_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 rrr_strict(rrr_test_alloc_counter)
-add_executable(rrr_test_vision_alloc test_detector_alloc.cpp)
+add_executable(rrr_test_vision_alloc test_detector_alloc.cpp test_online_gain_alloc.cpp)
 target_link_libraries(rrr_test_vision_alloc PRIVATE rrr::vision rrr_test_alloc_counter rrr::gtest_main)
 rrr_strict(rrr_test_vision_alloc)
 gtest_discover_tests(rrr_test_vision_alloc DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
@@ -54,6 +55,12 @@ add_test(NAME vision_cli_render_measure
          COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_render_measure
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_render_measure.cmake)
 set_tests_properties(vision_cli_render_measure PROPERTIES TIMEOUT 60)
+# The running gain estimate over recorded still frames: usable, printed, a camera file's gain
+# 30 % off said to disagree, none without need or with --no-estimate-gain.
+add_test(NAME vision_cli_measure_gain
+         COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_measure_gain
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_measure_gain.cmake)
+set_tests_properties(vision_cli_measure_gain PROPERTIES TIMEOUT 120)
 # 12-bit frames through `rrr calibrate stage` (gain measured from the home frames) and measure.
 add_test(NAME vision_cli_calibrate_stage_12bit
          COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_stage_12bit
