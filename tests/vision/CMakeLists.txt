@@ -36,7 +36,7 @@ rrr_strict(rrr_test_independent_frames)
 
 # The detector's vector code against its scalar reference, and against the figures the detector
 # gave before it had vector code.
-add_executable(rrr_test_scan_kernels test_scan_kernels.cpp)
+add_executable(rrr_test_scan_kernels test_scan_kernels.cpp test_detector_vector.cpp)
 target_include_directories(rrr_test_scan_kernels PRIVATE ${PROJECT_SOURCE_DIR}/host/vision/src)
 target_link_libraries(rrr_test_scan_kernels PRIVATE rrr::vision rrr_vision_kernels rrr_test_independent_frames
                       rrr::gtest_main)
