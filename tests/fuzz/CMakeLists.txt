@@ -59,10 +59,14 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   target_link_libraries(fz_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
 
   # The vision layer.
+  find_package(hwy 1.0 REQUIRED CONFIG)
+  add_library(fz_vision_kernels STATIC ${RRR_FUZZ_SOURCES_rrr_vision_kernels})
+  target_include_directories(fz_vision_kernels PRIVATE ${RRR_ROOT}/host/vision/src)
+  target_link_libraries(fz_vision_kernels PUBLIC hwy::hwy)
   add_library(fz_vision STATIC ${RRR_FUZZ_SOURCES_rrr_vision})
   target_include_directories(fz_vision PUBLIC ${RRR_ROOT}/host/vision/include)
   target_include_directories(fz_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-  target_link_libraries(fz_vision PUBLIC fz_common ${OpenCV_LIBS})
+  target_link_libraries(fz_vision PUBLIC fz_common ${OpenCV_LIBS} PRIVATE fz_vision_kernels)
 
   foreach(t ${RRR_FUZZ_TARGETS})
     add_executable(${t} ${t}.cpp)
@@ -125,7 +129,7 @@ message(STATUS "fuzz: libFuzzer targets built with ${RRR_CLANGXX}")
 # The sources of the libraries the fuzzers link, from the real targets (all defined by now:
 # tests/ is added after target/, common/ and host/). Rewritten only when a list changes.
 set(_lists "")
-foreach(lib rrr_core rrr_wire rrr_shell rrr_common rrr_vision)
+foreach(lib rrr_core rrr_wire rrr_shell rrr_common rrr_vision rrr_vision_kernels)
   get_target_property(_srcs ${lib} SOURCES)
   get_target_property(_dir ${lib} SOURCE_DIR)
   set(_abs "")
