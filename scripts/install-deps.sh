@@ -26,6 +26,9 @@ packages=(
   python3 python3-matplotlib python3-numpy
   # the controller image: Cortex-M4 cross toolchain with newlib, and QEMU to run it
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  # the vision kernels for aarch64 hosts (a Jetson, a Raspberry Pi 5): Debian's cross compiler,
+  # and qemu-user to run their agreement test on x86 (ctest -R aarch64_kernels)
+  g++-aarch64-linux-gnu qemu-user
   # flashing a board (scripts/flash-firmware.sh): OpenOCD, or st-flash from stlink-tools
   openocd stlink-tools
   # Debian packages (scripts/package.sh): their manual pages from --help, and lintian on them

@@ -71,3 +71,43 @@ add_test(NAME vision_cli_calibrate_camera
          COMMAND ${CMAKE_COMMAND} -DRRR=$<TARGET_FILE:rrr> -DDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_calibrate_camera
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_calibrate_camera.cmake)
 set_tests_properties(vision_cli_calibrate_camera PROPERTIES TIMEOUT 120)
+
+# The kernels and their agreement test (test_scan_kernels.cpp) cross-compiled for aarch64
+# (tests/vision/aarch64, cmake/aarch64-linux-gnu.cmake) and run under qemu-user, once per
+# Highway target on aarch64 and per vector length; docs/vision.md, "On Arm hosts". The build row
+# is the others' fixture; without the cross compiler or qemu it fails, and so do they.
+option(RRR_TEST_AARCH64 "Cross-compile the vision kernels for aarch64 and test them under qemu-user" ON)
+if(RRR_TEST_AARCH64)
+  set(_a64 ${CMAKE_CURRENT_SOURCE_DIR}/aarch64/run.sh)
+  set(_a64_dir ${CMAKE_CURRENT_BINARY_DIR}/aarch64)
+  list(GET CMAKE_CXX_COMPILER_LAUNCHER 0 _a64_launcher)
+  add_test(NAME vision.aarch64_kernels.build
+           COMMAND bash ${_a64} build ${PROJECT_SOURCE_DIR} ${_a64_dir} ${_a64_launcher})
+  set_tests_properties(vision.aarch64_kernels.build PROPERTIES TIMEOUT 300 FIXTURES_SETUP rrr_aarch64_kernels)
+  # row name, mode, binary (tests/vision/aarch64/CMakeLists.txt), qemu -cpu, target, doubles per
+  # vector. qemu-user's SVE length is 512 bits unless sve-default-vector-length (bytes) says more.
+  set(_a64_rows
+    "neon.cortex_a76|run|neon|cortex-a76|NEON|2"
+    "sve.vl128|run|sve|max,sve128=on|SVE|2"
+    "sve.vl256|run|sve|max,sve256=on|SVE|4"
+    "sve.a64fx_vl512|run|sve|a64fx|SVE|8"
+    "sve.vl1024|run|sve|max,sve-default-vector-length=128|SVE|16"
+    "sve.vl2048|run|sve|max,sve-default-vector-length=256|SVE|32"
+    "sve2.vl128|run|sve2|max,sve128=on|SVE2|2"
+    "sve2.vl2048|run|sve2|max,sve-default-vector-length=256|SVE2|32"
+    "sve_256.vl256|run|sve_256|max,sve256=on|SVE_256|4"
+    "sve2_128.vl128|run|sve2_128|max,sve128=on|SVE2_128|2"
+    "neon_twin_fails.cortex_a76|twin|neon_twin|cortex-a76|NEON|2"
+    "sve_twin_fails.vl256|twin|sve_twin|max,sve256=on|SVE|4")
+  foreach(_row ${_a64_rows})
+    string(REPLACE "|" ";" _f "${_row}")
+    list(GET _f 0 _name)
+    list(GET _f 1 _mode)
+    list(SUBLIST _f 2 4 _args)
+    add_test(NAME vision.aarch64_kernels.${_name} COMMAND bash ${_a64} ${_mode} ${_a64_dir} ${_args})
+    set_tests_properties(vision.aarch64_kernels.${_name} PROPERTIES TIMEOUT 60
+                         FIXTURES_REQUIRED rrr_aarch64_kernels)
+  endforeach()
+else()
+  message(WARNING "RRR_TEST_AARCH64=OFF: the vision kernels are not built or tested for aarch64")
+endif()
