@@ -72,6 +72,14 @@ rrr_a64_kernel_test(sve2 ${_kernels} -march=armv9-a)
 rrr_a64_kernel_test(sve_256 ${_kernels} -march=armv8.2-a+sve -msve-vector-bits=256)
 rrr_a64_kernel_test(sve2_128 ${_kernels} -march=armv9-a -msve-vector-bits=128)
 
+# The kernels as a native arm64 build with Debian's arm64 libhwy compiles them: every target,
+# run-time dispatch. Compiled only (it would link libhwy.so for hwy::SupportedTargets): run.sh
+# checks that all five targets are in the object.
+add_library(rrr_a64_kernels_dispatch OBJECT ${_kernels})
+target_include_directories(rrr_a64_kernels_dispatch PRIVATE ${_root}/host/vision/src)
+target_include_directories(rrr_a64_kernels_dispatch SYSTEM PRIVATE ${_staged})
+target_compile_options(rrr_a64_kernels_dispatch PRIVATE -O3 -Wall -Wextra -Werror)
+
 # The twins: the same test on a copy of the kernels whose vector first_above forgets the pixels
 # after its last whole vector (the n % lanes a row leaves), a bug that shows at every vector
 # width. They must fail. If the kernel's text no longer holds the loop this edits, no twin is

@@ -7,7 +7,8 @@
 #       configure (once) and build the cross project with -j2, then check that no binary needs
 #       libhwy (NEEDED, undefined hwy:: symbols) and that no object read a header from
 #       /usr/include (x86's: Highway comes from the build's staged copy, the C++ and C
-#       libraries from /usr/aarch64-linux-gnu).
+#       libraries from /usr/aarch64-linux-gnu); and that the kernels compiled as a native arm64
+#       build would (run-time dispatch) hold all five of Highway's aarch64 targets.
 #   run.sh run  BUILD_DIR FLAVOUR CPU TARGET LANES
 #       run rrr_test_scan_kernels_FLAVOUR under `qemu-aarch64 -cpu CPU`: every test passes, and
 #       the vector code says it is Highway's TARGET with LANES doubles per vector (the vector
@@ -46,18 +47,29 @@ build() {
 
   local bins=("$dir"/rrr_test_scan_kernels_*) b
   [ -x "${bins[0]}" ] || fail "no test binary in $dir"
+  local needed undefined
   for b in "${bins[@]}"; do
-    if aarch64-linux-gnu-readelf -d "$b" | grep NEEDED | grep -q hwy; then
+    needed=$(aarch64-linux-gnu-readelf -d "$b" | grep NEEDED)
+    if grep -q hwy <<<"$needed"; then
       fail "$(basename "$b") needs libhwy (HWY_COMPILE_ONLY_STATIC should leave nothing to link)"
     fi
-    if aarch64-linux-gnu-nm -C --undefined-only "$b" | grep -q 'hwy::'; then
-      fail "$(basename "$b") has undefined hwy:: symbols: $(aarch64-linux-gnu-nm -C -u "$b" | grep 'hwy::' | head -3 | tr -s ' ' | tr '\n' ';')"
-    fi
+    undefined=$(aarch64-linux-gnu-nm -C --undefined-only "$b" | grep 'hwy::')
+    [ -z "$undefined" ] || fail "$(basename "$b") has undefined hwy:: symbols: $(head -3 <<<"$undefined" | tr -s ' ' | tr '\n' ';')"
+  done
+  local obj target
+  obj=$(find "$dir/CMakeFiles/rrr_a64_kernels_dispatch.dir" -name 'scan_kernels.cpp.o' | head -1)
+  [ -n "$obj" ] || fail "no object of the kernels with run-time dispatch in $dir"
+  local syms
+  syms=$(aarch64-linux-gnu-nm -C "$obj")
+  for target in NEON SVE SVE2 SVE_256 SVE2_128; do
+    grep -qF "N_$target::" <<<"$syms" ||
+      fail "the kernels compiled with run-time dispatch have no $target code"
   done
   local x86
   x86=$(ninja -C "$dir" -t deps | grep -E '^ +/usr/include/' | sort -u | head -3 | tr -s ' ' | tr '\n' ';')
-  [ -z "$x86" ] || fail "the aarch64 objects read x86 headers from /usr/include:$x86"
-  echo "$me: ${#bins[@]} binaries, none needs libhwy, no header read from /usr/include"
+  [ -z "$x86" ] || fail "the aarch64 objects read headers from the host's /usr/include (x86's; Highway must come from the staged copy):$x86"
+  echo "$me: ${#bins[@]} binaries, none needs libhwy, no header read from /usr/include;" \
+    "with run-time dispatch the kernels compile for NEON SVE SVE2 SVE_256 SVE2_128"
 }
 
 # Runs one binary under qemu; sets `out` (its output) and `rc` (its exit code).
