@@ -80,7 +80,10 @@ option(RRR_TEST_AARCH64 "Cross-compile the vision kernels for aarch64 and test t
 if(RRR_TEST_AARCH64)
   set(_a64 ${CMAKE_CURRENT_SOURCE_DIR}/aarch64/run.sh)
   set(_a64_dir ${CMAKE_CURRENT_BINARY_DIR}/aarch64)
-  list(GET CMAKE_CXX_COMPILER_LAUNCHER 0 _a64_launcher)
+  set(_a64_launcher "")
+  if(CMAKE_CXX_COMPILER_LAUNCHER)
+    list(GET CMAKE_CXX_COMPILER_LAUNCHER 0 _a64_launcher)  # ccache, if the host build has it
+  endif()
   add_test(NAME vision.aarch64_kernels.build
            COMMAND bash ${_a64} build ${PROJECT_SOURCE_DIR} ${_a64_dir} ${_a64_launcher})
   set_tests_properties(vision.aarch64_kernels.build PROPERTIES TIMEOUT 300 FIXTURES_SETUP rrr_aarch64_kernels)
