@@ -29,8 +29,10 @@ template <typename T>
 void first_above_agrees() {
   std::mt19937 rng(11);
   constexpr int kMax = std::numeric_limits<T>::max();
-  for (int trial = 0; trial < 400; ++trial) {
-    const int n = trial % 300;
+  // Lengths 0 .. 299 one by one, then rows up to a 2048-px frame's: wide enough for four 2048-bit
+  // vectors of 8-bit pixels (the four-vector step at SVE's longest), and a frame's row.
+  for (int trial = 0; trial < 460; ++trial) {
+    const int n = trial < 300 ? trial : 300 + static_cast<int>(rng() % 1749);
     // A dark row with a few bright pixels, so the first one above lands anywhere.
     std::vector<T> row = random_pixels<T>(rng, size_t(n) + 64, kMax / 16);
     for (int b = 0; b < trial % 4; ++b) row[rng() % (size_t(n) + 1)] = static_cast<T>(rng() % (kMax + 1));
@@ -49,10 +51,11 @@ template <typename T>
 void window_max_agrees() {
   std::mt19937 rng(12);
   constexpr int kMax = std::numeric_limits<T>::max();
-  const int stride = 200;
+  // Windows up to 600 px wide: beyond two 2048-bit vectors of 8-bit pixels.
+  const int stride = 640;
   std::vector<T> img = random_pixels<T>(rng, size_t(stride) * 150, kMax / 8);
-  for (int trial = 0; trial < 300; ++trial) {
-    const int w = 1 + int(rng() % 140), h = 1 + int(rng() % 100);
+  for (int trial = 0; trial < 400; ++trial) {
+    const int w = 1 + int(rng() % (trial < 200 ? 140 : 600)), h = 1 + int(rng() % 100);
     const int x = int(rng() % size_t(stride - w + 1)), y = int(rng() % size_t(150 - h + 1));
     if (trial % 3 == 0) img[size_t(y + int(rng() % size_t(h))) * stride + size_t(x + int(rng() % size_t(w)))] = T(kMax - trial % 5);
     const T* p = img.data() + size_t(y) * stride + size_t(x);
