@@ -99,6 +99,40 @@ TEST(AravisFake, SettingsAreAppliedAndReadBack) {
   EXPECT_EQ(st->reconnects, 0u);
 }
 
+// The gain changed under the source while it streams (as another controller of the camera, or its
+// auto gain, would): the frames say the new value within the source's poll, 1 s.
+TEST(AravisFake, AGainChangedWhileStreamingReachesTheFrames) {
+  AcquisitionSettings s = plate_settings("Mono8");
+  s.roi = SensorRoi{0, 0, 64, 64};
+  s.gain = 2;
+  _ArvCamera* camera = nullptr;
+  AravisSource src("Fake_1", s, [&](_ArvCamera* c) { camera = c; });
+  ASSERT_NE(camera, nullptr);
+  Frame f;
+  ASSERT_TRUE(src.next(f));
+  ASSERT_TRUE(f.camera_gain.has_value());
+  EXPECT_NEAR(*f.camera_gain, 2, 1e-9);
+  // Past the source's first poll, so that the change lands somewhere in a poll period.
+  for (const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(1300);
+       std::chrono::steady_clock::now() < until;)
+    ASSERT_TRUE(src.next(f));
+  EXPECT_NEAR(*f.camera_gain, 2, 1e-9);
+  GError* e = nullptr;
+  arv_camera_set_gain(camera, 7, &e);
+  ASSERT_EQ(e, nullptr);
+  const auto t0 = std::chrono::steady_clock::now();
+  double seen = 2;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(3) && std::abs(seen - 7) > 1e-9) {
+    ASSERT_TRUE(src.next(f));
+    if (f.camera_gain) seen = *f.camera_gain;
+  }
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("gain 2 -> 7 under the source: the frames said %.3f after %.2f s\n", seen, took_s);
+  EXPECT_NEAR(seen, 7, 1e-9);
+  EXPECT_LT(took_s, 1.6);
+  EXPECT_NEAR(*src.readback().gain, 7, 1e-9);
+}
+
 TEST(AravisFake, RefusesMono12WhichTheFakeLacks) {
   AcquisitionSettings s;
   s.pixel_format = "Mono12";

@@ -381,6 +381,24 @@ struct AravisSource::Impl {
     return s;
   }
 
+  // The camera's gain read again: another controller of the camera, or its own auto gain, may
+  // have changed it while it streams. Frames from then on say the new value (Frame::camera_gain),
+  // which restarts the vision service's running gain estimate.
+  static constexpr int64_t kGainPollUs = 1'000'000;
+  int64_t last_gain_poll_us = 0;
+  void poll_gain(Session* s) {
+    GError* e = nullptr;
+    const bool available = arv_camera_is_gain_available(s->camera, &e);
+    g_clear_error(&e);
+    if (!available) return;
+    const double g = arv_camera_get_gain(s->camera, &e);
+    const bool ok = e == nullptr;
+    g_clear_error(&e);
+    if (!ok) return;
+    std::lock_guard<std::mutex> lk(m);
+    last_readback.gain = g;
+  }
+
   void run_worker() {
     using namespace std::chrono;
     // A slow free-running camera is not a lost one: never less than three frame periods.
@@ -408,7 +426,13 @@ struct AravisSource::Impl {
         if (s->control_lost.load()) why = "control lost";
         else if (now - last_progress_us > limit_us)
           why = "no frame for " + std::to_string(settings.lost_after_timeouts) + " frame timeouts";
-        if (why.empty()) continue;
+        if (why.empty()) {
+          if (now - last_gain_poll_us >= kGainPollUs) {
+            last_gain_poll_us = now;
+            poll_gain(s);
+          }
+          continue;
+        }
         const int64_t t0 = steady_us();
         close_session(retire(why), false);
         char took[64];

@@ -99,7 +99,8 @@ struct CameraReadback {
 
 // Called after every open, in the source's worker thread (or the constructor's), with the
 // camera before acquisition starts: for tests and tools that set a feature this source does
-// not know (a fake camera's fill pattern). Must not keep the pointer.
+// not know (a fake camera's fill pattern). Must not keep the pointer beyond that session (a
+// test of the in-process fake, which never drops, may: to change a feature under the source).
 using CameraOpenHook = std::function<void(_ArvCamera*)>;
 
 // A camera opened by its Aravis id: the id arv-camera-test-0.8 prints ("<vendor>-<serial>"),
