@@ -9,6 +9,7 @@
 #include "app_common.hpp"
 #include "camera_options.hpp"
 #include "rrr/sim/scene_camera.hpp"
+#include "rrr/vision/detector.hpp"
 #include "rrr/vision_service/vision_node.hpp"
 
 int main(int argc, char** argv) {
@@ -73,7 +74,8 @@ int main(int argc, char** argv) {
     }
     ready.out = {p.pose_channel, p.status_channel};
     if (p.preview_hz > 0) ready.out.push_back(p.preview_channel);
-    ready.what = "source " + source + (source == "files" ? " (" + std::to_string(images.size()) + " images)" : "");
+    ready.what = "source " + source + (source == "files" ? " (" + std::to_string(images.size()) + " images)" : "") +
+                 ", vector code " + rrr::vision::detector_vector_code();
     return std::make_unique<rrr::vision_service::VisionNode>(lcm, p, std::move(src));
   });
 }

@@ -47,7 +47,7 @@ ready rrr-stage 0 "^rrr-stage ready: lcm $url, in RRR_SERVO, out RRR_ENCODER RRR
   -- "$bin/rrr-stage" --duration 1 --no-rt
 # In lockstep: the clock's channels too; with no clock master it ends after --idle-timeout-ms,
 # with status 1.
-ready rrr-vision 1 "^rrr-vision ready: lcm $url, in RRR_SIM_SCENE RRR_SIM_TICK, out RRR_POSE RRR_VISION_STATUS RRR_VISION_PREVIEW RRR_PROCESS RRR_SIM_ACK, source synthetic, clock lockstep, real-time: SCHED_OTHER, cpu not pinned, no mlockall, site none$" \
+ready rrr-vision 1 "^rrr-vision ready: lcm $url, in RRR_SIM_SCENE RRR_SIM_TICK, out RRR_POSE RRR_VISION_STATUS RRR_VISION_PREVIEW RRR_PROCESS RRR_SIM_ACK, source synthetic, vector code [A-Z0-9_]+, clock lockstep, real-time: SCHED_OTHER, cpu not pinned, no mlockall, site none$" \
   -- "$bin/rrr-vision" --lockstep --idle-timeout-ms 1000
 # A CPU that does not exist: refused, and said so on the line as in the warning.
 python3 -c 'import os, pty, time; m, s = pty.openpty(); print(os.ttyname(s), flush=True); time.sleep(20)' > "$work/pty" &

@@ -492,6 +492,8 @@ void reset(Detection& out, size_t blobs_capacity) {
 
 }  // namespace
 
+const char* detector_vector_code() { return kernels::vector_target(); }
+
 void detect_blobs(const cv::Mat& frame, const DetectorConfig& cfg, DetectScratch& scratch,
                   Detection& out) {
   // max_candidates + 1 accepted blobs end the scan (too_many).

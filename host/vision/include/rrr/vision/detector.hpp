@@ -88,6 +88,10 @@ struct DetectScratch {
   std::vector<double> fit_window_dn;  // the spot fit's window, background removed, padded rows
 };
 
+// The instruction set the detector's vector code runs with on this CPU (Google Highway's name:
+// "AVX3", "AVX2", "SSE4", "NEON", "SVE", ...), chosen when the program starts.
+const char* detector_vector_code();
+
 // Whole-frame detection: background estimate, coarse scan, local components, refinement.
 void detect_blobs(const cv::Mat& frame, const DetectorConfig& cfg, DetectScratch& scratch,
                   Detection& out);
