@@ -80,6 +80,24 @@ TEST(ScanKernels, WindowMaxAgreesWithScalar8And16Bit) {
   window_max_agrees<std::uint16_t>();
 }
 
+// The spot model's profile: Highway's exp within a few ulp of std::exp, zeros after n.
+TEST(ScanKernels, GaussianProfileAgreesWithScalar) {
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> u(-60, 60);
+  constexpr int kPad = 32;  // doubles of the longest vector (2048-bit SVE)
+  for (int n = 1; n <= 130; ++n) {
+    std::vector<double> offset(size_t(n + kPad), 0.0), v(size_t(n + kPad), -1.0), s(size_t(n), 0.0);
+    for (int k = 0; k < n; ++k) offset[size_t(k)] = k < 3 ? 0.1 * k : u(rng);
+    const double inv_sigma2 = 1.0 / (1.2 + 0.02 * n);
+    k::gaussian_profile(offset.data(), n, inv_sigma2, v.data());
+    k::scalar::gaussian_profile(offset.data(), n, inv_sigma2, s.data());
+    for (int j = 0; j < n; ++j)
+      ASSERT_NEAR(v[size_t(j)], s[size_t(j)], 4e-16 * s[size_t(j)] + 1e-300) << "n " << n << ", k " << j;
+    const int lanes = k::fit_lanes();
+    for (int j = n; j < (n + lanes - 1) / lanes * lanes; ++j) ASSERT_EQ(v[size_t(j)], 0.0) << "padding, n " << n;
+  }
+}
+
 // Random spots in padded windows of every size the detector uses: the eight sums to 1e-12 of
 // their scale.
 TEST(ScanKernels, FitSumsAgreeWithScalar) {

@@ -285,14 +285,20 @@ bool fit_gaussian_spot(const cv::Mat& f, int jx, int jy, int half_px, double bac
     double* out = window_dn.data() + r * stride;
     for (int c = 0; c < n; ++c) out[c] = row[c] - background_dn;
   }
-  double gx[kMaxN + kMaxLanes] = {}, dx[kMaxN + kMaxLanes] = {}, gy[kMaxN], dy[kMaxN];  // per column / row
+  // Per column / row; zero beyond n (the vector code's padding).
+  double gx[kMaxN + kMaxLanes] = {}, dx[kMaxN + kMaxLanes] = {}, gy[kMaxN + kMaxLanes] = {}, dy[kMaxN + kMaxLanes] = {};
   for (int it = 0; it < iterations; ++it) {
     const double is2 = 1.0 / (sigma_px * sigma_px);
     for (int k = 0; k < n; ++k) {
       dx[k] = jx - half_px + k - fit.cx;
       dy[k] = jy - half_px + k - fit.cy;
-      gx[k] = std::exp(-0.5 * dx[k] * dx[k] * is2);
-      gy[k] = std::exp(-0.5 * dy[k] * dy[k] * is2);
+    }
+    if (vector_code) {
+      kernels::gaussian_profile(dx, n, is2, gx);
+      kernels::gaussian_profile(dy, n, is2, gy);
+    } else {
+      kernels::scalar::gaussian_profile(dx, n, is2, gx);
+      kernels::scalar::gaussian_profile(dy, n, is2, gy);
     }
     const kernels::FitWindow window{gx, dx, gy, dy, window_dn.data(), stride, n, amplitude_dn, noise_var, inv_gain};
     const kernels::FitSums sums = vector_code ? kernels::fit_sums(window) : kernels::scalar::fit_sums(window);

@@ -5,8 +5,10 @@
 #define HWY_TARGET_INCLUDE "scan_kernels.cpp"
 #include <hwy/foreach_target.h>  // must come before highway.h
 #include <hwy/highway.h>
+#include <hwy/contrib/math/math-inl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -116,6 +118,18 @@ FitSums FitWindowSums(const FitWindow& w) {
 
 int FitLanes() { return static_cast<int>(hn::Lanes(hn::ScalableTag<double>())); }
 
+void GaussianProfile(const double* HWY_RESTRICT offset, int n, double inv_sigma2, double* HWY_RESTRICT out) {
+  const hn::ScalableTag<double> df;
+  const int N = static_cast<int>(hn::Lanes(df));
+  const auto minus_half = hn::Set(df, -0.5), is2 = hn::Set(df, inv_sigma2);
+  int k = 0;
+  for (; k < n; k += N) {
+    const auto d = hn::LoadU(df, offset + k);
+    hn::StoreU(hn::Exp(df, hn::Mul(hn::Mul(hn::Mul(minus_half, d), d), is2)), df, out + k);
+  }
+  for (int j = n; j < k; ++j) out[j] = 0;
+}
+
 const char* TargetName() { return hwy::TargetName(HWY_TARGET); }
 
 }  // namespace HWY_NAMESPACE
@@ -131,6 +145,7 @@ HWY_EXPORT(WindowMaxU8);
 HWY_EXPORT(WindowMaxU16);
 HWY_EXPORT(FitWindowSums);
 HWY_EXPORT(FitLanes);
+HWY_EXPORT(GaussianProfile);
 HWY_EXPORT(TargetName);
 
 int first_above(const std::uint8_t* row, int n, int thr) { return HWY_DYNAMIC_DISPATCH(FirstAboveU8)(row, n, thr); }
@@ -143,6 +158,9 @@ std::uint16_t window_max(const std::uint16_t* p, long stride, int w, int h) {
 }
 FitSums fit_sums(const FitWindow& w) { return HWY_DYNAMIC_DISPATCH(FitWindowSums)(w); }
 int fit_lanes() { return HWY_DYNAMIC_DISPATCH(FitLanes)(); }
+void gaussian_profile(const double* offset, int n, double inv_sigma2, double* out) {
+  HWY_DYNAMIC_DISPATCH(GaussianProfile)(offset, n, inv_sigma2, out);
+}
 const char* vector_target() { return HWY_DYNAMIC_DISPATCH(TargetName)(); }
 
 namespace scalar {
@@ -198,6 +216,9 @@ int first_above(const std::uint16_t* row, int n, int thr) { return first_above_t
 std::uint8_t window_max(const std::uint8_t* p, long stride, int w, int h) { return window_max_t(p, stride, w, h); }
 std::uint16_t window_max(const std::uint16_t* p, long stride, int w, int h) { return window_max_t(p, stride, w, h); }
 FitSums fit_sums(const FitWindow& w) { return fit_sums_scalar(w); }
+void gaussian_profile(const double* offset, int n, double inv_sigma2, double* out) {
+  for (int k = 0; k < n; ++k) out[k] = std::exp(-0.5 * offset[k] * offset[k] * inv_sigma2);
+}
 
 }  // namespace scalar
 }  // namespace rrr::vision::kernels

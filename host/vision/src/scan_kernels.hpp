@@ -43,12 +43,19 @@ FitSums fit_sums(const FitWindow& w);
 // Doubles per vector of the vector code on this CPU: the padding fit_sums needs.
 int fit_lanes();
 
+// The spot model's profile: out[k] = exp(-0.5 offset[k]^2 inv_sigma2) for k < n. The vector
+// version writes whole vectors (offset and out must hold n rounded up to fit_lanes()) with
+// Highway's exp (within 1 ulp of std::exp), then sets out[n .. rounded up) to 0; the scalar one
+// is std::exp's.
+void gaussian_profile(const double* offset, int n, double inv_sigma2, double* out);
+
 namespace scalar {
 int first_above(const std::uint8_t* row, int n, int thr);
 int first_above(const std::uint16_t* row, int n, int thr);
 std::uint8_t window_max(const std::uint8_t* top_left, long stride_px, int width, int height);
 std::uint16_t window_max(const std::uint16_t* top_left, long stride_px, int width, int height);
 FitSums fit_sums(const FitWindow& w);
+void gaussian_profile(const double* offset, int n, double inv_sigma2, double* out);
 }  // namespace scalar
 
 // The instruction set the vector code runs with on this CPU ("AVX2", "AVX3", "NEON", ...).
