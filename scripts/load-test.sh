@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The load test (tests/system/test_load.cpp) for SECONDS (default 600; ctest runs it for 180 s
+# The load test (tests/system/test_load.cpp) for SECONDS (default 600; ctest runs it for 120 s
 # as load.twice_normal_rates_nothing_dropped_memory_flat) in a private network namespace: the
 # three processes at twice their normal rates, with the stall monitor's report. Give it the
 # machine: nothing else should run. Extra arguments go to the test binary (e.g. --warmup-s 60).
