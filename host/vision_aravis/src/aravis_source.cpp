@@ -386,6 +386,7 @@ struct AravisSource::Impl {
   // which restarts the vision service's running gain estimate.
   static constexpr int64_t kGainPollUs = 1'000'000;
   int64_t last_gain_poll_us = 0;
+  std::uint64_t events_at_gain_poll = ~0ull;
   void poll_gain(Session* s) {
     GError* e = nullptr;
     const bool available = arv_camera_is_gain_available(s->camera, &e);
@@ -427,8 +428,12 @@ struct AravisSource::Impl {
         else if (now - last_progress_us > limit_us)
           why = "no frame for " + std::to_string(settings.lost_after_timeouts) + " frame timeouts";
         if (why.empty()) {
-          if (now - last_gain_poll_us >= kGainPollUs) {
+          // Only while frames arrive: a read from a camera that stopped answering would hold this
+          // thread for the control channel's timeouts, and with it the watch for a lost camera.
+          if (now - last_gain_poll_us >= kGainPollUs && events != events_at_gain_poll &&
+              now - last_progress_us < kGainPollUs / 4) {
             last_gain_poll_us = now;
+            events_at_gain_poll = events;
             poll_gain(s);
           }
           continue;
