@@ -215,10 +215,7 @@ struct MeasureGain {
     std::cerr << "measure: gain estimate " << (r.gain_e_per_dn > 0 ? fmt(r.gain_e_per_dn, "%.4f") : std::string("none"))
               << " e-/DN +- " << fmt(100 * r.gain_rel_sigma, "%.2f") << " % from " << r.frames << " still frames in "
               << r.segments << " segment(s): " << (r.usable() ? "usable" : "not usable (too few still frames)") << "\n";
-    if (!r.usable() || given_e_per_dn <= 0) return;
-    // The given gain's own 1-sigma is taken as 3 % (what rrr calibrate stage gives), as rrr-vision does.
-    const double s = std::hypot(r.gain_rel_sigma * r.gain_e_per_dn, 0.03 * given_e_per_dn);
-    if (std::abs(r.gain_e_per_dn - given_e_per_dn) > 3 * s)
+    if (gain_disagrees(r, given_e_per_dn))
       std::cerr << "measure: the gain estimate disagrees with the given " << fmt(given_e_per_dn, "%.4f")
                 << " e-/DN (beyond 3 combined sigmas)\n";
   }

@@ -17,6 +17,12 @@ const char* to_string(OnlineGainState s) {
   return "?";
 }
 
+bool gain_disagrees(const OnlineGainResult& r, double given_e_per_dn, double given_rel_sigma) {
+  if (!r.usable() || given_e_per_dn <= 0) return false;
+  const double s = std::hypot(r.gain_rel_sigma * r.gain_e_per_dn, given_rel_sigma * given_e_per_dn);
+  return std::abs(r.gain_e_per_dn - given_e_per_dn) > 3 * s;
+}
+
 namespace {
 
 constexpr int kMaxCropSide = 2 * OnlineGain::kMaxCropHalfPx + 1;
@@ -87,7 +93,6 @@ void OnlineGain::close_segment() {
 // 6 spot sigmas out (inside the tracking windows, away from every marker).
 bool OnlineGain::open_segment(const cv::Mat& frame, const Measurement& m, int sensor_bits) {
   const double fs = full_scale_dn(frame.depth(), sensor_bits);
-  if (depth_ >= 0 && (depth_ != frame.depth() || fs_dn_ != fs)) restart();
   const cv::Rect image(0, 0, frame.cols, frame.rows);
   crops_.clear();
   markers_ = int(std::min<size_t>(m.marker.size(), kMaxMarkers));
@@ -191,11 +196,11 @@ void OnlineGain::add_open_segment(detail::PtcPoint* pts) const {
   if (bg_n < 1) return;
   bg_m /= bg_n;
   bg_v = std::max(bg_v / bg_n, 1.0 / 12);
-  const double cut = bg_m + 6 * std::sqrt(bg_v / n) + 0.5;
+  const double cut = detail::signal_cut_dn(bg_m, bg_v, n);
   for (int i = patch.offset; i < patch.offset + patch.r.area(); ++i) {
     if (clipped_[size_t(i)]) continue;
     stats(i, mean, var);
-    if (mean <= cut && mean >= 2 * bg_m - cut) pts[kBins].add(mean, var, dof);
+    if (detail::in_background(mean, bg_m, cut)) pts[kBins].add(mean, var, dof);
   }
   for (int i = 0; i < patch.offset; ++i) {
     if (clipped_[size_t(i)]) continue;
@@ -228,7 +233,8 @@ const OnlineGainResult& OnlineGain::update(const cv::Mat& frame, const Measureme
     close_segment();
     return result_;
   }
-  if (open_ && (frame.depth() != depth_ || full_scale_dn(frame.depth(), sensor_bits) != fs_dn_)) restart();
+  // Another depth or full scale: points of another sensor, open segment or closed.
+  if (depth_ >= 0 && (frame.depth() != depth_ || full_scale_dn(frame.depth(), sensor_bits) != fs_dn_)) restart();
   if (open_ && motion == Motion::unknown && !still_at(m)) close_segment();
   if (!open_ && !open_segment(frame, m, sensor_bits)) return result_;
   if (readable && !inside(*readable)) return result_;

@@ -72,7 +72,7 @@ Background find_background(const std::vector<PixelStats>& px, size_t n_frames) {
   if (tmp.empty()) tmp.push_back(0.25);
   std::nth_element(tmp.begin(), tmp.begin() + long(tmp.size() / 2), tmp.end());
   const double bg_var = std::max(tmp[tmp.size() / 2], 1.0 / 12);
-  return {bg_mean, bg_var, bg_mean + 6 * std::sqrt(bg_var / double(n_frames)) + 0.5};
+  return {bg_mean, bg_var, detail::signal_cut_dn(bg_mean, bg_var, double(n_frames))};
 }
 
 // The points of the line: 64 bins of the signal's levels above the cut, then the background's
@@ -83,7 +83,7 @@ std::vector<detail::PtcPoint> level_points(const std::vector<PixelStats>& px, co
   hi_dn = bgd.cut_dn;
   for (const auto& p : px)
     if (p.mean_dn <= bgd.cut_dn) {
-      if (p.mean_dn >= 2 * bgd.mean_dn - bgd.cut_dn) bg.add(p.mean_dn, p.var_dn2, dof);
+      if (detail::in_background(p.mean_dn, bgd.mean_dn, bgd.cut_dn)) bg.add(p.mean_dn, p.var_dn2, dof);
     } else {
       hi_dn = std::max(hi_dn, p.mean_dn);
     }

@@ -4,6 +4,7 @@
 // Allocates nothing: the online estimate fits while the camera runs.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 
 namespace rrr::vision::detail {
@@ -22,13 +23,16 @@ struct PtcPoint {
     sm += pixel_dof * mean_dn;
     sv += pixel_dof * var_dn2;
   }
-  void add(const PtcPoint& o) {
-    px += o.px;
-    dof += o.dof;
-    sm += o.sm;
-    sv += o.sv;
-  }
 };
+
+// The background's cut: a pixel whose mean over n_frames lies above it is signal; one below it
+// and at or above 2 mean - cut (as far below the background's level) is background.
+inline double signal_cut_dn(double background_mean_dn, double background_var_dn2, double n_frames) {
+  return background_mean_dn + 6 * std::sqrt(background_var_dn2 / n_frames) + 0.5;
+}
+inline bool in_background(double mean_dn, double background_mean_dn, double cut_dn) {
+  return mean_dn <= cut_dn && mean_dn >= 2 * background_mean_dn - cut_dn;
+}
 
 struct PtcLine {
   double gain_e_per_dn = 0, gain_rel_sigma = 0, offset_var_dn2 = 0;

@@ -190,11 +190,8 @@ void VisionNode::set_gain_status() {
   status_.gain_estimate_e_per_dn = r.gain_e_per_dn;
   status_.gain_estimate_rel_sigma = r.gain_rel_sigma;
   status_.gain_estimate_frames = r.frames;
-  if (r.usable() && file_gain_ > 0) {
-    const double s = std::hypot(r.gain_rel_sigma * r.gain_e_per_dn, p_.file_gain_rel_sigma * file_gain_);
-    status_.gain_source = std::abs(r.gain_e_per_dn - file_gain_) > 3 * s ? "disagrees with file" : "measured";
-  } else if (r.usable()) {
-    status_.gain_source = "measured";
+  if (r.usable()) {
+    status_.gain_source = vision::gain_disagrees(r, file_gain_, p_.file_gain_rel_sigma) ? "disagrees with file" : "measured";
   } else if (file_gain_ > 0) {
     status_.gain_source = "file";
   } else {

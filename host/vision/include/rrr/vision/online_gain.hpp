@@ -57,6 +57,13 @@ struct OnlineGainResult {
   bool usable() const { return state == OnlineGainState::usable; }
 };
 
+// The relative 1-sigma taken for a gain given from outside (a camera file's or
+// --gain-e-per-dn): what `rrr calibrate stage` gives, 1.5-5 %.
+constexpr double kGivenGainRelSigma = 0.03;
+// A usable estimate more than 3 combined sigmas from a given gain (> 0): the given gain is
+// not this camera's now. False while the estimate is not usable or no gain is given.
+bool gain_disagrees(const OnlineGainResult& r, double given_e_per_dn, double given_rel_sigma = kGivenGainRelSigma);
+
 // What the caller knows of the platform's motion: unknown lets the centroids decide; still
 // (the controller holds) skips that check; moving closes the segment and adds nothing.
 enum class Motion { unknown, still, moving };

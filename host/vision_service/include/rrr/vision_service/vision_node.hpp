@@ -36,8 +36,8 @@ struct VisionNodeParams {
   bool estimate_gain = true;
   vision::OnlineGainConfig gain_estimate{};
   // The starting gain's relative 1-sigma, for the disagreement test (vision_status_t's
-  // "disagrees with file": beyond 3 combined sigmas). `rrr calibrate stage` gives 1.5-5 %.
-  double file_gain_rel_sigma = 0.03;
+  // "disagrees with file": beyond 3 combined sigmas, vision::gain_disagrees).
+  double file_gain_rel_sigma = vision::kGivenGainRelSigma;
   bool track = true;                   // tracking mode after the first full-frame find
   // Wall clock for real-time runs (capture stamp when a frame arrives, processing time);
   // empty in lockstep, where both follow the simulated clock.
@@ -104,10 +104,10 @@ class VisionNode : public runtime::Node {
   vision::MeasureState state_;
   vision::Measurement last_;
   std::vector<cv::Rect> windows_;
-  int configured_bits_ = 0;
-  double file_gain_ = 0;  // the starting gain as given
+  int configured_bits_ = 0;  // p.model.config.detector.sensor_bits as given: 0 = the source's
+  double file_gain_ = 0;     // the starting gain as given
   vision::OnlineGain gain_;
-  std::optional<double> camera_gain_;  // the camera's gain setting of the last frame  // p.model.config.detector.sensor_bits as given: 0 = the source's
+  std::optional<double> camera_gain_;  // the camera's gain setting of the last frame
   int64_t seq_ = 0;
   rrr_msgs::vision_status_t status_{};
   int64_t next_status_us_ = 0;
