@@ -14,6 +14,30 @@
 
 #include "scan_kernels.hpp"
 
+// The scalar loops, defined once (this file is included again per target): the references, and
+// the vector code's remainders and narrow cases.
+#ifndef RRR_VISION_SCAN_KERNELS_SCALAR_ONCE
+#define RRR_VISION_SCAN_KERNELS_SCALAR_ONCE
+namespace rrr::vision::kernels::scalar_loops {
+
+template <typename T>
+int first_above(const T* row, int n, int thr) {
+  for (int i = 0; i < n; ++i)
+    if (row[i] > thr) return i;
+  return n;
+}
+
+template <typename T>
+T window_max(const T* top_left, long stride_px, int width, int height) {
+  T m = top_left[0];
+  for (int r = 0; r < height; ++r)
+    for (int c = 0; c < width; ++c) m = std::max(m, top_left[r * stride_px + c]);
+  return m;
+}
+
+}  // namespace rrr::vision::kernels::scalar_loops
+#endif
+
 HWY_BEFORE_NAMESPACE();
 namespace rrr::vision::kernels {
 namespace HWY_NAMESPACE {
@@ -39,9 +63,7 @@ int FirstAbove(const T* HWY_RESTRICT row, int n, int thr) {
     const intptr_t k = hn::FindFirstTrue(d, hn::Gt(hn::LoadU(d, row + i), t));
     if (k >= 0) return i + static_cast<int>(k);
   }
-  for (; i < n; ++i)
-    if (row[i] > thr) return i;
-  return n;
+  return i + scalar_loops::first_above(row + i, n - i, thr);
 }
 int FirstAboveU8(const std::uint8_t* row, int n, int thr) { return FirstAbove(row, n, thr); }
 int FirstAboveU16(const std::uint16_t* row, int n, int thr) { return FirstAbove(row, n, thr); }
@@ -52,12 +74,7 @@ template <typename T>
 T WindowMax(const T* HWY_RESTRICT top_left, long stride_px, int width, int height) {
   const hn::ScalableTag<T> d;
   const int N = static_cast<int>(hn::Lanes(d));
-  if (width < N) {
-    T m = top_left[0];
-    for (int r = 0; r < height; ++r)
-      for (int c = 0; c < width; ++c) m = std::max(m, top_left[r * stride_px + c]);
-    return m;
-  }
+  if (width < N) return scalar_loops::window_max(top_left, stride_px, width, height);
   auto acc = hn::LoadU(d, top_left);
   for (int r = 0; r < height; ++r) {
     const T* row = top_left + r * stride_px;
@@ -166,21 +183,6 @@ const char* vector_target() { return HWY_DYNAMIC_DISPATCH(TargetName)(); }
 namespace scalar {
 namespace {
 
-template <typename T>
-int first_above_t(const T* row, int n, int thr) {
-  for (int i = 0; i < n; ++i)
-    if (row[i] > thr) return i;
-  return n;
-}
-
-template <typename T>
-T window_max_t(const T* top_left, long stride_px, int width, int height) {
-  T m = top_left[0];
-  for (int r = 0; r < height; ++r)
-    for (int c = 0; c < width; ++c) m = std::max(m, top_left[r * stride_px + c]);
-  return m;
-}
-
 // Pixel by pixel, row by row: the order of the detector's original loop.
 FitSums fit_sums_scalar(const FitWindow& w) {
   FitSums s;
@@ -211,10 +213,14 @@ FitSums fit_sums_scalar(const FitWindow& w) {
 
 }  // namespace
 
-int first_above(const std::uint8_t* row, int n, int thr) { return first_above_t(row, n, thr); }
-int first_above(const std::uint16_t* row, int n, int thr) { return first_above_t(row, n, thr); }
-std::uint8_t window_max(const std::uint8_t* p, long stride, int w, int h) { return window_max_t(p, stride, w, h); }
-std::uint16_t window_max(const std::uint16_t* p, long stride, int w, int h) { return window_max_t(p, stride, w, h); }
+int first_above(const std::uint8_t* row, int n, int thr) { return scalar_loops::first_above(row, n, thr); }
+int first_above(const std::uint16_t* row, int n, int thr) { return scalar_loops::first_above(row, n, thr); }
+std::uint8_t window_max(const std::uint8_t* p, long stride, int w, int h) {
+  return scalar_loops::window_max(p, stride, w, h);
+}
+std::uint16_t window_max(const std::uint16_t* p, long stride, int w, int h) {
+  return scalar_loops::window_max(p, stride, w, h);
+}
 FitSums fit_sums(const FitWindow& w) { return fit_sums_scalar(w); }
 void gaussian_profile(const double* offset, int n, double inv_sigma2, double* out) {
   for (int k = 0; k < n; ++k) out[k] = std::exp(-0.5 * offset[k] * offset[k] * inv_sigma2);

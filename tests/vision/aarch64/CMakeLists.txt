@@ -86,10 +86,10 @@ target_compile_options(rrr_a64_kernels_dispatch PRIVATE -O3 -Wall -Wextra -Werro
 # built and the twins' rows fail saying so (run.sh).
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_kernels})
 file(READ ${_kernels} _src)
-set(_tail "  for (; i < n; ++i)\n    if (row[i] > thr) return i;\n  return n;\n}\nint FirstAboveU8")
+set(_tail "  return i + scalar_loops::first_above(row + i, n - i, thr);\n}\nint FirstAboveU8")
 string(FIND "${_src}" "${_tail}" _at)
 if(_at LESS 0)
-  message(WARNING "the twins' bug no longer applies: scan_kernels.cpp has no tail loop before "
+  message(WARNING "the twins' bug no longer applies: scan_kernels.cpp has no scalar remainder before "
                   "FirstAboveU8 (update the twin in tests/vision/aarch64/CMakeLists.txt)")
   file(REMOVE ${CMAKE_BINARY_DIR}/rrr_test_scan_kernels_neon_twin ${CMAKE_BINARY_DIR}/rrr_test_scan_kernels_sve_twin)
 else()
